@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.25)
+project(furrow VERSION 0.1.0 LANGUAGES CXX)
+
+# Layers point one way (docs/architecture in README): core -> geometry -> render;
+# io is the only layer that links file-format libraries; the CLI uses public headers only.
+
+option(FURROW_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(FURROW_BUILD_BENCH "Build the Google Benchmark suite" ON)
+option(FURROW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(FurrowDependencies)
+
+if(FURROW_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# Where the third-party data and the add-on's reference outputs live (never copied into the project).
+set(FURROW_SHARED_DIR "${CMAKE_CURRENT_SOURCE_DIR}/../shared" CACHE PATH
+    "The shared/ folder with data/ and reference/ (read by tests, benchmarks and the demo)")
+
+function(furrow_target_defaults target)
+  target_compile_features(${target} PUBLIC cxx_std_20)
+  set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF POSITION_INDEPENDENT_CODE ON)
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic)
+endfunction()
+
+add_subdirectory(src)
+add_subdirectory(apps/furrow)
+
+if(FURROW_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(FURROW_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,8 @@
+#pragma once
+#include <CLI/CLI.hpp>
+
+namespace furrow::cli {
+void add_tension_command(CLI::App& app);
+void add_viz_command(CLI::App& app);
+void add_demo_command(CLI::App& app);
+}  // namespace furrow::cli

@@ -1,0 +1,143 @@
+#include "common.h"
+
+#include <furrow/core/error.h>
+#include <furrow/io/gltf.h>
+#include <furrow/io/obj.h>
+#include <furrow/io/vertex_mask.h>
+
+#include <algorithm>
+#include <chrono>
+#include <iostream>
+
+namespace furrow::cli {
+
+void TensionFlags::add_to(CLI::App& app) {
+  app.add_option("--strength", strength, "Strength s: weights = clamp(s*m + b) (add-on default 1)");
+  auto* b = app.add_option("--bias", bias, "Bias b in the paper's sign, w_compress = clamp(s*m + b) (default 0)");
+  auto* ab = app.add_option("--addon-bias", addon_bias,
+                            "Bias in the Blender add-on's sign (its value beta is furrow's b = -beta)");
+  b->excludes(ab);
+  app.add_option("--stretch-iterations", stretch_iterations, "Stretch-map propagation: > 0 dilate, < 0 erode");
+  app.add_option("--compress-iterations", compress_iterations, "Compression-map propagation: > 0 dilate, < 0 erode");
+  app.add_option("--threshold", threshold, "A vertex enters a map where |t| > threshold (default 1e-3)");
+  app.add_option("--propagation", propagation, "addon (default, the add-on's rule) or morphology (textbook)")
+      ->check(CLI::IsMember({"addon", "morphology"}));
+  app.add_option("--mask", mask_path,
+                 "Vertex mask JSON: an array of vertex indices or {\"mask_vertex_indices\": [...]}");
+}
+
+TensionOptions TensionFlags::to_options() const {
+  TensionOptions o;
+  o.strength = strength;
+  o.bias = bias ? *bias : (addon_bias ? -*addon_bias : 0.0);
+  o.stretch_iterations = stretch_iterations;
+  o.compress_iterations = compress_iterations;
+  o.threshold = threshold;
+  o.propagation = propagation == "morphology" ? PropagationMode::morphology : PropagationMode::addon;
+  if (!mask_path.empty()) o.vertex_mask = read_vertex_mask(mask_path);
+  return o;
+}
+
+void FrameFlags::add_to(CLI::App& app) {
+  app.add_option("REST", rest, "Rest mesh (.obj, .gltf, .glb)")->required();
+  app.add_option("DEFORMED", deformed, "Deformed mesh with the same topology (omit with --target or --frame)");
+  auto* t = app.add_option("--target", target, "glTF morph target to apply at weight 1 (REST is a glTF)");
+  auto* f = app.add_option("--frame", frame, "Key of the glTF's morph-weight animation, 0-based (REST is a glTF)");
+  t->excludes(f);
+  app.add_option("--mesh", mesh_name, "glTF mesh name (default: the first mesh with morph targets)");
+  app.add_flag("--weld", weld,
+               "Weld vertices at identical positions before computing tension (meshes split along UV seams); "
+               "results are mapped back to the input's vertices");
+  app.add_option("--weld-tolerance", weld_tolerance, "With --weld: merge vertices closer than this distance");
+}
+
+std::string extension_of(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+Mesh read_mesh_file(const std::filesystem::path& path, const std::string& gltf_mesh) {
+  const std::string ext = extension_of(path);
+  if (ext == ".obj") return read_obj(path);
+  if (ext == ".gltf" || ext == ".glb") return read_gltf(path, {gltf_mesh}).mesh;
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) throw IoError("cannot open " + path.string() + ": no such file");
+  throw InvalidInput(path.string() + ": unknown mesh format '" + ext + "'; expected .obj, .gltf or .glb");
+}
+
+FramePair load_frame_pair(const FrameFlags& flags) {
+  FramePair pair;
+  const bool morph = !flags.target.empty() || flags.frame >= 0;
+  if (morph) {
+    if (!flags.deformed.empty()) {
+      throw InvalidInput("give either DEFORMED or --target/--frame, not both");
+    }
+    const std::string ext = extension_of(flags.rest);
+    if (ext != ".gltf" && ext != ".glb") {
+      throw InvalidInput("--target and --frame need a glTF rest mesh (.gltf or .glb); got " + flags.rest);
+    }
+    GltfMesh g = read_gltf(flags.rest, {flags.mesh_name});
+    if (!flags.target.empty()) {
+      const Index t = find_morph_target(g, flags.target);
+      VectorXf w = VectorXf::Zero(static_cast<Eigen::Index>(g.targets.size()));
+      w[t] = 1.0f;
+      pair.deformed = morph_positions(g, w);
+      pair.deformed_name = flags.rest + " target " + flags.target;
+    } else {
+      pair.deformed = animation_frame_positions(g, flags.frame);
+      pair.deformed_name = flags.rest + " frame " + std::to_string(flags.frame);
+    }
+    pair.rest = std::move(g.mesh);
+  } else {
+    if (flags.deformed.empty()) {
+      throw InvalidInput("missing DEFORMED: give a deformed mesh, or --target NAME / --frame K with a glTF");
+    }
+    pair.rest = read_mesh_file(flags.rest, flags.mesh_name);
+    Mesh deformed = read_mesh_file(flags.deformed, flags.mesh_name);
+    if (deformed.vertex_count() != pair.rest.vertex_count()) {
+      throw InvalidInput(flags.deformed + " has " + std::to_string(deformed.vertex_count()) + " vertices; " +
+                         flags.rest + " has " + std::to_string(pair.rest.vertex_count()));
+    }
+    require_same_faces(pair.rest, deformed, flags.rest, flags.deformed);
+    pair.deformed = std::move(deformed.positions);
+    pair.deformed_name = flags.deformed;
+  }
+  if (flags.weld) pair.weld = weld_by_position(pair.rest, flags.weld_tolerance);
+  return pair;
+}
+
+TensionResult evaluate_pair(const FramePair& pair, TensionOptions options, bool verbose) {
+  const auto start = std::chrono::steady_clock::now();
+  TensionResult result;
+  Index edges = 0, degenerate = 0;
+  if (pair.weld) {
+    options.vertex_mask = options.vertex_mask.empty() ? options.vertex_mask
+                                                      : weld_vertex_mask(*pair.weld, options.vertex_mask);
+    const TensionEvaluator evaluator(pair.weld->mesh, options);
+    result = unweld_tension(*pair.weld, evaluator.evaluate(weld_positions(*pair.weld, pair.deformed)));
+    edges = evaluator.edge_count();
+    degenerate = evaluator.degenerate_edge_count();
+  } else {
+    const TensionEvaluator evaluator(pair.rest, options);
+    result = evaluator.evaluate(pair.deformed);
+    edges = evaluator.edge_count();
+    degenerate = evaluator.degenerate_edge_count();
+  }
+  if (degenerate > 0) {
+    std::cerr << "warning: " << degenerate << " rest edge" << (degenerate == 1 ? " has" : "s have")
+              << " zero length; left out of their vertices' mean tension\n";
+  }
+  if (verbose) {
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    std::cerr << "tension: " << result.vertex_count() << " vertices, " << edges << " edges"
+              << (pair.weld ? " (welded: " + std::to_string(pair.weld->mesh.vertex_count()) + " vertices)" : "")
+              << ", " << result.in_stretch.cast<int>().sum() << " in the stretch map, "
+              << result.in_compress.cast<int>().sum() << " in the compression map, " << ms << " ms\n";
+  }
+  return result;
+}
+
+Overwrite overwrite_flag(bool force) { return force ? Overwrite::allow : Overwrite::forbid; }
+
+}  // namespace furrow::cli

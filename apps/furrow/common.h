@@ -1,0 +1,69 @@
+#pragma once
+// Pieces shared by the CLI's commands: tension options, loading a rest/deformed pair, exit codes.
+
+#include <furrow/core/atomic_file.h>
+#include <furrow/core/mesh.h>
+#include <furrow/geometry/tension.h>
+#include <furrow/geometry/weld.h>
+
+#include <CLI/CLI.hpp>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace furrow::cli {
+
+/// Tension flags shared by `furrow tension` and `furrow viz tension`.
+struct TensionFlags {
+  double strength = 1.0;
+  std::optional<double> bias;
+  std::optional<double> addon_bias;
+  int stretch_iterations = 0;
+  int compress_iterations = 0;
+  double threshold = 1e-3;
+  std::string propagation = "addon";
+  std::string mask_path;
+
+  void add_to(CLI::App& app);
+  /// Options with the mask read from mask_path. \throws InvalidInput / IoError.
+  TensionOptions to_options() const;
+};
+
+/// Inputs naming a rest mesh and its deformed frame: two OBJ/glTF files, or one glTF with
+/// --target NAME or --frame K.
+struct FrameFlags {
+  std::string rest;
+  std::string deformed;
+  std::string target;
+  int frame = -1;
+  std::string mesh_name;
+  bool weld = false;
+  float weld_tolerance = 0.0f;
+
+  void add_to(CLI::App& app);
+};
+
+/// A loaded rest/deformed pair, welded when asked.
+struct FramePair {
+  Mesh rest;              ///< as read (split)
+  MatrixX3fR deformed;    ///< #V x 3, as read
+  std::string deformed_name;
+  std::optional<WeldResult> weld;
+};
+
+/// Loads and checks the pair (same vertex count and faces). \throws InvalidInput / IoError.
+FramePair load_frame_pair(const FrameFlags& flags);
+
+/// Reads a mesh file by extension (.obj, .gltf, .glb).
+Mesh read_mesh_file(const std::filesystem::path& path, const std::string& gltf_mesh = "");
+
+/// Tension of the pair with `options`, welding and unwelding if the pair was welded.
+TensionResult evaluate_pair(const FramePair& pair, TensionOptions options, bool verbose);
+
+Overwrite overwrite_flag(bool force);
+
+/// Lower-case extension of a path (".csv").
+std::string extension_of(const std::filesystem::path& path);
+
+}  // namespace furrow::cli

@@ -1,0 +1,15 @@
+# Every dependency comes from a Debian -dev package through find_package. A missing one stops configure
+# with the apt package to install (scripts/setup.sh installs them all).
+macro(furrow_require pkg apt)
+  find_package(${pkg} ${ARGN} QUIET)
+  if(NOT ${pkg}_FOUND)
+    message(FATAL_ERROR "furrow needs ${pkg}: install the Debian package '${apt}' (scripts/setup.sh installs everything)")
+  endif()
+endmacro()
+
+furrow_require(Eigen3 libeigen3-dev 3.3 NO_MODULE)
+furrow_require(TBB libtbb-dev)
+furrow_require(nlohmann_json nlohmann-json3-dev)
+furrow_require(TinyGLTF libtinygltf-dev)
+furrow_require(OpenImageIO libopenimageio-dev)
+furrow_require(CLI11 libcli11-dev)

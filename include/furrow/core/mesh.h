@@ -1,0 +1,56 @@
+#pragma once
+/// \file
+/// The polygon mesh value type: positions, polygon faces of any size, per-corner UVs.
+///
+/// Nothing is welded, split or triangulated behind the caller's back: vertex order is identity
+/// across a rest mesh and its expression meshes.
+
+#include <furrow/core/types.h>
+
+#include <string>
+#include <vector>
+
+namespace furrow {
+
+/// A polygon mesh. Faces of any size share one buffer: face f has the corners
+/// `face_offsets[f] .. face_offsets[f+1]-1`, and corner c uses vertex `face_vertices[c]`.
+struct Mesh {
+  MatrixX3fR positions;                ///< #V x 3, float32 (as Blender and glTF store them)
+  std::vector<Index> face_offsets{0};  ///< #F+1, starts at 0, strictly increasing
+  std::vector<Index> face_vertices;    ///< #corners, each in [0, #V)
+
+  /// Texture coordinates, OBJ convention (u right, v up, origin at the bottom-left). Indexed per
+  /// corner so seams survive: corner c has UV `uvs.row(face_uvs[c])`. Both empty when the mesh has
+  /// no UVs; otherwise face_uvs has one entry per corner.
+  MatrixX2fR uvs;
+  std::vector<Index> face_uvs;
+
+  /// Optional material per face (index into material_names); empty when the source had none.
+  std::vector<Index> face_materials;
+  std::vector<std::string> material_names;
+
+  Index vertex_count() const { return static_cast<Index>(positions.rows()); }
+  Index face_count() const { return static_cast<Index>(face_offsets.size()) - 1; }
+  Index corner_count() const { return static_cast<Index>(face_vertices.size()); }
+  Index face_size(Index f) const { return face_offsets[f + 1] - face_offsets[f]; }
+  bool has_uvs() const { return !face_uvs.empty(); }
+};
+
+/// Checks every invariant of `mesh`: at least one vertex and one face, offsets consistent, faces of
+/// at least 3 corners, vertex and UV indices in range, finite positions and UVs.
+/// `what` names the mesh in messages ("rest mesh cube.obj").
+/// \throws InvalidInput naming the first offending element.
+void validate(const Mesh& mesh, const std::string& what = "mesh");
+
+/// Checks that `positions` is a #V x 3 array of finite values for a mesh of `vertex_count` vertices.
+/// \throws InvalidInput naming the first non-finite vertex or the count mismatch.
+void validate_positions(PositionsRef positions, Index vertex_count, const std::string& what = "positions");
+
+/// True when both meshes have the same faces (same sizes, same vertex indices, in the same order).
+bool same_faces(const Mesh& a, const Mesh& b);
+
+/// Throws InvalidInput describing the first face where `b` differs from `a` (face count, size or a
+/// corner's vertex), or returns when they are the same.
+void require_same_faces(const Mesh& a, const Mesh& b, const std::string& a_name, const std::string& b_name);
+
+}  // namespace furrow

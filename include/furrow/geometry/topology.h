@@ -1,0 +1,32 @@
+#pragma once
+/// \file
+/// Edge topology of a polygon mesh: the unique polygon sides and a CSR vertex adjacency.
+
+#include <furrow/core/mesh.h>
+
+#include <array>
+#include <vector>
+
+namespace furrow {
+
+/// The unique polygon sides of a mesh and, per vertex, its neighbours and incident edges in CSR form.
+struct EdgeTopology {
+  Index vertex_count = 0;
+  /// #E unique sides as (a, b) with a < b, sorted. A side whose two corners are the same vertex
+  /// (a degenerate face) is not an edge.
+  std::vector<std::array<Index, 2>> edges;
+  /// #V+1 offsets into `neighbors` / `incident_edges`; vertex v's entries are
+  /// offsets[v] .. offsets[v+1]-1, sorted by neighbour index. An isolated vertex has none.
+  std::vector<Index> offsets;
+  std::vector<Index> neighbors;       ///< #2E neighbour vertex of each entry
+  std::vector<Index> incident_edges;  ///< #2E index into `edges` of each entry
+
+  Index edge_count() const { return static_cast<Index>(edges.size()); }
+  Index degree(Index v) const { return offsets[v + 1] - offsets[v]; }
+};
+
+/// Builds the edge topology of `mesh` (faces only; positions are not read).
+/// \throws InvalidInput if a face uses a vertex outside [0, #V).
+EdgeTopology build_edge_topology(const Mesh& mesh);
+
+}  // namespace furrow

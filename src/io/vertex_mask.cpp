@@ -1,0 +1,51 @@
+#include <furrow/core/error.h>
+#include <furrow/io/vertex_mask.h>
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <limits>
+
+namespace furrow {
+
+std::vector<Index> parse_vertex_mask(const std::string& text, const std::string& name) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InvalidInput(name + ": not valid JSON (" + std::string(e.what()) + ")");
+  }
+  const nlohmann::json* list = &j;
+  if (j.is_object()) {
+    const auto it = j.find("mask_vertex_indices");
+    if (it == j.end()) throw InvalidInput(name + ": a mask object needs the key 'mask_vertex_indices'");
+    list = &*it;
+  }
+  if (!list->is_array()) {
+    throw InvalidInput(name + ": expected an array of vertex indices or an object with 'mask_vertex_indices'; found " +
+                       std::string(list->type_name()));
+  }
+  std::vector<Index> out;
+  out.reserve(list->size());
+  for (std::size_t k = 0; k < list->size(); ++k) {
+    const nlohmann::json& e = (*list)[k];
+    if (!e.is_number_integer() || e.get<long long>() < 0 ||
+        e.get<long long>() > std::numeric_limits<Index>::max()) {
+      throw InvalidInput(name + ": mask entry " + std::to_string(k) + " is " + e.dump() +
+                         "; expected a vertex index (an integer >= 0)");
+    }
+    out.push_back(static_cast<Index>(e.get<long long>()));
+  }
+  return out;
+}
+
+std::vector<Index> read_vertex_mask(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw IoError(path.string() + " is a directory; expected a mask JSON file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot open " + path.string() + ": no such file or not readable");
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return parse_vertex_mask(text, path.string());
+}
+
+}  // namespace furrow

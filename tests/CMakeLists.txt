@@ -1,0 +1,27 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Shared test support: fixtures built in code and the one helper that finds ../shared.
+add_library(furrow_test_support STATIC support/test_data.cpp support/csv.cpp)
+target_include_directories(furrow_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(furrow_test_support PUBLIC furrow_core GTest::gtest)
+target_compile_definitions(furrow_test_support PUBLIC FURROW_TEST_SHARED_DIR="${FURROW_SHARED_DIR}"
+                           PRIVATE FURROW_CLI_PATH="$<TARGET_FILE:furrow>")
+furrow_target_defaults(furrow_test_support)
+
+function(furrow_add_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE furrow_test_support furrow_core furrow_geometry furrow_io furrow_render
+                        GTest::gtest_main nlohmann_json::nlohmann_json TBB::tbb)
+  furrow_target_defaults(${name})
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endfunction()
+
+furrow_add_test(core_tests core/mesh_test.cpp core/atomic_file_test.cpp)
+furrow_add_test(geometry_tests geometry/topology_test.cpp geometry/tension_test.cpp geometry/weld_test.cpp
+                geometry/primitives_test.cpp)
+furrow_add_test(io_tests io/obj_test.cpp io/gltf_test.cpp io/ply_test.cpp io/vertex_mask_test.cpp
+                io/tension_csv_test.cpp)
+furrow_add_test(render_tests render/preview_test.cpp)
+furrow_add_test(cli_tests apps/cli_tension_test.cpp apps/cli_bad_input_test.cpp apps/cli_viz_test.cpp)
+add_dependencies(cli_tests furrow)

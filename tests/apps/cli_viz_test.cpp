@@ -1,0 +1,76 @@
+// `furrow viz tension` draws the deformed mesh coloured by tension: red where compressed, green
+// where stretched, and the demo runs on the built-in example when there is no data.
+#include "support/test_data.h"
+
+#include <furrow/io/image_io.h>
+
+#include <gtest/gtest.h>
+
+namespace furrow {
+namespace {
+
+struct Counts {
+  int red = 0, green = 0, background = 0, other = 0;
+};
+
+Counts classify(const Image8& img) {
+  Counts c;
+  for (Index y = 0; y < img.height; ++y) {
+    for (Index x = 0; x < img.width; ++x) {
+      const int r = img.at(y, x, 0), g = img.at(y, x, 1), b = img.at(y, x, 2);
+      if (r == g && g == b && r > 230) ++c.background;
+      else if (r > 40 && 2 * r > 3 * g && 2 * r > 3 * b) ++c.red;
+      else if (g > 40 && 2 * g > 3 * r && 2 * g > 3 * b) ++c.green;
+      else ++c.other;
+    }
+  }
+  return c;
+}
+
+TEST(CliViz, BentCylinderShowsCompressionAndStretch) {
+  const auto root = test::reference_path("mesh-tension/meshes");
+  test::TempDir tmp;
+  const auto png = tmp / "bend.png";
+  const auto r = test::run_furrow({"viz", "tension", (root / "cyl_bend_rest.obj").string(),
+                                   (root / "cyl_bend_deformed.obj").string(), "-o", png.string(), "--view", "side",
+                                   "--size", "256"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Image8 img = read_image8(png);
+  ASSERT_EQ(img.width, 256);
+  ASSERT_EQ(img.height, 256);
+  const Counts c = classify(img);
+  // A bend compresses the inside and stretches the outside: both colours cover a real share.
+  EXPECT_GT(c.red, 256 * 256 / 50) << "red " << c.red;
+  EXPECT_GT(c.green, 256 * 256 / 50) << "green " << c.green;
+  EXPECT_GT(c.background, 256 * 256 / 10);
+}
+
+TEST(CliViz, UnknownViewIsAnError) {
+  const auto root = test::reference_path("mesh-tension/meshes");
+  test::TempDir tmp;
+  const auto r = test::run_furrow({"viz", "tension", (root / "cyl_bend_rest.obj").string(),
+                                   (root / "cyl_bend_deformed.obj").string(), "-o", (tmp / "x.png").string(), "--view",
+                                   "diagonal"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("unknown view 'diagonal'"), std::string::npos) << r.err;
+  EXPECT_TRUE(tmp.entries().empty());
+}
+
+TEST(CliDemo, FallsBackToTheBuiltInExampleAndSaysSo) {
+  test::TempDir tmp;
+  const auto out = tmp / "demo";
+  const auto r = test::run_furrow({"demo", "--data", (tmp / "no-data").string(), "-o", out.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("running the built-in example"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("--data DIR or FURROW_DATA=DIR"), std::string::npos) << r.out;
+  EXPECT_TRUE(std::filesystem::exists(out / "tension_cylinder_bend.csv"));
+  EXPECT_TRUE(std::filesystem::exists(out / "tension_cylinder_bend_front.png"));
+  EXPECT_TRUE(std::filesystem::exists(out / "summary.json"));
+  // A second run into the same folder needs --force.
+  const auto again = test::run_furrow({"demo", "--data", (tmp / "no-data").string(), "-o", out.string()});
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.err.find("--force"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace furrow

@@ -1,0 +1,40 @@
+#include <furrow/core/error.h>
+#include <furrow/io/vertex_mask.h>
+
+#include "support/test_data.h"
+
+#include <gtest/gtest.h>
+
+namespace furrow {
+namespace {
+
+TEST(VertexMask, ArrayAndObjectForms) {
+  EXPECT_EQ(parse_vertex_mask("[3, 1, 2]"), (std::vector<Index>{3, 1, 2}));
+  EXPECT_EQ(parse_vertex_mask(R"({"mesh": "x", "mask_vertex_indices": [0, 5]})"), (std::vector<Index>{0, 5}));
+  EXPECT_TRUE(parse_vertex_mask("[]").empty());
+}
+
+TEST(VertexMask, ReferenceMaskReads) {
+  const auto mask = read_vertex_mask(test::reference_path("mesh-tension/mask_left_half.json"));
+  EXPECT_FALSE(mask.empty());
+  EXPECT_EQ(mask.front(), 0);
+}
+
+TEST(VertexMask, BadInputNamesTheEntry) {
+  EXPECT_THROW(parse_vertex_mask("{"), InvalidInput);
+  EXPECT_THROW(parse_vertex_mask("42"), InvalidInput);
+  EXPECT_THROW(parse_vertex_mask(R"({"indices": []})"), InvalidInput);
+  try {
+    parse_vertex_mask("[1, 2.5]", "m.json");
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("m.json: mask entry 1 is 2.5"), std::string::npos) << e.what();
+  }
+  EXPECT_THROW(parse_vertex_mask("[\"a\"]"), InvalidInput);
+  EXPECT_THROW(parse_vertex_mask("[-3]"), InvalidInput);
+  EXPECT_THROW(parse_vertex_mask("[99999999999]"), InvalidInput);
+  EXPECT_THROW(read_vertex_mask("/nonexistent/mask.json"), IoError);
+}
+
+}  // namespace
+}  // namespace furrow

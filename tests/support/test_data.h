@@ -1,0 +1,51 @@
+#pragma once
+// The one place tests find ../shared (data and the add-on's reference outputs), plus helpers for
+// temporary folders and running the CLI. A missing shared folder fails the test with a message that
+// says where it was looked for and how to point the tests at it.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace furrow::test {
+
+/// The shared/ folder: $FURROW_SHARED if set, else the path configured at build time.
+std::filesystem::path shared_dir();
+
+/// shared/data/<relative>. \throws std::runtime_error (a test failure) if it does not exist.
+std::filesystem::path data_path(const std::string& relative);
+
+/// shared/reference/<relative>. \throws std::runtime_error if it does not exist.
+std::filesystem::path reference_path(const std::string& relative);
+
+/// A fresh empty folder for this test, removed when the object dies.
+class TempDir {
+public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+  /// Names of the entries in the folder, sorted.
+  std::vector<std::string> entries() const;
+
+private:
+  std::filesystem::path path_;
+};
+
+/// Result of running a program.
+struct RunResult {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+/// Runs the furrow CLI with `args` (no shell), capturing stdout and stderr.
+RunResult run_furrow(const std::vector<std::string>& args);
+
+/// Writes `text` to `path` (test fixtures).
+void write_text(const std::filesystem::path& path, const std::string& text);
+std::string read_text(const std::filesystem::path& path);
+
+}  // namespace furrow::test
