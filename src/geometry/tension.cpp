@@ -69,11 +69,8 @@ inline void set_weights(double m, float keep, double strength, double bias, floa
 }
 
 struct VertexPass {
-  const Index* off;
-  const double* slot;
-  const double* inv_degree;  // 1/K inside the mask, 0 outside or where K = 0
   const std::uint8_t* mask;
-  double* tension;
+  const double* tension;
   double* stretch;
   double* compress;
   double* merged;
@@ -83,15 +80,25 @@ struct VertexPass {
   std::uint8_t* in_compress;
 };
 
-// Mean of each vertex's contiguous slots, threshold and split into the maps; with `fused` (nothing
-// to propagate) also the merge and the weights.
+// Tension from each vertex's contiguous CSR slots (the parallel path).
 FURROW_MULTIVERSION
-void vertex_pass(const VertexPass& q, Index begin, Index end, double thr, double strength, double bias, bool fused) {
-  const Index* __restrict off = q.off;
-  const double* __restrict slot = q.slot;
-  const double* __restrict inv_degree = q.inv_degree;
+void sums_from_slots(Index begin, Index end, const Index* __restrict off, const double* __restrict slot,
+                     const double* __restrict inv_degree, double* __restrict tension) {
+  for (Index v = begin; v < end; ++v) {
+    double sum = 0.0;
+    for (Index k = off[v]; k < off[v + 1]; ++k) sum += slot[k];
+    const double inv_k = inv_degree[v];
+    tension[v] = inv_k > 0.0 ? 1.0 - sum * inv_k : 0.0;
+  }
+}
+
+// Threshold and split tension[begin, end) into the maps; with `fused` (nothing to propagate) also
+// the merge and the weights. Element-wise and branch-free, so the compiler vectorises it (min/max and
+// blends instead of branches on tension signs, which mispredict).
+FURROW_MULTIVERSION
+void classify(const VertexPass& q, Index begin, Index end, double thr, double strength, double bias, bool fused) {
   const std::uint8_t* __restrict mask = q.mask;
-  double* __restrict tension = q.tension;
+  const double* __restrict tension = q.tension;
   double* __restrict stretch = q.stretch;
   double* __restrict compress = q.compress;
   double* __restrict merged = q.merged;
@@ -99,20 +106,11 @@ void vertex_pass(const VertexPass& q, Index begin, Index end, double thr, double
   float* __restrict w_compress = q.w_compress;
   std::uint8_t* __restrict in_stretch = q.in_stretch;
   std::uint8_t* __restrict in_compress = q.in_compress;
-  // Loop 1: the mean over each vertex's slots (variable length). Loop 2 is element-wise and
-  // branch-free, so the compiler vectorises it (min/max and blends instead of mispredicted branches).
-  for (Index v = begin; v < end; ++v) {
-    double sum = 0.0;
-    for (Index k = off[v]; k < off[v + 1]; ++k) sum += slot[k];
-    const double inv_k = inv_degree[v];
-    tension[v] = inv_k > 0.0 ? 1.0 - sum * inv_k : 0.0;
-  }
   for (Index v = begin; v < end; ++v) {
     const double t = tension[v];
     const bool in_s = t < -thr, in_c = t > thr;
-    const double sv = in_s ? t : 0.0, cv = in_c ? t : 0.0;
-    stretch[v] = sv;
-    compress[v] = cv;
+    stretch[v] = in_s ? t : 0.0;
+    compress[v] = in_c ? t : 0.0;
     in_stretch[v] = in_s;
     in_compress[v] = in_c;
   }
@@ -121,6 +119,46 @@ void vertex_pass(const VertexPass& q, Index begin, Index end, double thr, double
     const double m = stretch[v] + compress[v];
     merged[v] = m;
     set_weights(m, static_cast<float>(mask[v]), strength, bias, w_compress[v], w_stretch[v]);
+  }
+}
+
+// The serial path in one sweep, no per-edge scratch: vertices in increasing order; vertex v's edges
+// to higher neighbours (a contiguous range, edges being sorted by (a, b)) are computed as a block
+// (vectorised square roots), added to v's running sum and scattered to the higher neighbours. When
+// v's turn comes, its lower neighbours have already added theirs, so its tension is final.
+FURROW_MULTIVERSION
+void serial_tension(Index nv, const Index* __restrict upper, const Index* __restrict b, const float* __restrict p,
+                    const double* __restrict inv, const double* __restrict inv_degree, double* __restrict tension,
+                    double* __restrict ratio) {
+  for (Index v = 0; v < nv; ++v) tension[v] = 0.0;
+  constexpr Index kBlockEdges = 512;
+  Index v0 = 0;
+  while (v0 < nv) {
+    // A block of whole vertices with at most kBlockEdges upper edges (one vertex may exceed it).
+    Index v1 = v0 + 1;
+    while (v1 < nv && upper[v1 + 1] - upper[v0] <= kBlockEdges) ++v1;
+    const Index e0 = upper[v0], e1 = upper[v1];
+    for (Index v = v0; v < v1; ++v) {
+      const float* pa = p + 3 * v;
+      const double ax = pa[0], ay = pa[1], az = pa[2];
+      for (Index e = upper[v]; e < upper[v + 1]; ++e) {
+        const float* pb = p + 3 * b[e];
+        const double dx = double(pb[0]) - ax, dy = double(pb[1]) - ay, dz = double(pb[2]) - az;
+        ratio[e - e0] = dx * dx + dy * dy + dz * dz;
+      }
+    }
+    for (Index e = e0; e < e1; ++e) ratio[e - e0] = std::sqrt(ratio[e - e0]) * inv[e];
+    for (Index v = v0; v < v1; ++v) {
+      double acc = tension[v];
+      for (Index e = upper[v]; e < upper[v + 1]; ++e) {
+        const double r = ratio[e - e0];
+        acc += r;
+        tension[b[e]] += r;
+      }
+      const double inv_k = inv_degree[v];
+      tension[v] = inv_k > 0.0 ? 1.0 - acc * inv_k : 0.0;
+    }
+    v0 = v1;
   }
 }
 
@@ -176,6 +214,12 @@ TensionEvaluator::TensionEvaluator(const Mesh& rest, const TensionOptions& optio
       (topology_.edges[e][0] == v ? slot_a_[e] : slot_b_[e]) = k;
     }
   }
+  // Edges are sorted by (a, b): the edges from v to higher neighbours are upper_offsets_[v] .. [v+1].
+  upper_offsets_.assign(static_cast<std::size_t>(nv) + 1, 0);
+  for (Index e = 0; e < ne; ++e) ++upper_offsets_[edge_a_[e] + 1];
+  for (Index v = 0; v < nv; ++v) upper_offsets_[v + 1] += upper_offsets_[v];
+  max_upper_block_ = 512;
+  for (Index v = 0; v < nv; ++v) max_upper_block_ = std::max(max_upper_block_, upper_offsets_[v + 1] - upper_offsets_[v]);
   inv_degree_.resize(nv);
   for (Index v = 0; v < nv; ++v) inv_degree_[v] = valid_degree[v] > 0 ? 1.0 / valid_degree[v] : 0.0;
   set_options(options);
@@ -226,27 +270,32 @@ void TensionEvaluator::evaluate(PositionsRef deformed, TensionResult& out) const
   const bool parallel = ne >= kParallelEdges;
   const float* p = deformed.data();
 
-  // Edge pass: each edge's length ratio is stored in both of its CSR slots (plain stores, no
-  // read-modify-write chains), in blocks so that the square roots run as packed SIMD.
-  thread_local std::vector<double> slots;
-  slots.resize(2 * static_cast<std::size_t>(ne));
-  double* slot = slots.data();
-  for_range(ne, parallel, [&](Index begin, Index end) {
-    edge_ratios(begin, end, edge_a_.data(), edge_b_.data(), p, inv_rest_length_.data(), slot_a_.data(),
-                slot_b_.data(), slot);
-  });
-
-  // Vertex pass: mean over each vertex's contiguous slots, threshold, split into the two maps; when
-  // nothing propagates, merge and weights in the same pass.
   const double thr = options_.threshold;
   const double strength = options_.strength, bias = options_.bias;
   const bool fused = options_.stretch_iterations == 0 && options_.compress_iterations == 0;
-  for_range(nv, parallel, [&](Index begin, Index end) {
-    VertexPass pass{topology_.offsets.data(), slot, inv_degree_masked_.data(), mask_.data(),
-                    out.tension.data(), out.stretch.data(), out.compress.data(), out.merged.data(),
-                    out.w_stretch.data(), out.w_compress.data(), out.in_stretch.data(), out.in_compress.data()};
-    vertex_pass(pass, begin, end, thr, strength, bias, fused);
-  });
+  if (!parallel) {
+    thread_local std::vector<double> ratio;
+    ratio.resize(static_cast<std::size_t>(std::max<Index>(max_upper_block_, 1)));
+    serial_tension(nv, upper_offsets_.data(), edge_b_.data(), p, inv_rest_length_.data(), inv_degree_masked_.data(),
+                   out.tension.data(), ratio.data());
+  } else {
+    // Each edge's length ratio goes to both of its CSR slots (plain stores, no read-modify-write
+    // chains between threads), then each vertex sums its contiguous slots.
+    thread_local std::vector<double> slots;
+    slots.resize(2 * static_cast<std::size_t>(ne));
+    double* slot = slots.data();
+    for_range(ne, true, [&](Index begin, Index end) {
+      edge_ratios(begin, end, edge_a_.data(), edge_b_.data(), p, inv_rest_length_.data(), slot_a_.data(),
+                  slot_b_.data(), slot);
+    });
+    for_range(nv, true, [&](Index begin, Index end) {
+      sums_from_slots(begin, end, topology_.offsets.data(), slot, inv_degree_masked_.data(), out.tension.data());
+    });
+  }
+  const VertexPass pass{mask_.data(),        out.tension.data(),    out.stretch.data(),
+                        out.compress.data(), out.merged.data(),     out.w_stretch.data(),
+                        out.w_compress.data(), out.in_stretch.data(), out.in_compress.data()};
+  for_range(nv, parallel, [&](Index begin, Index end) { classify(pass, begin, end, thr, strength, bias, fused); });
   if (fused) return;
 
   // Propagation: stretch dilates by min (values are negative), compression dilates by max.

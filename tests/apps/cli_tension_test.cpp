@@ -135,3 +135,42 @@ INSTANTIATE_TEST_SUITE_P(AllCases, AddonReference, ::testing::ValuesIn(load_case
 
 }  // namespace
 }  // namespace furrow
+
+namespace furrow {
+namespace {
+
+// A glTF with morph targets stands in for the DEFORMED file: --target NAME and --frame K.
+TEST(CliGltf, TargetMatchesTheObjPairAndFramesAreChecked) {
+  const auto glb = test::data_path("facecap/derived/facecap_decoded.glb");
+  const auto obj = test::data_path("facecap/derived/obj");
+  test::TempDir tmp;
+  auto r = test::run_furrow({"tension", glb.string(), "--target", "jawOpen", "-o", (tmp / "glb.csv").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_furrow({"tension", (obj / "head_neutral.obj").string(), (obj / "head_jawOpen.obj").string(), "-o",
+                        (tmp / "obj.csv").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const test::CsvTable a = test::read_csv(tmp / "glb.csv"), b = test::read_csv(tmp / "obj.csv");
+  ASSERT_EQ(a.rows, 2694u);
+  double worst = 0;
+  for (std::size_t v = 0; v < a.rows; ++v) worst = std::max(worst, std::abs(*a.column("t_merged")[v] - *b.column("t_merged")[v]));
+  EXPECT_LT(worst, 1e-4) << "the OBJ pair is the same head under a rigid rotation";
+
+  r = test::run_furrow({"tension", glb.string(), "--frame", "200", "--weld", "-o", (tmp / "f.csv").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::read_csv(tmp / "f.csv").rows, 2694u) << "welded results map back to every input vertex";
+
+  r = test::run_furrow({"tension", glb.string(), "--frame", "335", "-o", (tmp / "bad.csv").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("has 335 frames"), std::string::npos) << r.err;
+  r = test::run_furrow({"tension", glb.string(), "--target", "smirk", "-o", (tmp / "bad.csv").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no morph target 'smirk'"), std::string::npos) << r.err;
+  r = test::run_furrow({"tension", (obj / "head_neutral.obj").string(), "--target", "jawOpen", "-o",
+                        (tmp / "bad.csv").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("need a glTF rest mesh"), std::string::npos) << r.err;
+  EXPECT_FALSE(std::filesystem::exists(tmp / "bad.csv"));
+}
+
+}  // namespace
+}  // namespace furrow

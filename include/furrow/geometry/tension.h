@@ -127,6 +127,8 @@ private:
   MatrixX3fR rest_;
   std::vector<Index> edge_a_, edge_b_;  // SoA copy of topology_.edges
   std::vector<Index> slot_a_, slot_b_;  // CSR slot of edge e in the rows of its endpoints a and b
+  std::vector<Index> upper_offsets_;    // #V+1: edges (v, b > v) are upper_offsets_[v] .. [v+1]
+  Index max_upper_block_ = 0;           // scratch size of the serial sweep
   std::vector<double> inv_rest_length_; // 0 for zero-length rest edges
   std::vector<double> inv_degree_;      // 1/K over non-degenerate edges; 0 where K = 0
   std::vector<double> inv_degree_masked_;  // inv_degree_ inside the mask, 0 outside
