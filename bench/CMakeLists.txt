@@ -3,3 +3,8 @@ add_executable(geometry_bench geometry_bench.cpp)
 target_link_libraries(geometry_bench PRIVATE furrow_core furrow_geometry furrow_io benchmark::benchmark TBB::tbb nlohmann_json::nlohmann_json)
 target_compile_definitions(geometry_bench PRIVATE FURROW_BENCH_SHARED_DIR="${FURROW_SHARED_DIR}")
 furrow_target_defaults(geometry_bench)
+
+add_executable(texture_bench texture_bench.cpp)
+target_link_libraries(texture_bench PRIVATE furrow_core furrow_geometry furrow_io furrow_texture benchmark::benchmark TBB::tbb)
+target_compile_definitions(texture_bench PRIVATE FURROW_BENCH_SHARED_DIR="${FURROW_SHARED_DIR}")
+furrow_target_defaults(texture_bench)

@@ -10,6 +10,7 @@ packages=(
   libeigen3-dev libopencv-dev libopenimageio-dev openimageio-tools libtinyobjloader-dev
   libtinygltf-dev libtbb-dev libcli11-dev nlohmann-json3-dev libosd-dev libembree-dev
   pybind11-dev python3-dev python3-numpy python3-pytest
+  libdlib-dev libdlib-data
   libgtest-dev libgmock-dev libbenchmark-dev
 )
 

@@ -1,6 +1,7 @@
 # core: mesh, image, errors (Eigen only)
 add_library(furrow_core
   core/error.cpp
+  core/color.cpp
   core/mesh.cpp
   core/atomic_file.cpp)
 target_include_directories(furrow_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
@@ -19,6 +20,15 @@ furrow_target_defaults(furrow_geometry)
 # branch-free blends; the results are the same IEEE values (furrow never reads FP exception flags).
 set_source_files_properties(geometry/tension.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
+# texture: texel maps, baking, per-frame wrinkle synthesis
+add_library(furrow_texture
+  texture/texel_map.cpp
+  texture/wrinkle_synthesis.cpp
+  texture/fixtures.cpp)
+target_link_libraries(furrow_texture PUBLIC furrow_core furrow_geometry PRIVATE TBB::tbb)
+furrow_target_defaults(furrow_texture)
+set_source_files_properties(texture/wrinkle_synthesis.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+
 # render: preview rasteriser for pictures of per-vertex fields
 add_library(furrow_render
   render/preview.cpp)
@@ -32,7 +42,27 @@ add_library(furrow_io
   io/ply.cpp
   io/image_io.cpp
   io/vertex_mask.cpp
-  io/tension_csv.cpp)
-target_link_libraries(furrow_io PUBLIC furrow_core furrow_geometry
+  io/tension_csv.cpp
+  io/identity.cpp)
+target_link_libraries(furrow_io PUBLIC furrow_core furrow_geometry furrow_texture
   PRIVATE TinyGLTF::TinyGLTF OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
 furrow_target_defaults(furrow_io)
+
+# eval: landmark and surface-normal metrics, their file readers and the CED plot (core only)
+add_library(furrow_eval
+  eval/landmarks.cpp
+  eval/metrics.cpp
+  eval/evaluation.cpp
+  eval/normals.cpp
+  eval/ced_plot.cpp
+  eval/detail/text.cpp)
+target_link_libraries(furrow_eval PUBLIC furrow_core Eigen3::Eigen PRIVATE nlohmann_json::nlohmann_json)
+furrow_target_defaults(furrow_eval)
+
+# detect: dlib's face detector and 68-point shape predictor (the only target that links dlib)
+add_library(furrow_detect
+  detect/face_landmarks.cpp)
+target_link_libraries(furrow_detect PUBLIC furrow_core PRIVATE dlib::dlib)
+target_compile_definitions(furrow_detect PRIVATE
+  FURROW_DLIB_SHAPE_PREDICTOR="${FURROW_DLIB_SHAPE_PREDICTOR}")
+furrow_target_defaults(furrow_detect)

@@ -17,11 +17,22 @@ function(furrow_add_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endfunction()
 
-furrow_add_test(core_tests core/mesh_test.cpp core/atomic_file_test.cpp)
+furrow_add_test(core_tests core/mesh_test.cpp core/atomic_file_test.cpp core/color_test.cpp)
 furrow_add_test(geometry_tests geometry/topology_test.cpp geometry/tension_test.cpp geometry/weld_test.cpp
                 geometry/primitives_test.cpp)
 furrow_add_test(io_tests io/obj_test.cpp io/gltf_test.cpp io/ply_test.cpp io/vertex_mask_test.cpp
-                io/tension_csv_test.cpp)
+                io/tension_csv_test.cpp io/image_io_test.cpp io/identity_test.cpp)
 furrow_add_test(render_tests render/preview_test.cpp)
-furrow_add_test(cli_tests apps/cli_tension_test.cpp apps/cli_bad_input_test.cpp apps/cli_viz_test.cpp)
+furrow_add_test(texture_tests texture/texel_map_test.cpp texture/wrinkle_synthesis_test.cpp texture/ict_synthesis_test.cpp)
+target_link_libraries(texture_tests PRIVATE furrow_texture)
+furrow_add_test(cli_tests apps/cli_tension_test.cpp apps/cli_bad_input_test.cpp apps/cli_viz_test.cpp
+                apps/cli_texture_test.cpp)
 add_dependencies(cli_tests furrow)
+furrow_add_test(eval_tests eval/landmarks_test.cpp eval/metrics_test.cpp eval/evaluation_test.cpp
+                eval/normals_test.cpp eval/ced_plot_test.cpp)
+target_link_libraries(eval_tests PRIVATE furrow_eval)
+furrow_add_test(detect_tests detect/face_landmarks_test.cpp)
+target_link_libraries(detect_tests PRIVATE furrow_detect furrow_eval)
+furrow_add_test(cli_eval_tests apps/cli_eval_test.cpp)
+target_link_libraries(cli_eval_tests PRIVATE furrow_eval)
+add_dependencies(cli_eval_tests furrow)

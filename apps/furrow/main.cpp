@@ -13,6 +13,9 @@ int main(int argc, char** argv) {
   furrow::cli::add_tension_command(app);
   furrow::cli::add_viz_command(app);
   furrow::cli::add_demo_command(app);
+  furrow::cli::add_texture_commands(app);
+  furrow::cli::add_eval_command(app);
+  furrow::cli::add_detect_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

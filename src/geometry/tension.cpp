@@ -1,3 +1,4 @@
+#include <furrow/core/detail/multiversion.h>
 #include <furrow/core/error.h>
 #include <furrow/geometry/tension.h>
 
@@ -25,13 +26,7 @@ void for_range(Index n, bool parallel, F&& body) {
                     [&](const tbb::blocked_range<Index>& r) { body(r.begin(), r.end()); });
 }
 
-#if defined(__GNUC__) && defined(__x86_64__) && !defined(__clang__) && defined(__ELF__)
-// One build for every x86-64: the hot kernels are compiled for baseline, AVX2 and AVX-512 and the
-// loader picks the best the machine has (no -march=native needed).
-#define FURROW_MULTIVERSION __attribute__((target_clones("default", "avx2", "avx512f")))
-#else
-#define FURROW_MULTIVERSION
-#endif
+
 
 // Length ratios |e| / |ē| of edges [begin, end), written to both CSR slots of each edge. Lengths in
 // double from float32 coordinates; the square roots of a block are one vectorisable loop.

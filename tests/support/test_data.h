@@ -28,7 +28,8 @@ public:
   const std::filesystem::path& path() const { return path_; }
   std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
   /// Names of the entries in the folder, sorted.
-  std::vector<std::string> entries() const;
+  std::vector<std::string> entries() const { return entries_of(path_); }
+  static std::vector<std::string> entries_of(const std::filesystem::path& folder);
 
 private:
   std::filesystem::path path_;

@@ -13,6 +13,7 @@ using Index = std::int32_t;  ///< vertex, face and corner indices (meshes stay b
 using MatrixX3fR = Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>;    ///< #N x 3 float32
 using MatrixX2fR = Eigen::Matrix<float, Eigen::Dynamic, 2, Eigen::RowMajor>;    ///< #N x 2 float32
 using MatrixX3dR = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;   ///< #N x 3 float64
+using MatrixX2dR = Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>;   ///< #N x 2 float64
 using MatrixXfR = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;  ///< rows x cols
 using VectorXf = Eigen::VectorXf;
 using VectorXd = Eigen::VectorXd;

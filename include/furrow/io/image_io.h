@@ -7,6 +7,7 @@
 #include <furrow/core/image.h>
 
 #include <filesystem>
+#include <string>
 
 namespace furrow {
 
@@ -17,5 +18,36 @@ void write_image(const std::filesystem::path& path, const Image8& image, Overwri
 /// Reads any image OpenImageIO can open as 8-bit channels. The colour space is srgb unless the file
 /// says linear. \throws IoError if it cannot be read.
 Image8 read_image8(const std::filesystem::path& path);
+
+/// An image file's pixels as float32, and whether the file stores floating-point values.
+struct ImageFileF {
+  ImageF image;                 ///< H x W x C as in the file
+  bool floating_point = false;  ///< true for half/float/double files (EXR, float TIFF, HDR)
+};
+
+/// Reads any image OpenImageIO can open as float32: integer formats scaled to [0, 1] (value / max, so
+/// 8-bit 255 and 16-bit 65535 read as 1), floating-point formats as stored. The colour space is linear for
+/// floating-point files and for files that say linear, else srgb; values are never colour-converted.
+/// \throws IoError if it cannot be read.
+ImageFileF read_image_float(const std::filesystem::path& path);
+
+/// How pixel values are stored in a file.
+enum class PixelFormat { uint8, uint16, half, float32 };
+
+/// Parses "uint8", "uint16", "half", "float" (also "8", "16", "f16", "f32"). \throws InvalidInput.
+PixelFormat parse_pixel_format(const std::string& name);
+
+/// Reads an image as float32 keeping its precision: 8- and 16-bit integers scaled to [0, 1]
+/// (value / 255, value / 65535), half and float as stored. `color_space` is what the caller declares
+/// the values to be (an identity manifest says so); it is not guessed. `format` receives the file's
+/// storage format when given. \throws IoError if the file cannot be read.
+ImageF read_image(const std::filesystem::path& path, ColorSpace color_space, PixelFormat* format = nullptr);
+
+/// Writes a float image in `format`: PNG takes uint8/uint16, EXR half/float, TIFF any. Integer formats
+/// clamp to [0, 1] and round to nearest (x * 255 + 0.5); values are written as they are, never
+/// colour-converted (convert with to_srgb / to_linear first). Temporary file, then rename.
+/// \throws InvalidInput for an empty image or a format the file type cannot hold; IoError on failure.
+void write_image(const std::filesystem::path& path, const ImageF& image, PixelFormat format,
+                 Overwrite overwrite = Overwrite::forbid);
 
 }  // namespace furrow

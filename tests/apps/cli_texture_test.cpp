@@ -1,0 +1,130 @@
+// furrow make-fixture-identity, furrow synth and furrow bake through the CLI, with their bad input.
+#include "support/csv.h"
+#include "support/test_data.h"
+
+#include <furrow/io/image_io.h>
+#include <furrow/io/obj.h>
+#include <furrow/geometry/primitives.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace furrow {
+namespace {
+namespace fs = std::filesystem;
+
+struct GridIdentity {
+  test::TempDir tmp;
+  fs::path mesh = tmp / "grid.obj", squeezed = tmp / "squeezed.obj", id = tmp / "id";
+  GridIdentity() {
+    const Mesh g = make_grid(12, 12, 2.0f, 2.0f);
+    write_obj(mesh, g);
+    Mesh s = g;
+    for (Index v = 0; v < s.vertex_count(); ++v) s.positions(v, 0) *= s.positions(v, 0) < 0 ? 0.7f : 1.3f;
+    write_obj(squeezed, s);
+    const auto r = test::run_furrow({"make-fixture-identity", "--mesh", mesh.string(), "--size", "64", "-o", id.string()});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+  }
+};
+
+TEST(CliSynth, WritesTheFrameMapsAndTheNeutralIsUnchanged) {
+  GridIdentity g;
+  auto r = test::run_furrow({"synth", "--identity", g.id.string(), "--expression", g.squeezed.string(), "--strength", "3",
+                             "-o", (g.tmp / "out").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* f : {"albedo.png", "displacement.exr", "w_compress.png", "w_expand.png", "weights.png", "frame.json"}) {
+    EXPECT_TRUE(fs::exists(g.tmp / "out" / f)) << f;
+  }
+  const auto meta = nlohmann::json::parse(test::read_text(g.tmp / "out" / "frame.json"));
+  EXPECT_TRUE(meta["fixture_maps"].get<bool>());
+  EXPECT_GT(meta["compressed_texels"].get<int>(), 100);
+  EXPECT_GT(meta["expanded_texels"].get<int>(), 100);
+
+  // The neutral mesh as the expression: the albedo file is the identity's neutral, byte for byte.
+  r = test::run_furrow({"synth", "--identity", g.id.string(), "--expression", g.mesh.string(), "-o",
+                        (g.tmp / "neutral").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Image8 a = read_image8(g.tmp / "neutral" / "albedo.png"), b = read_image8(g.id / "albedo_neutral.png");
+  EXPECT_EQ(a.pixels, b.pixels);
+  EXPECT_EQ(read_image(g.tmp / "neutral" / "displacement.exr", ColorSpace::data).pixels,
+            read_image(g.id / "displacement_neutral.exr", ColorSpace::data).pixels);
+}
+
+TEST(CliSynth, BadInputWritesNothing) {
+  GridIdentity g;
+  const auto other = g.tmp / "other.obj";
+  write_obj(other, make_grid(5, 5, 1, 1));
+  struct Case {
+    std::vector<std::string> args;
+    int code;
+    std::string message;
+  };
+  const std::string out = (g.tmp / "out").string();
+  for (const Case& c : std::vector<Case>{
+           {{"--identity", (g.tmp / "nope").string(), "--expression", g.mesh.string()}, 2, "does not exist"},
+           {{"--identity", g.id.string(), "--expression", other.string()}, 1, "has 36 vertices; identity id has 169"},
+           {{"--identity", g.id.string(), "--expression", g.mesh.string(), "--ablation", "wrinkles"}, 1, "unknown ablation"},
+           {{"--identity", g.id.string(), "--expression", g.mesh.string(), "--target", "x"}, 1, "need a glTF expression"},
+       }) {
+    std::vector<std::string> args = {"synth"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    args.push_back("-o");
+    args.push_back(out);
+    const auto r = test::run_furrow(args);
+    EXPECT_EQ(r.exit_code, c.code) << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // A broken manifest.
+  test::write_text(g.id / "identity.json", "{\"furrow_identity\": 1}");
+  const auto r = test::run_furrow({"synth", "--identity", g.id.string(), "--expression", g.mesh.string(), "-o", out});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("missing key 'neutral_mesh'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1);
+}
+
+TEST(CliSynth, GltfAnimationWritesOneFolderPerFrame) {
+  test::TempDir tmp;
+  const auto glb = test::data_path("facecap/derived/facecap_decoded.glb");
+  auto r = test::run_furrow({"make-fixture-identity", "--mesh", glb.string(), "--size", "128", "-o", (tmp / "fc").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  r = test::run_furrow({"synth", "--identity", (tmp / "fc").string(), "--expression", glb.string(), "--frames", "100:103",
+                        "-o", (tmp / "seq").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::TempDir::entries_of(tmp / "seq"), (std::vector<std::string>{"frame_0000", "frame_0001", "frame_0002"}));
+  EXPECT_TRUE(fs::exists(tmp / "seq" / "frame_0002" / "weights.png"));
+}
+
+TEST(CliBake, BakesACsvColumn) {
+  test::TempDir tmp;
+  const Mesh g = make_grid(4, 4, 1.0f, 1.0f);
+  write_obj(tmp / "g.obj", g);
+  std::string csv = "vertex_index,value,gappy\n";
+  for (Index v = 0; v < g.vertex_count(); ++v) {
+    csv += std::to_string(v) + "," + std::to_string(g.uvs(v, 0)) + "," + (v % 2 ? "" : "1") + "\n";
+  }
+  test::write_text(tmp / "v.csv", csv);
+  auto r = test::run_furrow({"bake", (tmp / "g.obj").string(), (tmp / "v.csv").string(), "--column", "value", "--size", "32",
+                             "-o", (tmp / "m.exr").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const ImageF m = read_image(tmp / "m.exr", ColorSpace::data);
+  EXPECT_NEAR(m.at(5, 0, 0), 0.5f / 32, 1e-5f);
+  EXPECT_NEAR(m.at(5, 31, 0), 31.5f / 32, 1e-5f);
+  r = test::run_furrow({"bake", (tmp / "g.obj").string(), (tmp / "v.csv").string(), "--column", "gappy", "-o",
+                        (tmp / "gap.exr").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("is empty; pass --empty-as"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "gap.exr"));
+  r = test::run_furrow({"bake", (tmp / "g.obj").string(), (tmp / "v.csv").string(), "--column", "nope", "-o",
+                        (tmp / "gap.exr").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no column 'nope'"), std::string::npos) << r.err;
+  write_obj(tmp / "s.obj", make_uv_sphere(6, 4));
+  r = test::run_furrow({"bake", (tmp / "s.obj").string(), (tmp / "v.csv").string(), "-o", (tmp / "x.exr").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no texture coordinates"), std::string::npos) << r.err;
+}
+
+}  // namespace
+}  // namespace furrow
