@@ -5,6 +5,8 @@
 #include "eval/face_fixture.h"
 #include "support/test_data.h"
 
+#include "support/expect.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -13,15 +15,7 @@
 namespace furrow {
 namespace {
 
-template <typename F>
-void expect_invalid(F&& f, const std::string& fragment) {
-  try {
-    f();
-    FAIL() << "no error; expected '" << fragment << "'";
-  } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
-}
+using test::expect_invalid;
 
 Landmarks shifted(const Landmarks& l, double dx, double dy) { return l.rowwise() + Eigen::RowVector2d(dx, dy); }
 

@@ -5,6 +5,8 @@
 #include "eval/face_fixture.h"
 #include "support/test_data.h"
 
+#include "support/expect.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -14,15 +16,7 @@
 namespace furrow {
 namespace {
 
-template <typename F>
-void expect_invalid(F&& f, const std::string& fragment) {
-  try {
-    f();
-    FAIL() << "no error; expected '" << fragment << "'";
-  } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
-}
+using test::expect_invalid;
 
 template <typename F>
 void expect_io_error(F&& f, const std::string& fragment) {

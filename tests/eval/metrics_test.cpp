@@ -4,6 +4,8 @@
 
 #include "eval/face_fixture.h"
 
+#include "support/expect.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -12,15 +14,7 @@
 namespace furrow {
 namespace {
 
-template <typename F>
-void expect_invalid(F&& f, const std::string& fragment) {
-  try {
-    f();
-    FAIL() << "no error; expected '" << fragment << "'";
-  } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
-}
+using test::expect_invalid;
 
 Landmarks points(std::initializer_list<std::pair<double, double>> xy) {
   Landmarks l(static_cast<Eigen::Index>(xy.size()), 2);

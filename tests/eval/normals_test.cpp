@@ -5,6 +5,8 @@
 
 #include "support/test_data.h"
 
+#include "support/expect.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,15 +17,7 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-template <typename F>
-void expect_invalid(F&& f, const std::string& fragment) {
-  try {
-    f();
-    FAIL() << "no error; expected '" << fragment << "'";
-  } catch (const InvalidInput& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
-}
+using test::expect_invalid;
 
 ImageF constant(Index h, Index w, float x, float y, float z) {
   ImageF img(h, w, 3, ColorSpace::data);
