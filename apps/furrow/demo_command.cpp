@@ -3,12 +3,15 @@
 #include "commands.h"
 #include "common.h"
 
+#include <furrow/core/color.h>
 #include <furrow/core/error.h>
 #include <furrow/geometry/primitives.h>
 #include <furrow/io/image_io.h>
 #include <furrow/io/obj.h>
 #include <furrow/io/tension_csv.h>
 #include <furrow/render/preview.h>
+#include <furrow/texture/fixtures.h>
+#include <furrow/texture/wrinkle_synthesis.h>
 
 #include <nlohmann/json.hpp>
 
@@ -144,9 +147,36 @@ void run(const DemoCommand& cmd) {
                                  {"max_w_stretch", r.w_stretch.maxCoeff()},
                                  {"evaluate_ms", ms}});
   }
+  // Wrinkle synthesis of every expression over 1K fixture maps (generated TEST patterns, not skin:
+  // public data has no wrinkle maps), so the run shows where each expression puts its wrinkles.
+  if (rest.has_uvs()) {
+    SynthesisOptions so;
+    so.tension = options;
+    if (fit_last > 0) so.texels.materials = {"M_Face"};
+    const WrinkleSynthesizer synth(rest, make_fixture_maps(1024, 1024, 1), so);
+    WrinkleFrame frame;
+    for (const Frame& f : frames) {
+      synth.synthesize(f.positions, Ablation::full, frame);
+      ImageF weights(frame.w_compress.height, frame.w_compress.width, 3, ColorSpace::data);
+      ImageF albedo = frame.albedo;
+      for (std::size_t i = 0; i < frame.w_compress.pixels.size(); ++i) {
+        weights.pixels[3 * i] = frame.w_compress.pixels[i];
+        weights.pixels[3 * i + 1] = frame.w_expand.pixels[i];
+      }
+      for (float& v : albedo.pixels) v = linear_to_srgb8(v) / 255.0f;
+      albedo.color_space = ColorSpace::srgb;
+      write_image(out_dir / ("wrinkles_" + f.name + "_weights.png"), weights, PixelFormat::uint8, ow);
+      write_image(out_dir / ("wrinkles_" + f.name + "_albedo.png"), albedo, PixelFormat::uint8, ow);
+    }
+    summary["wrinkle_maps"] = "1024 x 1024 fixture maps (make_fixture_maps, test patterns, not skin)";
+    std::cout << "wrinkle synthesis over 1K fixture maps (test patterns, not skin): wrinkles_<expression>_weights.png "
+                 "(red = compression, green = expansion) and _albedo.png\n";
+  } else {
+    std::cout << "the built-in example has no UV layout: no wrinkle synthesis\n";
+  }
   write_file_atomically(out_dir / "summary.json", ow, [&](std::ostream& o) { o << summary.dump(2) << "\n"; });
-  std::cout << "wrote " << frames.size() << " tension CSVs, " << 2 * frames.size() << " pictures and summary.json to "
-            << out_dir.string() << "\n";
+  std::cout << "wrote " << frames.size() << " tension CSVs, their pictures and summary.json to " << out_dir.string()
+            << "\n";
 }
 
 }  // namespace
