@@ -343,11 +343,11 @@ void run_fixture(const FixtureCommand& cmd) {
   fs::remove_all(tmp, ec);
   try {
     write_identity(tmp, id, cmd.mesh, uv, Overwrite::forbid);
-    load_identity(tmp);  // checks the mesh has UVs, the materials exist, ...
-    TexelMapOptions to;
-    to.materials = id.uv_materials;
+    // Read it back as synth will: the UV mesh has UVs and the topology, the materials exist.
     const Identity back = load_identity(tmp);
-    TexelMap(back.neutral, 16, 16, to);  // materials must name faces of the mesh
+    TexelMapOptions to;
+    to.materials = back.uv_materials;
+    TexelMap(back.neutral, 16, 16, to);
   } catch (...) {
     fs::remove_all(tmp, ec);
     throw;
