@@ -81,7 +81,7 @@ Identity load_identity(const fs::path& dir) {
   json j;
   try {
     j = json::parse(in);
-  } catch (const json::parse_error& e) {
+  } catch (const json::exception& e) {  // parse errors, and numbers out of range
     throw InvalidInput(manifest.string() + ": not valid JSON (" + e.what() + ")");
   }
   const std::string where = manifest.string();

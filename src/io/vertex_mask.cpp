@@ -12,7 +12,7 @@ std::vector<Index> parse_vertex_mask(const std::string& text, const std::string&
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
-  } catch (const nlohmann::json::parse_error& e) {
+  } catch (const nlohmann::json::exception& e) {  // parse errors, and numbers out of range (found by fuzzing)
     throw InvalidInput(name + ": not valid JSON (" + std::string(e.what()) + ")");
   }
   const nlohmann::json* list = &j;

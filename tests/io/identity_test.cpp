@@ -72,6 +72,11 @@ TEST(Identity, MalformedManifestsAreNamed) {
     expect_invalid(d.dir, "not valid JSON");
   }
   {
+    IdentityDir d;  // a number beyond double range is a JSON error too
+    test::write_text(d.dir / "identity.json", "{\"furrow_identity\": 1e999}");
+    expect_invalid(d.dir, "not valid JSON");
+  }
+  {
     IdentityDir d;
     auto j = d.manifest();
     j.erase("neutral_mesh");

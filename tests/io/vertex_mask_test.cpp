@@ -34,6 +34,10 @@ TEST(VertexMask, BadInputNamesTheEntry) {
   EXPECT_THROW(parse_vertex_mask("[-3]"), InvalidInput);
   EXPECT_THROW(parse_vertex_mask("[99999999999]"), InvalidInput);
   EXPECT_THROW(read_vertex_mask("/nonexistent/mask.json"), IoError);
+  // Found by fuzz/mask_fuzz: a number too large for a double is invalid input, not an escaping
+  // nlohmann exception.
+  EXPECT_THROW(parse_vertex_mask("9e50000J5]J"), InvalidInput);
+  EXPECT_THROW(parse_vertex_mask("[1e400]"), InvalidInput);
 }
 
 }  // namespace
