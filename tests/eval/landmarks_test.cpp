@@ -18,15 +18,7 @@ namespace {
 
 using test::expect_invalid;
 
-template <typename F>
-void expect_io_error(F&& f, const std::string& fragment) {
-  try {
-    f();
-    FAIL() << "no error; expected '" << fragment << "'";
-  } catch (const IoError& e) {
-    EXPECT_NE(std::string(e.what()).find(fragment), std::string::npos) << e.what();
-  }
-}
+using test::expect_io_error;
 
 const char* kPts3 = "version: 1\nn_points:  3\n{\n1.5 2\n3 4.25\n-1e2 6\n}\n";
 
