@@ -15,10 +15,12 @@ endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FurrowDependencies)
+include(FurrowPython)  # FURROW_BUILD_PYTHON: ON when Debian's pybind11-dev is found
 
 if(FURROW_FUZZ)
   # Instrument the library code too, so libFuzzer's coverage sees inside the readers.
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  # UBSan findings abort (a crash libFuzzer saves) instead of printing and going on.
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(FURROW_SANITIZE)
@@ -38,6 +40,9 @@ endfunction()
 
 add_subdirectory(src)
 add_subdirectory(apps/furrow)
+if(FURROW_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(FURROW_BUILD_TESTS)
   enable_testing()

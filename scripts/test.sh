@@ -1,7 +1,24 @@
 #!/usr/bin/env bash
-# Sets up the machine, builds furrow and runs every test (unit, property, reference and CLI tests).
+# Sets up the machine, builds furrow and runs every test (unit, property, reference and CLI tests),
+# then builds again with AddressSanitizer + UndefinedBehaviorSanitizer and runs the whole suite under
+# them (docs/robustness.md#sanitizers). FURROW_SANITIZER_TESTS=0 skips the second pass (it roughly
+# doubles the time); FURROW_ASAN_BUILD_DIR picks its build folder (default build-asan).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
 scripts/build.sh
 ctest --test-dir "${FURROW_BUILD_DIR:-build}" --output-on-failure --parallel "$(nproc)"
+
+if [ "${FURROW_SANITIZER_TESTS:-1}" != 0 ]; then
+  asan_dir=${FURROW_ASAN_BUILD_DIR:-build-asan}
+  # RelWithDebInfo: optimised enough for the reference-data tests, with line numbers in reports.
+  # No benchmarks (not tests), no Python module (an ASan extension cannot load into Debian's
+  # uninstrumented python3; the Python tests run in the build above).
+  FURROW_BUILD_DIR="$asan_dir" FURROW_BUILD_TYPE=RelWithDebInfo scripts/build.sh \
+    -DFURROW_SANITIZE=ON -DFURROW_BUILD_BENCH=OFF -DFURROW_BUILD_PYTHON=OFF
+  # Any finding fails its test: UBSan is built with -fno-sanitize-recover, ASan stops at the first
+  # error and checks for leaks at exit.
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1:detect_stack_use_after_return=0 \
+  UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir "$asan_dir" --output-on-failure --parallel "$(nproc)"
+fi

@@ -21,6 +21,7 @@
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <unistd.h>
 
 namespace furrow::cli {
 namespace fs = std::filesystem;
@@ -69,6 +70,11 @@ MatrixX3fR squash(const MatrixX3fR& p, double factor) {
   return out;
 }
 
+void commit_into(const fs::path& staging, const fs::path& out_dir);
+void write_outputs(const TensionOptions& options, const Mesh& rest,
+                   const std::vector<Frame>& frames, const std::string& source, Index fit_last,
+                   const fs::path& out_dir);
+
 void run(const DemoCommand& cmd) {
   const fs::path out_dir = cmd.output;
   std::error_code ec;
@@ -106,9 +112,57 @@ void run(const DemoCommand& cmd) {
     frames.push_back({"cylinder_squash", squash(rest.positions, 0.7)});
   }
 
-  fs::create_directories(out_dir, ec);
-  if (ec) throw IoError("cannot create " + out_dir.string() + ": " + ec.message());
-  const Overwrite ow = overwrite_flag(true);  // the folder check above already honoured --force
+  // Everything is written into a temporary sibling folder, then moved into place: a failed run (a
+  // full disk, say) leaves neither a partial folder nor partly replaced files.
+  const fs::path parent = out_dir.has_parent_path() ? out_dir.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent, ec)) throw IoError("output folder " + parent.string() + " does not exist");
+  if (fs::exists(out_dir, ec) && !fs::is_directory(out_dir, ec)) {
+    throw IoError(out_dir.string() + " is a file; expected a folder");
+  }
+  fs::path staging = out_dir;
+  staging += ".tmp-" + std::to_string(::getpid());
+  fs::remove_all(staging, ec);
+  if (!fs::create_directory(staging, ec) || ec) {
+    throw IoError("cannot create " + staging.string() + ": " + (ec ? ec.message() : std::string("it exists")));
+  }
+  try {
+    write_outputs(options, rest, frames, source, fit_last, staging);
+  } catch (...) {
+    fs::remove_all(staging, ec);
+    throw;
+  }
+  commit_into(staging, out_dir);
+  std::cout << "wrote " << frames.size() << " tension CSVs, their pictures and summary.json to " << out_dir.string()
+            << "\n";
+}
+
+// Moves every file of `staging` into `out_dir` (created if missing), replacing files of the same name,
+// then removes `staging`. Renames within one file system need no space.
+void commit_into(const fs::path& staging, const fs::path& out_dir) {
+  std::error_code ec;
+  if (!fs::exists(out_dir, ec)) {
+    fs::rename(staging, out_dir, ec);
+    if (ec) {
+      fs::remove_all(staging, ec);
+      throw IoError("cannot move " + staging.string() + " to " + out_dir.string());
+    }
+    return;
+  }
+  for (const auto& e : fs::directory_iterator(staging, ec)) {
+    fs::rename(e.path(), out_dir / e.path().filename(), ec);
+    if (ec) {
+      const std::string message = "cannot move " + e.path().string() + " into " + out_dir.string() + ": " + ec.message();
+      fs::remove_all(staging, ec);
+      throw IoError(message);
+    }
+  }
+  fs::remove_all(staging, ec);
+}
+
+void write_outputs(const TensionOptions& options, const Mesh& rest,
+                   const std::vector<Frame>& frames, const std::string& source, Index fit_last,
+                   const fs::path& out_dir) {
+  const Overwrite ow = Overwrite::allow;  // a fresh staging folder
 
   const auto t0 = std::chrono::steady_clock::now();
   const TensionEvaluator evaluator(rest, options);
@@ -174,9 +228,9 @@ void run(const DemoCommand& cmd) {
   } else {
     std::cout << "the built-in example has no UV layout: no wrinkle synthesis\n";
   }
-  write_file_atomically(out_dir / "summary.json", ow, [&](std::ostream& o) { o << summary.dump(2) << "\n"; });
-  std::cout << "wrote " << frames.size() << " tension CSVs, their pictures and summary.json to " << out_dir.string()
-            << "\n";
+  write_file_atomically(out_dir / "summary.json", ow, [&](std::ostream& o) {
+    o << summary.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+  });
 }
 
 }  // namespace

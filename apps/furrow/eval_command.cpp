@@ -255,7 +255,8 @@ void run_landmarks(const LandmarksCommand& cmd) {
                         {"open_labels", ev.open_labels}};
   report["images_csv"] = csv_path.string();
   report["ced_plot"] = plot_path.string();
-  const std::string json_text = report.dump(2) + "\n";
+  // File names may not be UTF-8: replaced (U+FFFD) in the report rather than failing the run.
+  const std::string json_text = report.dump(2, ' ', false, ordered_json::error_handler_t::replace) + "\n";
 
   OutputBatch batch;
   write_file_atomically(csv_path, overwrite, [&](std::ostream& o) { o << csv_text; });
@@ -467,7 +468,9 @@ void run_normals(const NormalsCommand& cmd) {
     batch.wrote(cmd.csv);
   }
   if (!cmd.out.empty()) {
-    write_file_atomically(cmd.out, overwrite, [&](std::ostream& o) { o << report.dump(2) << "\n"; });
+    write_file_atomically(cmd.out, overwrite, [&](std::ostream& o) {
+      o << report.dump(2, ' ', false, ordered_json::error_handler_t::replace) << "\n";
+    });
   }
   batch.commit();
 

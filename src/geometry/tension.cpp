@@ -162,6 +162,14 @@ void validate_options(const TensionOptions& o, Index nv) {
   require(std::isfinite(o.bias), "tension bias must be finite; found " + std::to_string(o.bias));
   require(std::isfinite(o.threshold) && o.threshold >= 0.0,
           "tension threshold must be finite and >= 0; found " + std::to_string(o.threshold));
+  // |iterations| propagation sweeps run over the whole mesh: past a mesh's diameter they change
+  // nothing, and std::abs(INT_MIN) would overflow.
+  require(o.stretch_iterations >= -kMaxPropagationIterations && o.stretch_iterations <= kMaxPropagationIterations,
+          "stretch iterations must be -" + std::to_string(kMaxPropagationIterations) + " to " +
+              std::to_string(kMaxPropagationIterations) + "; found " + std::to_string(o.stretch_iterations));
+  require(o.compress_iterations >= -kMaxPropagationIterations && o.compress_iterations <= kMaxPropagationIterations,
+          "compress iterations must be -" + std::to_string(kMaxPropagationIterations) + " to " +
+              std::to_string(kMaxPropagationIterations) + "; found " + std::to_string(o.compress_iterations));
   for (std::size_t k = 0; k < o.vertex_mask.size(); ++k) {
     const Index v = o.vertex_mask[k];
     if (v < 0 || v >= nv) {
@@ -318,6 +326,9 @@ void propagate_map(const EdgeTopology& topology, const FlagVector& mask_flags, V
   const Index nv = topology.vertex_count;
   require(mask_flags.size() == nv && values.size() == nv && present.size() == nv,
           "propagate_map: mask, values and present need " + std::to_string(nv) + " entries");
+  require(iterations >= -kMaxPropagationIterations && iterations <= kMaxPropagationIterations,
+          "propagate_map: iterations must be -" + std::to_string(kMaxPropagationIterations) + " to " +
+              std::to_string(kMaxPropagationIterations) + "; found " + std::to_string(iterations));
   const Index* off = topology.offsets.data();
   const Index* nbr = topology.neighbors.data();
   const std::uint8_t* mask = mask_flags.data();

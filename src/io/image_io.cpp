@@ -1,11 +1,18 @@
 #include <furrow/core/error.h>
 #include <furrow/io/image_io.h>
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
+
+#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
 #include <memory>
 #include <vector>
 
@@ -44,22 +51,92 @@ struct OpenedImage {
     if (base == OIIO::TypeDesc::FLOAT || base == OIIO::TypeDesc::DOUBLE) return PixelFormat::float32;
     return PixelFormat::uint16;
   }
-  void read(const fs::path& path, OIIO::TypeDesc type, void* data) {
-    if (!in->read_image(0, 0, 0, spec().nchannels, type, data)) {
-      throw IoError("cannot read image " + path.string() + ": " + in->geterror());
-    }
-    in->close();
-  }
+  void read(const fs::path& path, OIIO::TypeDesc type, void* data);
 };
+
+// OpenImageIO's messages can span lines; the CLI prints one.
+std::string one_line(std::string m) {
+  std::replace(m.begin(), m.end(), '\n', ' ');
+  while (!m.empty() && m.back() == ' ') m.pop_back();
+  return m;
+}
+
+// libpng reports a corrupt file on stderr itself ("libpng error: ...") before OpenImageIO returns the
+// same text as an error. While an image is read, stderr goes to a temporary file; what was written
+// there is passed on if the read succeeds (warnings) and dropped if it fails (the exception says it).
+class StderrCapture {
+public:
+  StderrCapture() {
+    std::fflush(stderr);
+    file_ = std::tmpfile();
+    if (!file_) return;
+    saved_ = ::dup(2);
+    if (saved_ < 0 || ::dup2(::fileno(file_), 2) < 0) restore();
+  }
+  ~StderrCapture() { finish(true); }
+  StderrCapture(const StderrCapture&) = delete;
+  StderrCapture& operator=(const StderrCapture&) = delete;
+  void finish(bool pass_on) {
+    if (!file_) return;
+    std::fflush(stderr);
+    restore();
+    if (pass_on) {
+      std::rewind(file_);
+      char buf[4096];
+      for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, file_)) > 0;) std::fwrite(buf, 1, n, stderr);
+    }
+    std::fclose(file_);
+    file_ = nullptr;
+  }
+
+private:
+  void restore() {
+    if (saved_ >= 0) {
+      ::dup2(saved_, 2);
+      ::close(saved_);
+      saved_ = -1;
+    }
+  }
+  std::FILE* file_ = nullptr;
+  int saved_ = -1;
+};
+
+// Whether the file can be opened for reading at all (permissions, I/O) as opposed to being unreadable
+// as an image.
+bool readable(const fs::path& path) {
+  std::ifstream probe(path, std::ios::binary);
+  return static_cast<bool>(probe);
+}
+
+void OpenedImage::read(const fs::path& path, OIIO::TypeDesc type, void* data) {
+  StderrCapture capture;
+  // libtiff reports missing strips of a cut file as an error but OpenImageIO's read still succeeds
+  // (filling zeros): an error left behind after a "successful" read is a failed read.
+  if (!in->read_image(0, 0, 0, spec().nchannels, type, data) || in->has_error()) {
+    capture.finish(false);
+    // The file opened and its header parsed: failing now means its pixel data is cut or corrupt.
+    throw InvalidInput(path.string() + ": the image's pixel data is truncated or corrupt (" + one_line(in->geterror()) +
+                       ")");
+  }
+  in->close();
+}
 
 OpenedImage open_image(const fs::path& path) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw IoError(path.string() + " is a directory; expected an image");
   if (!fs::exists(path, ec)) throw IoError("cannot read image " + path.string() + ": no such file");
+  if (!readable(path)) throw IoError("cannot read image " + path.string() + ": " + std::strerror(errno));
+  StderrCapture capture;
   OpenedImage img{OIIO::ImageInput::open(path.string())};
-  if (!img.in) throw IoError("cannot read image " + path.string() + ": " + OIIO::geterror());
+  if (!img.in) {
+    capture.finish(false);
+    // A file we can read that no image reader accepts: empty, truncated in its header, or not an image.
+    throw InvalidInput(path.string() + " is not a readable image (empty, truncated or not an image file: " +
+                       one_line(OIIO::geterror()) + ")");
+  }
+  capture.finish(true);
   if (img.spec().width <= 0 || img.spec().height <= 0 || img.spec().nchannels <= 0) {
-    throw IoError(path.string() + " has no pixels");
+    throw InvalidInput(path.string() + " has no pixels");
   }
   return img;
 }
@@ -73,13 +150,32 @@ void write_pixels(const fs::path& path, Index width, Index height, Index channel
   if (!out) throw IoError("cannot write " + path.string() + ": no image format for this extension");
   OIIO::ImageSpec spec(width, height, channels, file_type);
   spec.attribute("oiio:ColorSpace", color_space_name(space));
-  if (lower_extension(path) == ".exr") spec.attribute("compression", "zip");
+  const std::string ext = lower_extension(path);
+  if (ext == ".exr") spec.attribute("compression", "zip");
+  if ((ext == ".png" || ext == ".jpg" || ext == ".jpeg") && out->supports("ioproxy")) {
+    // Encode in memory, then write the bytes through a checked stream: OpenImageIO's PNG and JPEG
+    // writers do not report a failed write, so a full disk would leave a truncated image behind.
+    // (Not TIFF: libtiff reads back what it wrote, which an output-only proxy cannot serve.)
+    std::vector<unsigned char> bytes;
+    OIIO::Filesystem::IOVecOutput memory(bytes);
+    if (!out->set_ioproxy(&memory) || !out->open(path.string(), spec) || !out->write_image(data_type, data) ||
+        !out->close()) {
+      throw IoError("cannot write " + path.string() + ": " + one_line(out->geterror()));
+    }
+    write_file_atomically(path, overwrite, [&](std::ostream& o) {
+      o.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+    });
+    return;
+  }
   const fs::path tmp = temporary_sibling(path);
-  if (!out->open(tmp.string(), spec) || !out->write_image(data_type, data) || !out->close()) {
-    const std::string msg = out->geterror();
+  const auto fail = [&](const std::string& why) {
     std::error_code ec;
     fs::remove(tmp, ec);
-    throw IoError("cannot write " + path.string() + ": " + msg);
+    throw IoError("cannot write " + path.string() + ": " + why);
+  };
+  // TIFF (libtiff) and EXR (OpenEXR) check their own writes and report a full disk as an error.
+  if (!out->open(tmp.string(), spec) || !out->write_image(data_type, data) || !out->close()) {
+    fail(one_line(out->geterror()) + " (disk full or I/O error)");
   }
   if (overwrite == Overwrite::forbid && fs::exists(path)) {
     std::error_code ec;
@@ -120,6 +216,13 @@ Image8 read_image8(const fs::path& path) {
   Image8 image(in.spec().height, in.spec().width, in.spec().nchannels, in.says_linear() ? ColorSpace::linear : ColorSpace::srgb);
   in.read(path, OIIO::TypeDesc::UINT8, image.pixels.data());
   return image;
+}
+
+ImageInfo read_image_info(const fs::path& path) {
+  OpenedImage in = open_image(path);
+  ImageInfo info{in.spec().width, in.spec().height, in.spec().nchannels, in.format()};
+  in.in->close();
+  return info;
 }
 
 ImageF read_image(const fs::path& path, ColorSpace color_space, PixelFormat* format) {

@@ -475,7 +475,7 @@ TEST(CliDetect, RefusesToOverwriteAndReportsBadInput) {
   expect_one_error_line(r, 2, "does not exist");
   test::write_text(tmp / "empty" / "broken.png", "not a png");
   r = test::run_furrow({"detect", "--images", (tmp / "empty").string(), "-o", (tmp / "o3").string()});
-  expect_one_error_line(r, 2, "broken.png");
+  expect_one_error_line(r, 1, "broken.png");  // not an image: bad input, not an I/O failure
   EXPECT_FALSE(fs::exists(tmp / "o2"));
   EXPECT_FALSE(fs::exists(tmp / "o3"));  // nothing created when a read fails
 }

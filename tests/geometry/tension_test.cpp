@@ -228,6 +228,29 @@ TEST(Tension, NonFiniteCoordinatesThrowNamingTheVertex) {
   EXPECT_THROW(TensionEvaluator{bad}, InvalidInput);
 }
 
+TEST(Tension, PropagationIterationsAreBounded) {
+  // Regression (bad-input corpus): --compress-iterations -2147483648 ran std::abs(INT_MIN) (undefined)
+  // and two billion sweeps; now |iterations| <= kMaxPropagationIterations or InvalidInput.
+  const Mesh m = make_grid(2, 2, 1, 1);
+  for (const int it : {std::numeric_limits<int>::min(), -kMaxPropagationIterations - 1, kMaxPropagationIterations + 1}) {
+    TensionOptions o;
+    o.compress_iterations = it;
+    try {
+      TensionEvaluator{m, o};
+      ADD_FAILURE() << it;
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find("compress iterations must be -1000 to 1000"), std::string::npos) << e.what();
+    }
+    o.compress_iterations = 0;
+    o.stretch_iterations = it;
+    EXPECT_THROW(TensionEvaluator(m, o), InvalidInput) << it;
+  }
+  TensionOptions o;
+  o.stretch_iterations = -kMaxPropagationIterations;
+  o.compress_iterations = kMaxPropagationIterations;
+  EXPECT_NO_THROW(TensionEvaluator(m, o).evaluate(m.positions));
+}
+
 TEST(Tension, HugeButFiniteCoordinatesGiveFiniteTension) {
   // Lengths are computed in double: no finite float32 input can overflow them.
   const Mesh m = make_grid(2, 2, 1, 1);

@@ -65,13 +65,37 @@ TEST(ImageIo, BadCombinationsAndMissingFiles) {
   EXPECT_THROW(write_image(tmp / "a.exr", img, PixelFormat::uint8), InvalidInput);
   EXPECT_THROW(write_image(tmp / "a.png", ImageF{}, PixelFormat::uint8), InvalidInput);
   EXPECT_THROW(read_image(tmp / "none.png", ColorSpace::srgb), IoError);
-  test::write_text(tmp / "junk.png", "not an image");
-  EXPECT_THROW(read_image(tmp / "junk.png", ColorSpace::srgb), IoError);
+  test::write_text(tmp / "junk.png", "not an image");  // a file that is there but is no image: bad input
+  EXPECT_THROW(read_image(tmp / "junk.png", ColorSpace::srgb), InvalidInput);
   write_image(tmp / "a.png", img, PixelFormat::uint8);
   EXPECT_THROW(write_image(tmp / "a.png", img, PixelFormat::uint8), IoError) << "no overwrite without permission";
   EXPECT_NO_THROW(write_image(tmp / "a.png", img, PixelFormat::uint8, Overwrite::allow));
   EXPECT_EQ(parse_pixel_format("half"), PixelFormat::half);
   EXPECT_THROW(parse_pixel_format("int7"), InvalidInput);
+}
+
+TEST(ImageIo, TruncatedAndEmptyFilesAreInvalidInputNamingTheFile) {
+  test::TempDir tmp;
+  const ImageF img = ramp(64, 64, 3, ColorSpace::data);
+  for (const char* name : {"t.png", "t.exr", "t.tif"}) {
+    const auto p = tmp / name;
+    write_image(p, img, std::string(name) == "t.png" ? PixelFormat::uint8 : PixelFormat::float32);
+    const auto full = std::filesystem::file_size(p);
+    for (const auto keep : {full / 2, std::uintmax_t{20}, std::uintmax_t{0}}) {
+      std::filesystem::resize_file(p, keep);
+      try {
+        read_image(p, ColorSpace::data);
+        ADD_FAILURE() << name << " cut to " << keep << " of " << full << " bytes was read";
+      } catch (const InvalidInput& e) {
+        EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos) << e.what();
+      } catch (const std::exception& e) {
+        ADD_FAILURE() << name << " cut to " << keep << " bytes: not InvalidInput: " << e.what();
+      }
+      write_image(p, img, std::string(name) == "t.png" ? PixelFormat::uint8 : PixelFormat::float32, Overwrite::allow);
+    }
+  }
+  // A directory, or a file that cannot be opened, stays an I/O error.
+  EXPECT_THROW(read_image(tmp.path(), ColorSpace::data), IoError);
 }
 
 TEST(ImageIo, RealScanTexturesRead) {

@@ -3,11 +3,17 @@
 #include <gtest/gtest.h>
 
 #include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
 #include <spawn.h>
+#include <sys/prctl.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <atomic>
+#include <cerrno>
+#include <csignal>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -97,6 +103,69 @@ RunResult run_furrow(const std::vector<std::string>& args) {
   r.err = read_text(err_path);
   fs::remove(out_path);
   fs::remove(err_path);
+  return r;
+}
+
+RunResult run_furrow(const std::vector<std::string>& args, const RunLimits& limits) {
+  std::vector<std::string> argv_s = {FURROW_CLI_PATH};
+  argv_s.insert(argv_s.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_s) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  // stdout and stderr go through pipes, not files: the child's file size limit applies to every
+  // regular file it writes, and a capture file would cut the error message the test checks.
+  int out_pipe[2], err_pipe[2];
+  if (::pipe2(out_pipe, O_CLOEXEC) != 0 || ::pipe2(err_pipe, O_CLOEXEC) != 0) {
+    throw std::runtime_error("cannot create pipes to run " + std::string(FURROW_CLI_PATH));
+  }
+  const pid_t pid = ::fork();
+  if (pid < 0) throw std::runtime_error("cannot fork to run " + std::string(FURROW_CLI_PATH));
+  if (pid == 0) {  // child: async-signal-safe calls only, then exec
+    const int in_fd = ::open("/dev/null", O_RDONLY);
+    if (in_fd < 0 || ::dup2(in_fd, 0) < 0 || ::dup2(out_pipe[1], 1) < 0 || ::dup2(err_pipe[1], 2) < 0) ::_exit(125);
+    if (limits.drop_dac_override && ::geteuid() == 0) {
+      if (::prctl(PR_CAPBSET_DROP, 1 /* CAP_DAC_OVERRIDE */, 0, 0, 0) != 0) ::_exit(125);
+      if (::prctl(PR_CAPBSET_DROP, 2 /* CAP_DAC_READ_SEARCH */, 0, 0, 0) != 0) ::_exit(125);
+    }
+    if (limits.file_size_limit > 0) {
+      ::signal(SIGXFSZ, SIG_IGN);  // inherited across exec: writes fail with EFBIG instead
+      const rlimit rl{static_cast<rlim_t>(limits.file_size_limit), static_cast<rlim_t>(limits.file_size_limit)};
+      if (::setrlimit(RLIMIT_FSIZE, &rl) != 0) ::_exit(125);
+    }
+    ::execve(argv[0], argv.data(), environ);
+    ::_exit(125);
+  }
+  ::close(out_pipe[1]);
+  ::close(err_pipe[1]);
+  RunResult r;
+  // Drain both pipes together so that neither fills up and blocks the child.
+  pollfd fds[2] = {{out_pipe[0], POLLIN, 0}, {err_pipe[0], POLLIN, 0}};
+  std::string* sinks[2] = {&r.out, &r.err};
+  int open_count = 2;
+  while (open_count > 0) {
+    if (::poll(fds, 2, -1) < 0) {
+      if (errno == EINTR) continue;
+      break;
+    }
+    for (int i = 0; i < 2; ++i) {
+      if (fds[i].fd < 0 || fds[i].revents == 0) continue;
+      char buf[4096];
+      const ssize_t n = ::read(fds[i].fd, buf, sizeof buf);
+      if (n > 0) {
+        sinks[i]->append(buf, static_cast<std::size_t>(n));
+      } else if (n == 0 || errno != EINTR) {
+        ::close(fds[i].fd);
+        fds[i].fd = -1;
+        --open_count;
+      }
+    }
+  }
+  for (const pollfd& f : fds) {
+    if (f.fd >= 0) ::close(f.fd);
+  }
+  int status = 0;
+  ::waitpid(pid, &status, 0);
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
   return r;
 }
 

@@ -45,6 +45,19 @@ struct RunResult {
 /// Runs the furrow CLI with `args` (no shell), capturing stdout and stderr.
 RunResult run_furrow(const std::vector<std::string>& args);
 
+/// Limits for a CLI run that simulates a hostile machine (tests/bad_inputs/).
+struct RunLimits {
+  /// RLIMIT_FSIZE in bytes (0 = none): a write past it fails with EFBIG, as on a full disk; SIGXFSZ
+  /// is ignored so the write returns an error instead of killing the program.
+  unsigned long long file_size_limit = 0;
+  /// Drop CAP_DAC_OVERRIDE (and CAP_DAC_READ_SEARCH) from the child's capability bounding set, so
+  /// that a read-only folder is read-only even when the tests run as root.
+  bool drop_dac_override = false;
+};
+
+/// run_furrow under `limits`. exit_code 125 means the limits could not be applied in the child.
+RunResult run_furrow(const std::vector<std::string>& args, const RunLimits& limits);
+
 /// Writes `text` to `path` (test fixtures).
 void write_text(const std::filesystem::path& path, const std::string& text);
 std::string read_text(const std::filesystem::path& path);

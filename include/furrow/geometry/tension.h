@@ -32,12 +32,15 @@ enum class PropagationMode {
   morphology,
 };
 
+/// Largest |stretch_iterations| / |compress_iterations| accepted (each is a sweep over the mesh).
+inline constexpr int kMaxPropagationIterations = 1000;
+
 /// Tension parameters. The defaults are the add-on's.
 struct TensionOptions {
   double strength = 1.0;        ///< s: scales the merged tension before the bias
   double bias = 0.0;            ///< b, paper's sign: w_compress = clamp(s*m + b). Add-on bias β = -b
-  int stretch_iterations = 0;   ///< > 0 dilates the stretch map, < 0 erodes it, 0 leaves it
-  int compress_iterations = 0;  ///< > 0 dilates the compression map, < 0 erodes it, 0 leaves it
+  int stretch_iterations = 0;   ///< > 0 dilates the stretch map, < 0 erodes it, 0 leaves it (|.| <= 1000)
+  int compress_iterations = 0;  ///< > 0 dilates the compression map, < 0 erodes it, 0 leaves it (|.| <= 1000)
   double threshold = 1e-3;      ///< a vertex enters a map only where |t| > threshold (strict)
   PropagationMode propagation = PropagationMode::addon;
   /// Vertices that take part (the add-on's "Vertex Mask"); empty means every vertex. Vertices outside

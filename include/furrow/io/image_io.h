@@ -16,7 +16,8 @@ namespace furrow {
 void write_image(const std::filesystem::path& path, const Image8& image, Overwrite overwrite = Overwrite::forbid);
 
 /// Reads any image OpenImageIO can open as 8-bit channels. The colour space is srgb unless the file
-/// says linear. \throws IoError if it cannot be read.
+/// says linear. \throws IoError if the file is missing or cannot be opened; InvalidInput if it
+/// is not a readable image (empty, truncated, corrupt).
 Image8 read_image8(const std::filesystem::path& path);
 
 /// An image file's pixels as float32, and whether the file stores floating-point values.
@@ -28,7 +29,8 @@ struct ImageFileF {
 /// Reads any image OpenImageIO can open as float32: integer formats scaled to [0, 1] (value / max, so
 /// 8-bit 255 and 16-bit 65535 read as 1), floating-point formats as stored. The colour space is linear for
 /// floating-point files and for files that say linear, else srgb; values are never colour-converted.
-/// \throws IoError if it cannot be read.
+/// \throws IoError if the file is missing or cannot be opened; InvalidInput if it
+/// is not a readable image (empty, truncated, corrupt).
 ImageFileF read_image_float(const std::filesystem::path& path);
 
 /// How pixel values are stored in a file.
@@ -37,10 +39,21 @@ enum class PixelFormat { uint8, uint16, half, float32 };
 /// Parses "uint8", "uint16", "half", "float" (also "8", "16", "f16", "f32"). \throws InvalidInput.
 PixelFormat parse_pixel_format(const std::string& name);
 
+/// An image file's size, channel count and storage format, from its header alone.
+struct ImageInfo {
+  Index width = 0, height = 0, channels = 0;
+  PixelFormat format = PixelFormat::uint8;
+};
+
+/// Opens the file and reads its header only (fast: for checking inputs before a long job).
+/// \throws IoError / InvalidInput as read_image.
+ImageInfo read_image_info(const std::filesystem::path& path);
+
 /// Reads an image as float32 keeping its precision: 8- and 16-bit integers scaled to [0, 1]
 /// (value / 255, value / 65535), half and float as stored. `color_space` is what the caller declares
 /// the values to be (an identity manifest says so); it is not guessed. `format` receives the file's
-/// storage format when given. \throws IoError if the file cannot be read.
+/// storage format when given. \throws IoError if the file is missing or cannot be opened;
+/// InvalidInput if it is not a readable image (empty, truncated, corrupt).
 ImageF read_image(const std::filesystem::path& path, ColorSpace color_space, PixelFormat* format = nullptr);
 
 /// Writes a float image in `format`: PNG takes uint8/uint16, EXR half/float, TIFF any. Integer formats
