@@ -14,6 +14,7 @@ furrow_require(TinyGLTF libtinygltf-dev)
 furrow_require(OpenImageIO libopenimageio-dev)
 furrow_require(CLI11 libcli11-dev)
 furrow_require(dlib libdlib-dev)
+furrow_require(OpenCV libopencv-dev COMPONENTS core imgproc video)
 
 # dlib's 68-point shape predictor (package libdlib-data); read at run time by furrow_detect.
 set(FURROW_DLIB_SHAPE_PREDICTOR "/usr/share/dlib/shape_predictor_68_face_landmarks.dat" CACHE FILEPATH

@@ -8,7 +8,7 @@
 
 namespace furrow {
 
-std::vector<Index> parse_vertex_mask(const std::string& text, const std::string& name) {
+std::vector<Index> parse_vertex_mask(const std::string& text, const std::string& name, const std::string& key) {
   nlohmann::json j;
   try {
     j = nlohmann::json::parse(text);
@@ -17,12 +17,12 @@ std::vector<Index> parse_vertex_mask(const std::string& text, const std::string&
   }
   const nlohmann::json* list = &j;
   if (j.is_object()) {
-    const auto it = j.find("mask_vertex_indices");
-    if (it == j.end()) throw InvalidInput(name + ": a mask object needs the key 'mask_vertex_indices'");
+    const auto it = j.find(key);
+    if (it == j.end()) throw InvalidInput(name + ": a mask object needs the key '" + key + "'");
     list = &*it;
   }
   if (!list->is_array()) {
-    throw InvalidInput(name + ": expected an array of vertex indices or an object with 'mask_vertex_indices'; found " +
+    throw InvalidInput(name + ": expected an array of vertex indices or an object with '" + key + "'; found " +
                        std::string(list->type_name()));
   }
   std::vector<Index> out;
@@ -39,13 +39,13 @@ std::vector<Index> parse_vertex_mask(const std::string& text, const std::string&
   return out;
 }
 
-std::vector<Index> read_vertex_mask(const std::filesystem::path& path) {
+std::vector<Index> read_vertex_mask(const std::filesystem::path& path, const std::string& key) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw IoError(path.string() + " is a directory; expected a mask JSON file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw IoError("cannot open " + path.string() + ": no such file or not readable");
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  return parse_vertex_mask(text, path.string());
+  return parse_vertex_mask(text, path.string(), key);
 }
 
 }  // namespace furrow

@@ -40,5 +40,19 @@ TEST(VertexMask, BadInputNamesTheEntry) {
   EXPECT_THROW(parse_vertex_mask("[1e400]"), InvalidInput);
 }
 
+TEST(VertexMask, ReadsTheListUnderAnotherKey) {
+  EXPECT_EQ(parse_vertex_mask(R"({"a": [1], "b": [2, 3]})", "r.json", "b"), (std::vector<Index>{2, 3}));
+  EXPECT_EQ(parse_vertex_mask("[4]", "r.json", "b"), (std::vector<Index>{4}));
+  try {
+    parse_vertex_mask(R"({"a": [1]})", "r.json", "b");
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("r.json: a mask object needs the key 'b'"), std::string::npos) << e.what();
+  }
+  // ICT-FaceKit's vertex lists, e.g. the 7801 vertices of the fitting region.
+  const auto fit = read_vertex_mask(test::data_path("ict-facekit/FaceXModel/vertex_indices.json"), "idx_to_fitting_verts");
+  EXPECT_EQ(fit.size(), 7801u);
+}
+
 }  // namespace
 }  // namespace furrow
