@@ -8,8 +8,10 @@
 #include <algorithm>
 #include <chrono>
 #include <iostream>
+#include <unistd.h>
 
 namespace furrow::cli {
+namespace fs = std::filesystem;
 
 void TensionFlags::add_to(CLI::App& app) {
   app.add_option("--strength", strength, "Strength s: weights = clamp(s*m + b) (add-on default 1)");
@@ -139,5 +141,49 @@ TensionResult evaluate_pair(const FramePair& pair, TensionOptions options, bool 
 }
 
 Overwrite overwrite_flag(bool force) { return force ? Overwrite::allow : Overwrite::forbid; }
+
+// --- writing a directory atomically: build it under a temporary name, then rename ---
+
+fs::path temporary_dir_for(const fs::path& dir) {
+  fs::path tmp = dir;
+  tmp += ".tmp-" + std::to_string(::getpid());
+  return tmp;
+}
+
+void prepare_output_dir(const fs::path& dir, bool force) {
+  std::error_code ec;
+  if (fs::exists(dir, ec) && !force) throw IoError(dir.string() + " already exists; pass --force to overwrite it");
+  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
+  if (!fs::is_directory(parent, ec)) throw IoError("output folder " + parent.string() + " does not exist");
+}
+
+void commit_dir(const fs::path& tmp, const fs::path& dir) {
+  std::error_code ec;
+  if (fs::exists(dir, ec)) fs::remove_all(dir, ec);
+  fs::rename(tmp, dir, ec);
+  if (ec) {
+    fs::remove_all(tmp, ec);
+    throw IoError("cannot move " + tmp.string() + " to " + dir.string());
+  }
+}
+
+StagedDir::StagedDir(const fs::path& out, bool force) : out_(out), tmp_(temporary_dir_for(out)) {
+  prepare_output_dir(out, force);
+  std::error_code ec;
+  fs::remove_all(tmp_, ec);
+  fs::create_directories(tmp_, ec);
+  if (ec) throw IoError("cannot create " + tmp_.string() + ": " + ec.message());
+}
+
+StagedDir::~StagedDir() {
+  if (committed_) return;
+  std::error_code ec;
+  fs::remove_all(tmp_, ec);
+}
+
+void StagedDir::commit() {
+  commit_dir(tmp_, out_);
+  committed_ = true;
+}
 
 }  // namespace furrow::cli

@@ -63,6 +63,30 @@ TensionResult evaluate_pair(const FramePair& pair, TensionOptions options, bool 
 
 Overwrite overwrite_flag(bool force);
 
+/// The temporary sibling an output folder is built in (`DIR.tmp-PID`).
+std::filesystem::path temporary_dir_for(const std::filesystem::path& dir);
+/// \throws IoError if `dir` exists and not `force`, or its parent folder does not exist.
+void prepare_output_dir(const std::filesystem::path& dir, bool force);
+/// Replaces `dir` by `tmp` (removing an old `dir`). \throws IoError, removing tmp.
+void commit_dir(const std::filesystem::path& tmp, const std::filesystem::path& dir);
+
+/// An output folder built under a temporary name: commit() renames it into place; destruction
+/// without commit() removes it, so a failed command leaves nothing behind.
+class StagedDir {
+public:
+  /// \throws IoError as prepare_output_dir, or if the temporary folder cannot be created.
+  StagedDir(const std::filesystem::path& out, bool force);
+  ~StagedDir();
+  StagedDir(const StagedDir&) = delete;
+  StagedDir& operator=(const StagedDir&) = delete;
+  const std::filesystem::path& path() const { return tmp_; }
+  void commit();
+
+private:
+  std::filesystem::path out_, tmp_;
+  bool committed_ = false;
+};
+
 /// Lower-case extension of a path (".csv").
 std::string extension_of(const std::filesystem::path& path);
 

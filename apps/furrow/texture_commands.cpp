@@ -27,31 +27,6 @@ namespace furrow::cli {
 namespace fs = std::filesystem;
 namespace {
 
-// --- writing a directory atomically: build it under a temporary name, then rename ---
-
-fs::path temporary_dir_for(const fs::path& dir) {
-  fs::path tmp = dir;
-  tmp += ".tmp-" + std::to_string(::getpid());
-  return tmp;
-}
-
-void prepare_output_dir(const fs::path& dir, bool force) {
-  std::error_code ec;
-  if (fs::exists(dir, ec) && !force) throw IoError(dir.string() + " already exists; pass --force to overwrite it");
-  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
-  if (!fs::is_directory(parent, ec)) throw IoError("output folder " + parent.string() + " does not exist");
-}
-
-void commit_dir(const fs::path& tmp, const fs::path& dir) {
-  std::error_code ec;
-  if (fs::exists(dir, ec)) fs::remove_all(dir, ec);
-  fs::rename(tmp, dir, ec);
-  if (ec) {
-    fs::remove_all(tmp, ec);
-    throw IoError("cannot move " + tmp.string() + " to " + dir.string());
-  }
-}
-
 // --- furrow synth ---
 
 struct SynthCommand {
@@ -129,7 +104,10 @@ void write_frame(const fs::path& dir, const Identity& id, const WrinkleFrame& f,
   j["mean_w_expand"] = se / f.w_expand.pixels.size();
   j["files"] = {linear_out ? "albedo.exr" : "albedo.png", "displacement.exr", "w_compress.png", "w_expand.png",
                 "w_compress.exr", "w_expand.exr", "weights.png"};
-  write_file_atomically(dir / "frame.json", ow, [&](std::ostream& o) { o << j.dump(2) << "\n"; });
+  write_file_atomically(dir / "frame.json", ow, [&](std::ostream& o) {
+    // Names from the command line may not be UTF-8: replaced (U+FFFD) in this record, not fatal.
+    o << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+  });
 }
 
 void run_synth(const SynthCommand& cmd) {
@@ -235,10 +213,19 @@ void run_bake(const BakeCommand& cmd) {
   const std::string ext = extension_of(cmd.output);
   require(ext == ".exr" || ext == ".png" || ext == ".tif" || ext == ".tiff",
           "-o must be .exr (float), .tif (float) or .png (16-bit, clamped to [0, 1]); got " + cmd.output);
+  for (const auto& [flag, v] : {std::pair<const char*, Index>{"--size", cmd.size}, {"--width", cmd.width},
+                                {"--height", cmd.height}}) {
+    // 0 = unset for --width/--height; the upper bound keeps the texel map within memory (16K x 16K).
+    require((v >= 1 || (v == 0 && std::string(flag) != "--size")) && v <= 16384,
+            std::string(flag) + " must be 1 to 16384; got " + std::to_string(v));
+  }
+  require(cmd.gutter >= 0 && cmd.gutter <= 64, "--gutter must be 0 to 64; got " + std::to_string(cmd.gutter));
   check_output_path(cmd.output, overwrite_flag(cmd.force));
   const Mesh mesh = read_mesh_file(cmd.mesh);
   require(mesh.has_uvs(), cmd.mesh + " has no texture coordinates; baking needs a UV layout");
   // The CSV: a header, one row per vertex (or a vertex_index column placing each row).
+  std::error_code ec;
+  if (fs::is_directory(cmd.values, ec)) throw IoError(cmd.values + " is a directory; expected a CSV file");
   std::ifstream in(cmd.values);
   if (!in) throw IoError("cannot open " + cmd.values + ": no such file or not readable");
   std::string line;
@@ -321,7 +308,7 @@ struct FixtureCommand {
   std::string mesh, uv_mesh, materials, output, name;
   Index size = 2048;
   std::uint64_t seed = 1;
-  bool force = false;
+  bool force = false, neutral_only = false;
 };
 
 void run_fixture(const FixtureCommand& cmd) {
@@ -337,6 +324,7 @@ void run_fixture(const FixtureCommand& cmd) {
     while (std::getline(ms, m, ',')) id.uv_materials.push_back(m);
   }
   id.maps = make_fixture_maps(cmd.size, cmd.size, cmd.seed);
+  id.has_wrinkle_maps = !cmd.neutral_only;
   const fs::path uv = cmd.uv_mesh.empty() ? fs::path(cmd.mesh) : fs::path(cmd.uv_mesh);
   const fs::path tmp = temporary_dir_for(cmd.output);
   std::error_code ec;
@@ -406,6 +394,8 @@ void add_texture_commands(CLI::App& app) {
     sub->add_option("--seed", cmd->seed, "Pattern seed (default 1)");
     sub->add_option("--name", cmd->name, "Identity name (default: the folder name)");
     sub->add_option("-o,--output", cmd->output, "Identity folder to create")->required();
+    sub->add_flag("--neutral-only", cmd->neutral_only,
+                  "Write only the neutral maps (an identity to build or graft wrinkle maps for)");
     sub->add_flag("--force", cmd->force, "Replace the folder if it exists");
     sub->callback([cmd] { run_fixture(*cmd); });
   }

@@ -57,6 +57,7 @@ void add_viz_command(CLI::App& app) {
                   "Fit the view to faces FIRST:LAST, e.g. 0:6560 for ICT-FaceKit's narrow face area");
   sub->add_flag("--force", cmd->force, "Overwrite the output if it exists");
   sub->callback([cmd] { run(*cmd); });
+  add_viz_maps_command(*viz);
 }
 
 }  // namespace furrow::cli

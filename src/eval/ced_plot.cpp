@@ -1,7 +1,7 @@
 #include <furrow/core/error.h>
 #include <furrow/eval/ced_plot.h>
 
-#include "detail/font5x7.h"
+#include <furrow/core/detail/font5x7.h>
 
 #include <algorithm>
 #include <cmath>

@@ -5,8 +5,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <fstream>
 #include <set>
+#include <sstream>
 
 namespace furrow {
 namespace fs = std::filesystem;
@@ -62,57 +64,119 @@ Mesh read_any_mesh(const fs::path& path) {
   throw InvalidInput(path.string() + ": unknown mesh format '" + ext + "'; expected .obj, .gltf or .glb");
 }
 
-ImageF read_map(const fs::path& dir, const json& group, const std::string& which, ColorSpace space,
-                const std::string& where, PixelFormat* format) {
-  const fs::path p = resolve(dir, string_key(group, which, where));
+ImageF read_map(const fs::path& dir, const std::string& file, ColorSpace space, const std::string& where,
+                const std::string& which, PixelFormat* format) {
+  const fs::path p = resolve(dir, file);
   std::error_code ec;
   if (!fs::exists(p, ec)) throw IoError(where + " '" + which + "' map " + p.string() + " does not exist");
+  if (fs::is_directory(p, ec)) throw IoError(where + " '" + which + "' map " + p.string() + " is a directory, not an image");
   return read_image(p, space, format);
 }
 
 }  // namespace
 
-Identity load_identity(const fs::path& dir) {
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw IoError("identity directory " + dir.string() + " does not exist");
-  const fs::path manifest = dir / "identity.json";
-  std::ifstream in(manifest);
-  if (!in) throw IoError("cannot open " + manifest.string() + ": an identity directory needs an identity.json");
+IdentityManifest parse_identity_manifest(std::string_view text, const std::string& source) {
   json j;
   try {
-    j = json::parse(in);
+    j = json::parse(text.begin(), text.end());
   } catch (const json::exception& e) {  // parse errors, and numbers out of range
-    throw InvalidInput(manifest.string() + ": not valid JSON (" + e.what() + ")");
+    throw InvalidInput(source + ": not valid JSON (" + e.what() + ")");
   }
-  const std::string where = manifest.string();
+  const std::string& where = source;
   if (!j.is_object()) throw InvalidInput(where + ": the manifest must be a JSON object");
   only_keys(j, {"furrow_identity", "name", "neutral_mesh", "uv_mesh", "uv_materials", "fixture", "albedo",
                 "displacement", "provenance"},
             where);
   const json& version = key(j, "furrow_identity", where);
-  if (!version.is_number_integer() || version.get<int>() != 1) {
+  // Compare as JSON numbers: get<int>() would wrap 4294967297 to 1.
+  if (!version.is_number_integer() || version != json(1)) {
     throw InvalidInput(where + ": 'furrow_identity' must be 1 (the format version); found " + version.dump());
   }
 
-  Identity id;
-  id.name = j.contains("name") ? string_key(j, "name", where) : dir.filename().string();
+  IdentityManifest m;
+  if (j.contains("name")) m.name = string_key(j, "name", where);
   if (j.contains("fixture")) {
-    if (!j["fixture"].is_boolean()) throw InvalidInput(where + ": 'fixture' must be true or false");
-    id.fixture = j["fixture"].get<bool>();
+    if (!j["fixture"].is_boolean()) throw InvalidInput(where + ": 'fixture' must be true or false; found " + j["fixture"].dump());
+    m.fixture = j["fixture"].get<bool>();
   }
   if (j.contains("uv_materials")) {
-    const json& m = j["uv_materials"];
-    if (!m.is_array()) throw InvalidInput(where + ": 'uv_materials' must be an array of material names");
-    for (const auto& e : m) {
+    const json& mats = j["uv_materials"];
+    if (!mats.is_array()) throw InvalidInput(where + ": 'uv_materials' must be an array of material names");
+    for (const auto& e : mats) {
       if (!e.is_string()) throw InvalidInput(where + ": 'uv_materials' entries must be strings; found " + e.dump());
-      id.uv_materials.push_back(e.get<std::string>());
+      m.uv_materials.push_back(e.get<std::string>());
     }
   }
+  m.neutral_mesh = string_key(j, "neutral_mesh", where);
+  if (j.contains("uv_mesh")) m.uv_mesh = string_key(j, "uv_mesh", where);
 
-  const fs::path neutral_path = resolve(dir, string_key(j, "neutral_mesh", where));
+  const json& albedo = key(j, "albedo", where);
+  const std::string aw = where + " albedo";
+  if (!albedo.is_object()) throw InvalidInput(aw + " must be an object");
+  only_keys(albedo, {"color_space", "neutral", "compressed", "expanded"}, aw);
+  const std::string cs = albedo.contains("color_space") ? string_key(albedo, "color_space", aw) : "srgb";
+  if (cs != "srgb" && cs != "linear") throw InvalidInput(aw + ": color_space must be \"srgb\" or \"linear\"; found \"" + cs + "\"");
+  m.albedo_color_space = cs == "srgb" ? ColorSpace::srgb : ColorSpace::linear;
+  m.albedo_neutral = string_key(albedo, "neutral", aw);
+  // Either all four wrinkle maps are named, or none (a neutral-only identity).
+  const json& disp_group = key(j, "displacement", where);
+  const int named = int(albedo.contains("compressed")) + int(albedo.contains("expanded")) +
+                    int(disp_group.is_object() && disp_group.contains("compressed")) +
+                    int(disp_group.is_object() && disp_group.contains("expanded"));
+  if (named != 0 && named != 4) {
+    throw InvalidInput(where + ": name all four wrinkle maps (albedo and displacement 'compressed' and "
+                       "'expanded') or none of them (a neutral-only identity); " + std::to_string(named) + " are named");
+  }
+  m.has_wrinkle_maps = named == 4;
+  if (m.has_wrinkle_maps) {
+    m.albedo_compressed = string_key(albedo, "compressed", aw);
+    m.albedo_expanded = string_key(albedo, "expanded", aw);
+  }
+
+  const json& disp = key(j, "displacement", where);
+  const std::string dw = where + " displacement";
+  if (!disp.is_object()) throw InvalidInput(dw + " must be an object");
+  only_keys(disp, {"mid_level", "scale", "units", "neutral", "compressed", "expanded"}, dw);
+  m.displacement_mid_level = number_key(disp, "mid_level", 0.0, dw);
+  m.displacement_scale = number_key(disp, "scale", 1.0, dw);
+  if (m.displacement_scale == 0.0) throw InvalidInput(dw + ": 'scale' must not be 0");
+  if (disp.contains("units")) m.displacement_units = string_key(disp, "units", dw);
+  m.displacement_neutral = string_key(disp, "neutral", dw);
+  if (m.has_wrinkle_maps) {
+    m.displacement_compressed = string_key(disp, "compressed", dw);
+    m.displacement_expanded = string_key(disp, "expanded", dw);
+  }
+  if (j.contains("provenance")) {
+    if (!j["provenance"].is_object()) {
+      throw InvalidInput(where + ": 'provenance' must be an object; found " + j["provenance"].dump());
+    }
+    m.provenance = j["provenance"].dump();
+  }
+  return m;
+}
+
+Identity load_identity(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw IoError("identity directory " + dir.string() + " does not exist");
+  const fs::path manifest = dir / "identity.json";
+  if (fs::is_directory(manifest, ec)) throw IoError(manifest.string() + " is a directory, not the identity manifest");
+  std::ifstream in(manifest, std::ios::binary);
+  if (!in) throw IoError("cannot open " + manifest.string() + ": an identity directory needs an identity.json");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw IoError("cannot read " + manifest.string());
+  const std::string where = manifest.string();
+  const IdentityManifest m = parse_identity_manifest(text.str(), where);
+
+  Identity id;
+  id.name = m.name.empty() ? dir.filename().string() : m.name;
+  id.fixture = m.fixture;
+  id.uv_materials = m.uv_materials;
+
+  const fs::path neutral_path = resolve(dir, m.neutral_mesh);
   id.neutral = read_any_mesh(neutral_path);
-  if (j.contains("uv_mesh")) {
-    const fs::path uv_path = resolve(dir, string_key(j, "uv_mesh", where));
+  if (!m.uv_mesh.empty()) {
+    const fs::path uv_path = resolve(dir, m.uv_mesh);
     if (fs::weakly_canonical(uv_path, ec) != fs::weakly_canonical(neutral_path, ec)) {
       const Mesh uv = read_any_mesh(uv_path);
       if (uv.vertex_count() != id.neutral.vertex_count()) {
@@ -132,36 +196,36 @@ Identity load_identity(const fs::path& dir) {
     throw InvalidInput(where + ": the UV mesh (" + neutral_path.string() + ") has no texture coordinates");
   }
 
-  const json& albedo = key(j, "albedo", where);
   const std::string aw = where + " albedo";
-  if (!albedo.is_object()) throw InvalidInput(aw + " must be an object");
-  only_keys(albedo, {"color_space", "neutral", "compressed", "expanded"}, aw);
-  const std::string cs = albedo.contains("color_space") ? string_key(albedo, "color_space", aw) : "srgb";
-  if (cs != "srgb" && cs != "linear") throw InvalidInput(aw + ": color_space must be \"srgb\" or \"linear\"; found \"" + cs + "\"");
-  const ColorSpace space = cs == "srgb" ? ColorSpace::srgb : ColorSpace::linear;
-  id.maps.albedo_neutral = read_map(dir, albedo, "neutral", space, aw, &id.albedo_format);
-  id.maps.albedo_compressed = read_map(dir, albedo, "compressed", space, aw, nullptr);
-  id.maps.albedo_expanded = read_map(dir, albedo, "expanded", space, aw, nullptr);
+  const ColorSpace space = m.albedo_color_space;
+  id.maps.albedo_neutral = read_map(dir, m.albedo_neutral, space, aw, "neutral", &id.albedo_format);
+  id.has_wrinkle_maps = m.has_wrinkle_maps;
+  id.provenance = m.provenance;
+  if (m.has_wrinkle_maps) {
+    id.maps.albedo_compressed = read_map(dir, m.albedo_compressed, space, aw, "compressed", nullptr);
+    id.maps.albedo_expanded = read_map(dir, m.albedo_expanded, space, aw, "expanded", nullptr);
+  }
 
-  const json& disp = key(j, "displacement", where);
   const std::string dw = where + " displacement";
-  if (!disp.is_object()) throw InvalidInput(dw + " must be an object");
-  only_keys(disp, {"mid_level", "scale", "units", "neutral", "compressed", "expanded"}, dw);
-  const double mid = number_key(disp, "mid_level", 0.0, dw);
-  const double scale = number_key(disp, "scale", 1.0, dw);
-  if (scale == 0.0) throw InvalidInput(dw + ": 'scale' must not be 0");
-  if (disp.contains("units")) id.displacement_units = string_key(disp, "units", dw);
+  id.displacement_units = m.displacement_units;
   ImageF* maps[3] = {&id.maps.displacement_neutral, &id.maps.displacement_compressed, &id.maps.displacement_expanded};
+  const std::string* files[3] = {&m.displacement_neutral, &m.displacement_compressed, &m.displacement_expanded};
   const char* names[3] = {"neutral", "compressed", "expanded"};
-  for (int k = 0; k < 3; ++k) {
-    *maps[k] = read_map(dir, disp, names[k], ColorSpace::data, dw, k == 0 ? &id.displacement_format : nullptr);
-    ImageF& m = *maps[k];
-    if (m.channels > 1) {  // a displacement map is one height channel: keep the first
-      ImageF first(m.height, m.width, 1, ColorSpace::data);
-      for (std::size_t p = 0; p < first.pixels.size(); ++p) first.pixels[p] = m.pixels[p * m.channels];
-      m = std::move(first);
+  for (int k = 0; k < (m.has_wrinkle_maps ? 3 : 1); ++k) {
+    *maps[k] = read_map(dir, *files[k], ColorSpace::data, dw, names[k], k == 0 ? &id.displacement_format : nullptr);
+    ImageF& img = *maps[k];
+    if (img.channels > 1) {  // a displacement map is one height channel: keep the first
+      ImageF first(img.height, img.width, 1, ColorSpace::data);
+      for (std::size_t p = 0; p < first.pixels.size(); ++p) first.pixels[p] = img.pixels[p * img.channels];
+      img = std::move(first);
     }
-    for (float& v : m.pixels) v = static_cast<float>((double(v) - mid) * scale);
+    for (float& v : img.pixels) {
+      v = static_cast<float>((double(v) - m.displacement_mid_level) * m.displacement_scale);
+    }
+  }
+  if (!m.has_wrinkle_maps) {
+    id.maps.albedo_compressed = id.maps.albedo_expanded = id.maps.albedo_neutral;
+    id.maps.displacement_compressed = id.maps.displacement_expanded = id.maps.displacement_neutral;
   }
   try {
     validate(id.maps);
@@ -174,6 +238,28 @@ Identity load_identity(const fs::path& dir) {
 void write_identity(const fs::path& dir, const Identity& id, const fs::path& neutral_mesh, const fs::path& uv_mesh,
                     Overwrite overwrite) {
   validate(id.maps);
+  // JSON text is UTF-8: a path or name that is not cannot be stored (and would not read back).
+  const auto require_utf8 = [](const std::string& s, const std::string& what) {
+    try {
+      (void)json(s).dump();
+    } catch (const json::type_error&) {
+      throw InvalidInput(what + " " + s + " is not valid UTF-8; identity.json stores it as UTF-8 text (rename it)");
+    }
+  };
+  require_utf8(id.name, "the identity name");
+  require_utf8(fs::absolute(neutral_mesh).lexically_normal().string(), "the neutral mesh path");
+  require_utf8(fs::absolute(uv_mesh).lexically_normal().string(), "the UV mesh path");
+  require_utf8(id.displacement_units, "the displacement units");
+  for (const auto& m : id.uv_materials) require_utf8(m, "the UV material name");
+  json provenance;
+  if (!id.provenance.empty()) {
+    try {
+      provenance = json::parse(id.provenance);
+    } catch (const json::exception& e) {
+      throw InvalidInput(std::string("identity provenance is not valid JSON (") + e.what() + ")");
+    }
+    require(provenance.is_object(), "identity provenance must be a JSON object");
+  }
   std::error_code ec;
   if (fs::exists(dir, ec) && overwrite == Overwrite::forbid) {
     throw IoError(dir.string() + " already exists; pass --force to overwrite it");
@@ -184,11 +270,13 @@ void write_identity(const fs::path& dir, const Identity& id, const fs::path& neu
           "identity albedo is written as 8- or 16-bit PNG");
   const Overwrite ow = Overwrite::allow;
   write_image(dir / "albedo_neutral.png", id.maps.albedo_neutral, id.albedo_format, ow);
-  write_image(dir / "albedo_compressed.png", id.maps.albedo_compressed, id.albedo_format, ow);
-  write_image(dir / "albedo_expanded.png", id.maps.albedo_expanded, id.albedo_format, ow);
   write_image(dir / "displacement_neutral.exr", id.maps.displacement_neutral, PixelFormat::float32, ow);
-  write_image(dir / "displacement_compressed.exr", id.maps.displacement_compressed, PixelFormat::float32, ow);
-  write_image(dir / "displacement_expanded.exr", id.maps.displacement_expanded, PixelFormat::float32, ow);
+  if (id.has_wrinkle_maps) {
+    write_image(dir / "albedo_compressed.png", id.maps.albedo_compressed, id.albedo_format, ow);
+    write_image(dir / "albedo_expanded.png", id.maps.albedo_expanded, id.albedo_format, ow);
+    write_image(dir / "displacement_compressed.exr", id.maps.displacement_compressed, PixelFormat::float32, ow);
+    write_image(dir / "displacement_expanded.exr", id.maps.displacement_expanded, PixelFormat::float32, ow);
+  }
   json j;
   j["furrow_identity"] = 1;
   j["name"] = id.name;
@@ -205,7 +293,14 @@ void write_identity(const fs::path& dir, const Identity& id, const fs::path& neu
                        {"neutral", "displacement_neutral.exr"},
                        {"compressed", "displacement_compressed.exr"},
                        {"expanded", "displacement_expanded.exr"}};
+  if (!id.has_wrinkle_maps) {
+    j["albedo"].erase("compressed");
+    j["albedo"].erase("expanded");
+    j["displacement"].erase("compressed");
+    j["displacement"].erase("expanded");
+  }
   if (!id.displacement_units.empty()) j["displacement"]["units"] = id.displacement_units;
+  if (!id.provenance.empty()) j["provenance"] = provenance;
   // The manifest last: a directory without identity.json is visibly incomplete.
   write_file_atomically(dir / "identity.json", ow, [&](std::ostream& o) { o << j.dump(2) << "\n"; });
 }

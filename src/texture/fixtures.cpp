@@ -1,3 +1,4 @@
+#include <furrow/core/detail/font5x7.h>
 #include <furrow/core/error.h>
 #include <furrow/texture/fixtures.h>
 
@@ -69,6 +70,54 @@ WrinkleMaps make_fixture_maps(Index width, Index height, std::uint64_t seed) {
     }
   });
   return m;
+}
+
+FixtureExpressionTextures make_fixture_expression(const ImageF& na, const ImageF& nd, Index index,
+                                                  const std::string& label) {
+  require(!na.empty() && na.channels >= 3, "fixture expression textures need a 3- or 4-channel neutral albedo");
+  require(!nd.empty() && nd.channels == 1, "fixture expression textures need a 1-channel neutral displacement");
+  require(index >= 0, "fixture expression index must be 0 or more");
+  FixtureExpressionTextures f;
+  // Hue by the golden angle, full saturation, value 0.9 (HSV to RGB).
+  const double hue = std::fmod(index * 0.61803398875, 1.0) * 6.0;
+  const double c = 0.9, x = c * (1 - std::abs(std::fmod(hue, 2.0) - 1));
+  const int sector = static_cast<int>(hue);
+  const double rgb[6][3] = {{c, x, 0}, {x, c, 0}, {0, c, x}, {0, x, c}, {x, 0, c}, {c, 0, x}};
+  for (int k = 0; k < 3; ++k) f.tint[static_cast<std::size_t>(k)] = static_cast<float>(rgb[sector][k] + 0.05);
+  f.albedo = na;
+  const Index cell = 64, scale = 2;  // a label every 64 texels, glyphs drawn 2x
+  const Index label_w = static_cast<Index>(label.size()) * 6 * scale;
+  tbb::parallel_for(Index{0}, na.height, [&](Index yy) {
+    for (Index xx = 0; xx < na.width; ++xx) {
+      bool ink = false;
+      const Index cy = yy % cell, row = yy / cell;
+      const Index cx = (xx + (row % 2) * cell / 2) % std::max(cell, label_w + 8);
+      if (cy >= 4 && cy < 4 + 7 * scale && cx >= 4 && cx < 4 + label_w) {
+        const Index gx = (cx - 4) / scale, gy = (cy - 4) / scale;
+        const std::size_t ch = static_cast<std::size_t>(gx / 6);
+        if (ch < label.size() && gx % 6 < 5) {
+          if (const detail::Glyph* g = detail::find_glyph(label[ch])) {
+            ink = g->rows[static_cast<std::size_t>(gy)][static_cast<std::size_t>(gx % 6)] == '#';
+          }
+        }
+      }
+      for (Index k = 0; k < 3; ++k) {
+        float& v = f.albedo.at(yy, xx, k);
+        v = 0.55f * v + 0.45f * f.tint[static_cast<std::size_t>(k)];
+        if (ink) v *= 0.25f;
+      }
+    }
+  });
+  f.displacement = nd;
+  const double angle = index * 37.0 * std::numbers::pi / 180.0;
+  const double ca = std::cos(angle), sa = std::sin(angle);
+  for (Index yy = 0; yy < nd.height; ++yy) {
+    for (Index xx = 0; xx < nd.width; ++xx) {
+      const double t = (xx * ca + yy * sa) / 16.0;
+      f.displacement.at(yy, xx, 0) += static_cast<float>(0.02 * std::pow(std::cos(std::numbers::pi * t), 8.0));
+    }
+  }
+  return f;
 }
 
 }  // namespace furrow

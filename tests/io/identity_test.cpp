@@ -4,6 +4,7 @@
 #include <furrow/io/obj.h>
 #include <furrow/texture/fixtures.h>
 
+#include "support/expect.h"
 #include "support/test_data.h"
 
 #include <gtest/gtest.h>
@@ -140,6 +141,104 @@ TEST(Identity, MissingOrMismatchedMapsAndMeshesWithoutUvs) {
     expect_invalid(d.dir, "uv_mesh");
   }
   expect_invalid("/nonexistent/identity", "does not exist");
+}
+
+const char* kMinimalManifest =
+    R"({"furrow_identity": 1, "neutral_mesh": "n.obj",
+        "albedo": {"neutral": "a.png", "compressed": "b.png", "expanded": "c.png"},
+        "displacement": {"neutral": "d.exr", "compressed": "e.exr", "expanded": "f.exr"}})";
+
+TEST(IdentityManifest, ParsesFileNamesAsWrittenWithDefaults) {
+  const IdentityManifest m = parse_identity_manifest(kMinimalManifest, "m.json");
+  EXPECT_EQ(m.name, "");
+  EXPECT_EQ(m.neutral_mesh, "n.obj");
+  EXPECT_EQ(m.uv_mesh, "");
+  EXPECT_TRUE(m.uv_materials.empty());
+  EXPECT_FALSE(m.fixture);
+  EXPECT_EQ(m.albedo_color_space, ColorSpace::srgb);
+  EXPECT_EQ(m.albedo_compressed, "b.png");
+  EXPECT_EQ(m.displacement_expanded, "f.exr");
+  EXPECT_EQ(m.displacement_mid_level, 0.0);
+  EXPECT_EQ(m.displacement_scale, 1.0);
+}
+
+TEST(IdentityManifest, EveryMalformedManifestIsInvalidInputNamingTheKey) {
+  auto with = [](const std::string& pointer, const nlohmann::json& value) {
+    auto j = nlohmann::json::parse(kMinimalManifest);
+    j[nlohmann::json::json_pointer(pointer)] = value;
+    return j.dump();
+  };
+  auto bad = [](const std::string& text, const std::string& fragment) {
+    test::expect_invalid([&] { parse_identity_manifest(text, "m.json"); }, fragment);
+  };
+  bad("", "m.json: not valid JSON");
+  bad("{\"furrow_identity\": 1", "not valid JSON");
+  bad("[1, 2]", "must be a JSON object");
+  bad("{\"furrow_identity\": 1, \"neutral_mesh\": 1e99999}", "not valid JSON");  // beyond double range
+  bad(with("/furrow_identity", 2), "'furrow_identity' must be 1");
+  bad(with("/furrow_identity", 1.0), "'furrow_identity' must be 1");
+  // Regression: get<int>() wrapped 2^32 + 1 to 1 and accepted it as version 1.
+  bad(with("/furrow_identity", 4294967297ull), "'furrow_identity' must be 1");
+  bad(with("/furrow_identity", -4294967295ll), "'furrow_identity' must be 1");
+  bad(with("/name", ""), "'name' must be a non-empty string");
+  bad(with("/neutral_mesh", nullptr), "'neutral_mesh' must be a non-empty string");
+  bad(with("/fixture", "yes"), "'fixture' must be true or false");
+  bad(with("/uv_materials", "M_Face"), "'uv_materials' must be an array");
+  bad(with("/uv_materials", nlohmann::json::array({1})), "entries must be strings");
+  bad(with("/albedo", 3), "albedo must be an object");
+  bad(with("/albedo/color_space", "rec709"), "color_space must be");
+  bad(with("/albedo/colour_space", "srgb"), "unknown key 'colour_space'");
+  bad(with("/displacement/scale", 0), "'scale' must not be 0");
+  bad(with("/displacement/mid_level", "0.5"), "'mid_level' must be a finite number");
+  bad(with("/displacement/units", 7), "'units' must be a non-empty string");
+  bad(with("/typo", 1), "m.json: unknown key 'typo'");
+  auto j = nlohmann::json::parse(kMinimalManifest);
+  j["displacement"].erase("expanded");
+  bad(j.dump(), "name all four wrinkle maps (albedo and displacement 'compressed' and 'expanded') or none");
+  bad(with("/provenance", "built"), "'provenance' must be an object");
+}
+
+TEST(Identity, NeutralOnlyIdentityAndProvenanceRoundTrip) {
+  test::TempDir tmp;
+  const auto mesh = tmp / "grid.obj";
+  write_obj(mesh, make_grid(4, 4, 1.0f, 1.0f));
+  Identity id;
+  id.name = "scan";
+  id.neutral = read_obj(mesh);
+  id.maps = make_fixture_maps(16, 16, 1);
+  id.has_wrinkle_maps = false;
+  id.provenance = R"({"made_by":"test","n":3})";
+  write_identity(tmp / "id", id, mesh, mesh);
+  EXPECT_FALSE(std::filesystem::exists(tmp / "id" / "albedo_compressed.png"));
+  EXPECT_FALSE(std::filesystem::exists(tmp / "id" / "displacement_expanded.exr"));
+  const Identity back = load_identity(tmp / "id");
+  EXPECT_FALSE(back.has_wrinkle_maps);
+  EXPECT_EQ(nlohmann::json::parse(back.provenance), nlohmann::json::parse(id.provenance));
+  // The missing maps are the neutral's, so synthesis returns the neutral.
+  EXPECT_EQ(back.maps.albedo_compressed.pixels, back.maps.albedo_neutral.pixels);
+  EXPECT_EQ(back.maps.displacement_expanded.pixels, back.maps.displacement_neutral.pixels);
+  id.provenance = "[1]";
+  test::expect_invalid([&] { write_identity(tmp / "id2", id, mesh, mesh); }, "provenance must be a JSON object");
+  EXPECT_FALSE(std::filesystem::exists(tmp / "id2"));
+}
+
+TEST(Identity, WriteRefusesPathsJsonCannotHoldAndWritesNothing) {
+  test::TempDir tmp;
+  const auto mesh = tmp / "gr\xff.obj";  // a legal Linux file name that is not UTF-8
+  write_obj(mesh, make_grid(2, 2, 1.0f, 1.0f));
+  Identity id;
+  id.name = "x";
+  id.neutral = read_obj(mesh);
+  id.maps = make_fixture_maps(16, 16, 1);
+  test::expect_invalid([&] { write_identity(tmp / "id", id, mesh, mesh); }, "is not valid UTF-8");
+  EXPECT_FALSE(std::filesystem::exists(tmp / "id"));
+}
+
+TEST(Identity, ManifestThatIsADirectoryIsAnIoError) {
+  IdentityDir d;
+  std::filesystem::remove(d.dir / "identity.json");
+  std::filesystem::create_directory(d.dir / "identity.json");
+  test::expect_io_error([&] { load_identity(d.dir); }, "is a directory");
 }
 
 TEST(Identity, WriteRefusesAnExistingDirectory) {

@@ -14,8 +14,15 @@
 ///       "albedo": {"color_space": "srgb", "neutral": "albedo_neutral.png",
 ///                  "compressed": "albedo_compressed.png", "expanded": "albedo_expanded.png"},
 ///       "displacement": {"mid_level": 0.0, "scale": 1.0, "units": "cm",
-///                        "neutral": "displacement_neutral.exr", "compressed": "...", "expanded": "..."}
+///                        "neutral": "displacement_neutral.exr", "compressed": "...", "expanded": "..."},
+///       "provenance": {...}                                   (optional: how the maps were made)
 ///     }
+///
+/// An identity with only neutral maps (a scan to graft wrinkles onto, or the input of `build-maps`)
+/// leaves out "compressed" and "expanded" in both groups; it loads with has_wrinkle_maps = false and
+/// the compressed and expanded maps equal to the neutral ones (synthesis then returns the neutral).
+/// "provenance" is a free-form JSON object that build-maps and graft fill in (the expressions and
+/// options used, the chosen graft source and its distance); furrow carries it but never reads it.
 ///
 /// Relative paths are relative to the directory. Unknown keys are rejected (a typo must not be
 /// silently ignored). Displacement files hold `mid_level + height / scale`; loading returns heights.
@@ -26,6 +33,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace furrow {
@@ -39,7 +47,34 @@ struct Identity {
   std::string displacement_units = "";
   PixelFormat albedo_format = PixelFormat::uint8;        ///< as read; used when writing frames
   PixelFormat displacement_format = PixelFormat::float32;
+  /// false when the manifest names only neutral maps (compressed and expanded are then copies of them)
+  bool has_wrinkle_maps = true;
+  std::string provenance;  ///< the manifest's "provenance" object as JSON text; empty when absent
 };
+
+/// The manifest as written: file names as given (relative ones are relative to the identity
+/// directory), nothing opened or resolved.
+struct IdentityManifest {
+  std::string name;                       ///< empty when the manifest has no "name"
+  std::string neutral_mesh;
+  std::string uv_mesh;                    ///< empty when absent (the neutral mesh has the UVs)
+  std::vector<std::string> uv_materials;  ///< empty = every face
+  bool fixture = false;
+  ColorSpace albedo_color_space = ColorSpace::srgb;
+  std::string albedo_neutral, albedo_compressed, albedo_expanded;
+  double displacement_mid_level = 0.0;    ///< finite
+  double displacement_scale = 1.0;        ///< finite, not 0
+  std::string displacement_units;
+  std::string displacement_neutral, displacement_compressed, displacement_expanded;
+  bool has_wrinkle_maps = true;           ///< false: the four compressed/expanded names are empty
+  std::string provenance;                 ///< the "provenance" object as JSON text; empty when absent
+};
+
+/// Parses and checks the text of an `identity.json` (the format above); `source` names it in
+/// messages. Used by load_identity; opens no file.
+/// \throws InvalidInput naming the key and what was expected (not JSON, not an object, a missing or
+/// unknown key, a wrong type, a version other than 1, a non-finite or zero scale).
+IdentityManifest parse_identity_manifest(std::string_view text, const std::string& source = "identity.json");
 
 /// Loads and checks an identity directory: every file exists, the maps agree in size (albedo trio,
 /// displacement trio), the UV mesh has UVs and the neutral's topology.
@@ -47,7 +82,8 @@ struct Identity {
 Identity load_identity(const std::filesystem::path& dir);
 
 /// Writes an identity directory: the manifest, albedo as PNG (identity.albedo_format, uint8 or
-/// uint16) and displacement as float EXR with mid-level 0 and scale 1. Meshes are referenced by the
+/// uint16) and displacement as float EXR with mid-level 0 and scale 1; only the neutral maps when
+/// has_wrinkle_maps is false; the provenance (a JSON object, \throws InvalidInput otherwise). Meshes are referenced by the
 /// given paths, not copied. Nothing is written if the directory exists and overwrite is forbid.
 void write_identity(const std::filesystem::path& dir, const Identity& identity,
                     const std::filesystem::path& neutral_mesh, const std::filesystem::path& uv_mesh,

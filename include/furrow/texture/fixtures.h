@@ -16,11 +16,28 @@
 
 #include <furrow/texture/wrinkle_synthesis.h>
 
+#include <array>
 #include <cstdint>
+#include <string>
 
 namespace furrow {
 
 /// \throws InvalidInput for a size outside [1, 32768].
 WrinkleMaps make_fixture_maps(Index width, Index height, std::uint64_t seed = 1);
+
+/// A fixture "expression scan" texture pair, for testing aggregation (build-maps) end to end.
+struct FixtureExpressionTextures {
+  ImageF albedo;        ///< the neutral's size and colour space
+  ImageF displacement;  ///< the neutral displacement's size, heights
+  std::array<float, 3> tint;  ///< the expression's colour (sRGB), for tests that look for it
+};
+
+/// TEST FIXTURE: expression `index`'s textures over a neutral: the neutral albedo blended 45 % towards a
+/// distinct tint (hues spread by the golden angle), with `label` (upper-case letters, digits, _) tiled
+/// over it in dark 5 x 7 glyphs every 64 texels, so a picture says which expression a texel came from;
+/// the displacement is the neutral's plus ridges 0.02 high every 16 texels at an angle of 37 degrees x
+/// index. \throws InvalidInput for empty or mismatched neutral maps.
+FixtureExpressionTextures make_fixture_expression(const ImageF& neutral_albedo, const ImageF& neutral_displacement,
+                                                  Index index, const std::string& label);
 
 }  // namespace furrow
