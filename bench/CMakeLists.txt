@@ -8,3 +8,8 @@ add_executable(texture_bench texture_bench.cpp)
 target_link_libraries(texture_bench PRIVATE furrow_core furrow_geometry furrow_io furrow_texture benchmark::benchmark TBB::tbb)
 target_compile_definitions(texture_bench PRIVATE FURROW_BENCH_SHARED_DIR="${FURROW_SHARED_DIR}")
 furrow_target_defaults(texture_bench)
+
+add_executable(model_bench model_bench.cpp)
+target_link_libraries(model_bench PRIVATE furrow_core furrow_geometry furrow_io furrow_model benchmark::benchmark TBB::tbb)
+target_compile_definitions(model_bench PRIVATE FURROW_BENCH_SHARED_DIR="${FURROW_SHARED_DIR}")
+furrow_target_defaults(model_bench)
