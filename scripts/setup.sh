@@ -12,6 +12,9 @@ packages=(
   pybind11-dev python3-dev python3-numpy python3-pytest
   libdlib-dev libdlib-data
   libgtest-dev libgmock-dev libbenchmark-dev
+  # the Blender add-on's headless test (blender/tests/addon_test.py): Debian's Blender 3.4 on the
+  # system Python; about 55 MB to download, 265 MB installed, 40 s here
+  blender
 )
 
 if [[ ${FURROW_SKIP_APT:-0} == 1 ]]; then
