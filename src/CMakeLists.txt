@@ -24,16 +24,31 @@ set_source_files_properties(geometry/tension.cpp PROPERTIES COMPILE_OPTIONS "-fn
 add_library(furrow_texture
   texture/texel_map.cpp
   texture/wrinkle_synthesis.cpp
-  texture/fixtures.cpp)
+  texture/wrinkle_map_builder.cpp
+  texture/graft.cpp
+  texture/fixtures.cpp
+  texture/clean.cpp)
 target_link_libraries(furrow_texture PUBLIC furrow_core furrow_geometry PRIVATE TBB::tbb)
+# clean: Zivkovic's MOG2 background subtraction and morphology (OpenCV, private to the texture layer)
+target_link_libraries(furrow_texture PRIVATE opencv_core opencv_imgproc opencv_video)
 furrow_target_defaults(furrow_texture)
-set_source_files_properties(texture/wrinkle_synthesis.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+set_source_files_properties(texture/wrinkle_synthesis.cpp texture/wrinkle_map_builder.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
 # render: preview rasteriser for pictures of per-vertex fields
 add_library(furrow_render
-  render/preview.cpp)
+  render/preview.cpp
+  render/contact_sheet.cpp)
 target_link_libraries(furrow_render PUBLIC furrow_core PRIVATE TBB::tbb)
 furrow_target_defaults(furrow_render)
+
+# model: blendshape face models, priors and sampling (core only; file loading is in io)
+add_library(furrow_model
+  model/face_model.cpp
+  model/sampling.cpp)
+target_link_libraries(furrow_model PUBLIC furrow_core PRIVATE TBB::tbb)
+furrow_target_defaults(furrow_model)
+# No FMA contraction: every ISA variant of the kernels rounds alike, so results are the same bytes.
+set_source_files_properties(model/face_model.cpp model/sampling.cpp PROPERTIES COMPILE_OPTIONS "-ffp-contract=off;-fno-math-errno")
 
 # io: the only layer that links file-format libraries
 add_library(furrow_io
@@ -43,9 +58,11 @@ add_library(furrow_io
   io/image_io.cpp
   io/vertex_mask.cpp
   io/tension_csv.cpp
-  io/identity.cpp)
-target_link_libraries(furrow_io PUBLIC furrow_core furrow_geometry furrow_texture
-  PRIVATE TinyGLTF::TinyGLTF OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json)
+  io/identity.cpp
+  io/expression_set.cpp
+  io/face_model_io.cpp)
+target_link_libraries(furrow_io PUBLIC furrow_core furrow_geometry furrow_texture furrow_model
+  PRIVATE TinyGLTF::TinyGLTF OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json TBB::tbb)
 furrow_target_defaults(furrow_io)
 
 # eval: landmark and surface-normal metrics, their file readers and the CED plot (core only)

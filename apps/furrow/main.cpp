@@ -16,6 +16,9 @@ int main(int argc, char** argv) {
   furrow::cli::add_texture_commands(app);
   furrow::cli::add_eval_command(app);
   furrow::cli::add_detect_command(app);
+  furrow::cli::add_model_commands(app);
+  furrow::cli::add_clean_command(app);
+  furrow::cli::add_maps_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
