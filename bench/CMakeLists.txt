@@ -13,3 +13,8 @@ add_executable(model_bench model_bench.cpp)
 target_link_libraries(model_bench PRIVATE furrow_core furrow_geometry furrow_io furrow_model benchmark::benchmark TBB::tbb)
 target_compile_definitions(model_bench PRIVATE FURROW_BENCH_SHARED_DIR="${FURROW_SHARED_DIR}")
 furrow_target_defaults(model_bench)
+
+add_executable(maps_bench maps_bench.cpp)
+target_link_libraries(maps_bench PRIVATE furrow_core furrow_geometry furrow_io furrow_texture benchmark::benchmark nlohmann_json::nlohmann_json)
+target_compile_definitions(maps_bench PRIVATE FURROW_BENCH_SHARED_DIR="${FURROW_SHARED_DIR}")
+furrow_target_defaults(maps_bench)

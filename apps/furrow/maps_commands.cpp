@@ -112,7 +112,7 @@ struct BuildMapsCommand {
   TensionFlags tension;
   double temperature = 0.05, neutral_score = 0.02;
   Index gutter = 4;
-  bool no_weight_maps = false, force = false;
+  bool no_weight_maps = false, force = false, quiet = false;
 };
 
 void run_build_maps(const BuildMapsCommand& cmd) {
@@ -184,8 +184,10 @@ void run_build_maps(const BuildMapsCommand& cmd) {
     }
     expressions.push_back(std::move(j));
     const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::cerr << "build-maps: " << (k + 1) << "/" << set.expressions.size() << " " << e.name << " (" << std::fixed
-              << std::setprecision(1) << secs << " s)\n";
+    if (!cmd.quiet) {
+      std::cerr << "build-maps: " << (k + 1) << "/" << set.expressions.size() << " " << e.name << " (" << std::fixed
+                << std::setprecision(1) << secs << " s)\n";
+    }
   }
 
   Identity built;
@@ -272,6 +274,19 @@ void run_graft(const GraftCommand& cmd) {
       ImageF first(options.region.height, options.region.width, 1, ColorSpace::data);
       for (std::size_t p = 0; p < first.pixels.size(); ++p) first.pixels[p] = options.region.pixels[p * options.region.channels];
       options.region = std::move(first);
+    }
+    const ImageF& r = options.region;
+    const ImageF& a = target.maps.albedo_neutral;
+    if (r.width != a.width || r.height != a.height) {
+      throw InvalidInput("region mask " + cmd.region + " is " + std::to_string(r.width) + " x " + std::to_string(r.height) +
+                         "; the target's neutral albedo is " + std::to_string(a.width) + " x " + std::to_string(a.height));
+    }
+    for (std::size_t i = 0; i < r.pixels.size(); ++i) {
+      if (!std::isfinite(r.pixels[i])) {
+        throw InvalidInput("region mask " + cmd.region + " has a non-finite value at texel (x " +
+                           std::to_string(i % static_cast<std::size_t>(r.width)) + ", y " +
+                           std::to_string(i / static_cast<std::size_t>(r.width)) + ")");
+      }
     }
     region_name = fs::absolute(cmd.region).lexically_normal().string();
   } else {
@@ -493,6 +508,7 @@ void add_maps_commands(CLI::App& app) {
     sub->add_option("--gutter", cmd->gutter, "Gutter texels around the UV islands (default 4)");
     sub->add_option("--name", cmd->name, "Identity name (default: the folder name)");
     sub->add_flag("--no-weight-maps", cmd->no_weight_maps, "Do not write the per-expression weight and tension maps");
+    sub->add_flag("--quiet", cmd->quiet, "No progress lines (warnings and errors still go to stderr)");
     cmd->tension.add_to(*sub);
     sub->add_option("-o,--output", cmd->output, "Identity directory to create")->required();
     sub->add_flag("--force", cmd->force, "Replace the output folder if it exists");

@@ -258,7 +258,7 @@ void add_model_commands(CLI::App& app) {
   sub->add_flag("--no-expression", cmd->no_expression, "Keep the neutral expression");
   sub->add_flag("--no-pose", cmd->no_pose, "Keep the head pose at 0");
   sub->add_option("--replay", cmd->replay, "Captured weights (facecap-style JSON, or a glTF's weight animation) to replay");
-  sub->add_option("--frames", cmd->frames, "With --replay: frames FIRST:LAST (default all)");
+  sub->add_option("--frames", cmd->frames, "With --replay: frames FIRST:END, END excluded (default all)");
   sub->add_flag("--sample-identity", cmd->sample_identity, "With --replay: use the identity of sample --first of --seed");
   sub->add_flag("--contact-sheet", cmd->contact_sheet, "Also write contact_sheet.png: front views of the first 16 (posed)");
   sub->add_option("-o,--output", cmd->output, "Output folder")->required();

@@ -295,6 +295,50 @@ def main():
         check(np.nanmax(np.abs(at_frame_2[-1] - column(rows, "compress_weight"))) <= 1e-6,
               "while rendering frame 2 the groups did not hold frame 2's tension")
 
+    bake_check(tmp)
+
+
+def bake_check(tmp):
+    """The Bake Wrinkle Maps button on ICT-FaceKit's neutral with a jawOpen shape key: the same maps as
+    `furrow synth` on the jawOpen OBJ (up to the last bit Blender's shape-key blend can move)."""
+    ict = shared_dir() / "data" / "ict-facekit" / "FaceXModel"
+    neutral, jaw = ict / "generic_neutral_mesh.obj", ict / "jawOpen.obj"
+    identity = tmp / "identity"
+    run = subprocess.run([CLI, "make-fixture-identity", "--mesh", str(neutral), "--materials", "M_Face", "--size",
+                          "256", "-o", str(identity), "--force"], capture_output=True, text=True)
+    check(run.returncode == 0, f"make-fixture-identity failed: {run.stderr}")
+    run = subprocess.run([CLI, "synth", "--identity", str(identity), "--expression", str(jaw), "-o",
+                          str(tmp / "synth"), "--force"], capture_output=True, text=True)
+    check(run.returncode == 0, f"furrow synth failed: {run.stderr}")
+    if failures:
+        return
+    clear_scene()
+    obj = shape_keyed_object("ict", neutral, jaw)
+    obj.data.tension_props.enabled = True
+    obj.furrow_identity_dir = str(identity)
+    obj.furrow_wrinkle_output = str(tmp / "baked_{frame:04d}")
+    bpy.context.view_layer.objects.active = obj
+    bpy.context.scene.frame_set(1)
+    result = bpy.ops.mesh.furrow_bake_wrinkle_maps()
+    check(result == {"FINISHED"}, f"Bake Wrinkle Maps: {result}")
+    baked = tmp / "baked_0001"
+    print("furrow blender test: baked", sorted(p.name for p in baked.glob("*")) if baked.exists() else "nothing")
+    furrow = engine.furrow_module()
+    for name, space in (("albedo.png", furrow.ColorSpace.srgb), ("w_compress.png", furrow.ColorSpace.data),
+                        ("w_expand.png", furrow.ColorSpace.data)):
+        if not (baked / name).exists():
+            check(False, f"Bake Wrinkle Maps did not write {name}")
+            continue
+        a = np.asarray(furrow.read_image(str(baked / name), space).pixels)
+        b = np.asarray(furrow.read_image(str(tmp / "synth" / name), space).pixels)
+        check(a.shape == b.shape, f"baked {name}: shape {a.shape}, furrow synth's {b.shape}")
+        if a.shape == b.shape:
+            diff = np.abs(a.astype(np.float64) - b)
+            check(diff.max() <= 2.5 / 255 and np.mean(diff > 0.5 / 255) < 0.001,
+                  f"baked {name} differs from furrow synth's (max {diff.max() * 255:.2f} levels)")
+            if name == "w_compress.png":
+                check(a.max() > 0.1, "baked w_compress is empty: jawOpen compresses the face")
+
 
 try:
     main()

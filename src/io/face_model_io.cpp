@@ -204,6 +204,16 @@ public:
     at_ += n;
     return s;
   }
+  // Fails unless `items` records of `record_bytes` each are left: a count read from the file is
+  // checked against the file's size before anything is allocated for it.
+  void expect_records(std::uint64_t items, std::size_t record_bytes, const char* what) const {
+    const std::uint64_t left = bytes_.size() - at_;
+    if (items > left / record_bytes) {
+      fail(at_, std::string("file ends inside ") + what + " (" + std::to_string(items) + " of " +
+                    std::to_string(record_bytes) + " bytes each need " + std::to_string(items * record_bytes) +
+                    " bytes, has " + std::to_string(left) + ")");
+    }
+  }
   bool at_end() const { return at_ == bytes_.size(); }
   std::size_t offset() const { return at_; }
   std::size_t size() const { return bytes_.size(); }
@@ -250,6 +260,7 @@ FaceModel read_sfm_face_model(const fs::path& shape_model, const fs::path& blend
     if (!(eigenvalues.data()[k] >= 0)) a.fail(at, "eigenvalue " + std::to_string(k) + " is negative");
   }
   const std::uint64_t triangles = a.count("the triangle count", 1u << 26);
+  a.expect_records(triangles, 3 * sizeof(std::int32_t), "the triangles");
   Mesh m;
   m.positions.resize(nv, 3);
   std::copy(mean.data(), mean.data() + mean.size(), m.positions.data());
@@ -265,6 +276,7 @@ FaceModel read_sfm_face_model(const fs::path& shape_model, const fs::path& blend
   a.matrix("the colour basis");
   a.matrix("the colour eigenvalues");
   const std::uint64_t color_triangles = a.count("the colour triangle count", 1u << 26);
+  a.expect_records(color_triangles, 3 * sizeof(std::int32_t), "the colour triangles");
   for (std::uint64_t t = 0; t < 3 * color_triangles; ++t) a.read<std::int32_t>("a colour triangle");
   (void)color_mean;
   (void)at;
@@ -275,6 +287,7 @@ FaceModel read_sfm_face_model(const fs::path& shape_model, const fs::path& blend
     a.fail(at, std::to_string(uvs) + " texture coordinates for " + std::to_string(nv) + " vertices");
   }
   if (uvs) {
+    a.expect_records(uvs, 2 * sizeof(double), "the texture coordinates");
     m.uvs.resize(nv, 2);
     for (Index v = 0; v < nv; ++v) {
       const double u = a.read<double>("a texture coordinate"), w = a.read<double>("a texture coordinate");

@@ -282,8 +282,6 @@ TEST(BadInputCorpusCoverage, EveryCommandHasACase) {
   std::string line;
   bool in_commands = false;
   std::vector<std::string> missing;
-  // Commands added in parallel with the corpus; their authors add their cases.
-  const std::set<std::string> others = {"sample", "build-maps", "clean", "graft", "make-fixture-expressions"};
   while (std::getline(lines, line)) {
     if (line.rfind("Subcommands:", 0) == 0) {
       in_commands = true;
@@ -293,7 +291,7 @@ TEST(BadInputCorpusCoverage, EveryCommandHasACase) {
     std::istringstream words(line);
     std::string name;
     words >> name;
-    if (!covered.count(name) && !others.count(name)) missing.push_back(name);
+    if (!covered.count(name)) missing.push_back(name);
   }
   EXPECT_TRUE(in_commands) << help.out;
   EXPECT_TRUE(missing.empty()) << "commands without a bad-input case: " << ::testing::PrintToString(missing);

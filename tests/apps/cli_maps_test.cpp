@@ -209,7 +209,9 @@ TEST_F(MapsChain, TheGraftedIdentitySynthesisesIctExpressions) {
         }
         towards += dot > 0;
       }
-      if (n > 20) EXPECT_GE(towards, n * 95 / 100) << name << ": " << towards << " of " << n;
+      if (n > 20) {
+        EXPECT_GE(towards, n * 95 / 100) << name << ": " << towards << " of " << n;
+      }
     }
   }
   EXPECT_GE(with_wrinkles, 25);
@@ -293,6 +295,20 @@ TEST_F(BadInput, GraftRefusesASourceWithoutWrinkleMapsAndAnotherSize) {
             0);
   expect_refused({"graft", "--sources", (tmp / "big").string(), "--target", id.string(), "-o", out.string()}, 1,
                  "neutral albedo is 64 x 64 x 3; the target's is 32 x 32 x 3");
+}
+
+TEST_F(BadInput, AMissingMaskIsAnIoErrorAndNothingIsWritten) {
+  write_list({{{"name", "a"}, {"mesh", (tmp / "squeezed.obj").string()}}});
+  auto args = build();
+  args.insert(args.end(), {"--mask", (tmp / "no_mask.json").string()});
+  expect_refused(args, 2, "no_mask.json");
+  ASSERT_EQ(test::run_furrow({"make-fixture-identity", "--mesh", (tmp / "grid.obj").string(), "--size", "32", "-o",
+                              (tmp / "src").string()})
+                .exit_code,
+            0);
+  expect_refused({"graft", "--sources", (tmp / "src").string(), "--target", id.string(), "--region",
+                  (tmp / "no_region.png").string(), "-o", out.string()},
+                 2, "no_region.png");
 }
 
 }  // namespace

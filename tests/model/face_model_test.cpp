@@ -341,5 +341,43 @@ TEST(SfmFaceModel, TruncatedOrWrongFilesAreInvalidInput) {
   test::expect_io_error([&] { read_sfm_face_model(tmp / "missing.bin"); }, "does not exist");
 }
 
+// A tetrahedron in eos's layout (the fuzz seed fuzz/corpus/face_model/tetra_sfm.bin without its
+// selector byte), built here so that the test needs no shared data.
+std::string tetra_sfm(std::uint64_t triangle_count) {
+  std::string b;
+  const auto put = [&](const auto& v) { b.append(reinterpret_cast<const char*>(&v), sizeof v); };
+  const auto matrix = [&](std::int32_t rows, std::int32_t cols, const std::vector<float>& values) {
+    put(rows);
+    put(cols);
+    for (float v : values) put(v);
+  };
+  put(std::uint32_t{1});
+  matrix(12, 1, {0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1});
+  matrix(12, 1, std::vector<float>(12, 0.5f));
+  matrix(1, 1, {4.0f});
+  put(triangle_count);
+  for (const std::int32_t t : {0, 1, 2, 0, 1, 3, 0, 2, 3, 1, 2, 3}) put(t);
+  matrix(0, 0, {});
+  matrix(0, 0, {});
+  matrix(0, 0, {});
+  put(std::uint64_t{0});
+  put(std::uint64_t{4});
+  for (const double uv : {0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 1.0, 1.0}) put(uv);
+  return b;
+}
+
+TEST(SfmFaceModel, ASmallModelReadsAndAHugeCountFailsBeforeAllocating) {
+  test::TempDir tmp;
+  test::write_text(tmp / "tetra.bin", tetra_sfm(4));
+  const FaceModel m = read_sfm_face_model(tmp / "tetra.bin");
+  EXPECT_EQ(m.mean().vertex_count(), 4);
+  EXPECT_EQ(m.mean().face_count(), 4);
+  EXPECT_EQ(m.identity_count(), 1);
+  // 2^26 triangles claimed in a 300-byte file: refused from the file size, not after allocating
+  // 1.3 GB for them (found by reading the reader for face_model_fuzz).
+  test::write_text(tmp / "huge.bin", tetra_sfm(std::uint64_t{1} << 26));
+  test::expect_invalid([&] { read_sfm_face_model(tmp / "huge.bin"); }, "file ends inside the triangles");
+}
+
 }  // namespace
 }  // namespace furrow

@@ -8,7 +8,7 @@
 /// Precision: positions are float32 (as the model files store them). Evaluation sums the weighted
 /// deltas in float32 (they are small next to the coordinates), adds the mean in double and rounds
 /// once. A delta `shape - mean` that float32 cannot hold exactly (near-zero coordinates that change
-/// sign: 0.3 % of ICT-FaceKit's) keeps its rounding residual in a small sparse list, so a shape at
+/// sign: 0.17 % of ICT-FaceKit's coordinates, docs/model.md) keeps its rounding residual in a small sparse list, so a shape at
 /// weight 1 and every other weight 0 reproduces that shape's float32 coordinates exactly, and all
 /// weights 0 reproduce the mean exactly. Results are the same bytes on every x86-64 (no FMA
 /// contraction; the kernels' ISA variants round alike).
@@ -106,7 +106,7 @@ private:
   Residuals identity_residuals_, expression_residuals_;
   // Where each column is non-zero, per evaluation block, as runs of 16-float chunks: entries
   // run_offsets[b * #columns + k] .. [.. + 1] of run_begin / run_length (coordinates from the block
-  // start). Exact zeros (vertices a shape does not move: a third of ICT-FaceKit's expression data)
+  // start). Exact zeros (vertices a shape does not move: 64 % of ICT-FaceKit's expression coordinates, 36 % of its 16-float chunks)
   // are never read.
   struct Runs {
     std::vector<Index> run_offsets;
