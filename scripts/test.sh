@@ -11,14 +11,18 @@ ctest --test-dir "${FURROW_BUILD_DIR:-build}" --output-on-failure --parallel "$(
 
 if [ "${FURROW_SANITIZER_TESTS:-1}" != 0 ]; then
   asan_dir=${FURROW_ASAN_BUILD_DIR:-build-asan}
-  # RelWithDebInfo: optimised enough for the reference-data tests, with line numbers in reports.
+  # RelWithDebInfo as -O1 -g1: line numbers in reports, and less than half the compile time of
+  # -O2 -g (37 s -> 14 s for tests/texture/clean_test.cpp here), which keeps CI under 30 minutes.
   # No benchmarks (not tests), no Python module (an ASan extension cannot load into Debian's
   # uninstrumented python3; the Python tests run in the build above).
   FURROW_BUILD_DIR="$asan_dir" FURROW_BUILD_TYPE=RelWithDebInfo scripts/build.sh \
-    -DFURROW_SANITIZE=ON -DFURROW_BUILD_BENCH=OFF -DFURROW_BUILD_PYTHON=OFF
+    -DFURROW_SANITIZE=ON -DFURROW_BUILD_BENCH=OFF -DFURROW_BUILD_PYTHON=OFF \
+    "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG"
   # Any finding fails its test: UBSan is built with -fno-sanitize-recover, ASan stops at the first
   # error and checks for leaks at exit.
+  # scripts/lsan.supp: one known leak inside OpenImageIO (its comment says which).
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1:detect_stack_use_after_return=0 \
+  LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0" \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir "$asan_dir" --output-on-failure --parallel "$(nproc)"
 fi

@@ -13,7 +13,8 @@ add_library(furrow_geometry
   geometry/topology.cpp
   geometry/tension.cpp
   geometry/weld.cpp
-  geometry/primitives.cpp)
+  geometry/primitives.cpp
+  geometry/strain.cpp)
 target_link_libraries(furrow_geometry PUBLIC furrow_core PRIVATE TBB::tbb)
 furrow_target_defaults(furrow_geometry)
 # sqrt without errno, and comparisons that may not trap, let the compiler issue packed sqrtpd and
@@ -27,12 +28,13 @@ add_library(furrow_texture
   texture/wrinkle_map_builder.cpp
   texture/graft.cpp
   texture/fixtures.cpp
-  texture/clean.cpp)
+  texture/clean.cpp
+  texture/furrows.cpp)
 target_link_libraries(furrow_texture PUBLIC furrow_core furrow_geometry PRIVATE TBB::tbb)
 # clean: Zivkovic's MOG2 background subtraction and morphology (OpenCV, private to the texture layer)
 target_link_libraries(furrow_texture PRIVATE opencv_core opencv_imgproc opencv_video)
 furrow_target_defaults(furrow_texture)
-set_source_files_properties(texture/wrinkle_synthesis.cpp texture/wrinkle_map_builder.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
+set_source_files_properties(texture/wrinkle_synthesis.cpp texture/wrinkle_map_builder.cpp texture/furrows.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
 # render: preview rasteriser for pictures of per-vertex fields
 add_library(furrow_render

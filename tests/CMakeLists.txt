@@ -19,17 +19,18 @@ endfunction()
 
 furrow_add_test(core_tests core/mesh_test.cpp core/atomic_file_test.cpp core/color_test.cpp)
 furrow_add_test(geometry_tests geometry/topology_test.cpp geometry/tension_test.cpp geometry/weld_test.cpp
-                geometry/primitives_test.cpp)
+                geometry/primitives_test.cpp geometry/strain_test.cpp)
 furrow_add_test(io_tests io/obj_test.cpp io/gltf_test.cpp io/ply_test.cpp io/vertex_mask_test.cpp
                 io/tension_csv_test.cpp io/image_io_test.cpp io/identity_test.cpp)
 furrow_add_test(render_tests render/preview_test.cpp)
 furrow_add_test(texture_tests texture/texel_map_test.cpp texture/wrinkle_synthesis_test.cpp texture/ict_synthesis_test.cpp
-                texture/wrinkle_map_builder_test.cpp texture/graft_test.cpp texture/clean_test.cpp)
+                texture/wrinkle_map_builder_test.cpp texture/graft_test.cpp texture/clean_test.cpp
+                texture/furrows_test.cpp texture/ict_furrows_test.cpp)
 target_link_libraries(texture_tests PRIVATE furrow_texture)
 furrow_add_test(cli_tests apps/cli_tension_test.cpp apps/cli_bad_input_test.cpp apps/cli_viz_test.cpp
                 apps/cli_texture_test.cpp)
 add_dependencies(cli_tests furrow)
-furrow_add_test(cli_maps_tests apps/cli_maps_test.cpp)
+furrow_add_test(cli_maps_tests apps/cli_maps_test.cpp apps/cli_procedural_test.cpp)
 add_dependencies(cli_maps_tests furrow)
 furrow_add_test(cli_clean_tests apps/cli_clean_test.cpp)
 add_dependencies(cli_clean_tests furrow)

@@ -11,6 +11,7 @@ void add_detect_command(CLI::App& app);
 void add_model_commands(CLI::App& app);
 void add_clean_command(CLI::App& app);
 void add_maps_commands(CLI::App& app);
+void add_procedural_command(CLI::App& app);
 /// `furrow viz maps`, added to the `viz` command.
 void add_viz_maps_command(CLI::App& viz);
 }  // namespace furrow::cli

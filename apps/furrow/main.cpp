@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   furrow::cli::add_model_commands(app);
   furrow::cli::add_clean_command(app);
   furrow::cli::add_maps_commands(app);
+  furrow::cli::add_procedural_command(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -184,7 +184,7 @@ public:
     Eigen::MatrixXf m(rows, cols);
     const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) * sizeof(float);
     need(n, what);
-    std::memcpy(m.data(), bytes_.data() + at_, n);
+    if (n > 0) std::memcpy(m.data(), bytes_.data() + at_, n);  // an empty matrix has no data pointer
     at_ += n;
     for (Eigen::Index i = 0; i < m.size(); ++i) {
       if (!std::isfinite(m.data()[i])) fail(start, std::string(what) + " has a non-finite value at entry " + std::to_string(i));

@@ -152,6 +152,9 @@ void write_pixels(const fs::path& path, Index width, Index height, Index channel
   spec.attribute("oiio:ColorSpace", color_space_name(space));
   const std::string ext = lower_extension(path);
   if (ext == ".exr") spec.attribute("compression", "zip");
+  // OpenImageIO stamps EXR and TIFF files with the current time (capDate / DateTime) unless the spec
+  // says otherwise; an empty DateTime writes none, so the same pixels give the same bytes.
+  spec.attribute("DateTime", "");
   if ((ext == ".png" || ext == ".jpg" || ext == ".jpeg") && out->supports("ioproxy")) {
     // Encode in memory, then write the bytes through a checked stream: OpenImageIO's PNG and JPEG
     // writers do not report a failed write, so a full disk would leave a truncated image behind.

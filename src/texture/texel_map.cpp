@@ -63,6 +63,8 @@ TexelMap::TexelMap(const Mesh& mesh, Index width, Index height, const TexelMapOp
         t.y[k] = (1.0 - double(mesh.uvs(uvi, 1))) * height;
       }
       triangles_.push_back(verts);
+      corners_.push_back({corners[0], corners[1], corners[2]});
+      faces_.push_back(f);
       uv.push_back(t);
     }
   }
@@ -226,7 +228,7 @@ ImageF TexelMap::bake(const Eigen::Ref<const MatrixXfR>& values, float fill) con
 }
 
 std::size_t TexelMap::memory_bytes() const {
-  return texels_.size() * (sizeof(TexelRef) + 1) + triangles_.size() * sizeof(std::array<Index, 3>) +
+  return texels_.size() * (sizeof(TexelRef) + 1) + triangles_.size() * (2 * sizeof(std::array<Index, 3>) + sizeof(Index)) +
          (chunk_offsets_.size() + chunk_triangles_.size()) * sizeof(Index);
 }
 

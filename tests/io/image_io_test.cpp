@@ -5,6 +5,9 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <thread>
+
 namespace furrow {
 namespace {
 
@@ -106,6 +109,19 @@ TEST(ImageIo, RealScanTexturesRead) {
   EXPECT_EQ(f, PixelFormat::uint8);
   const ImageF albedo = read_image(test::data_path("lee-perry-smith/Map-COL.jpg"), ColorSpace::srgb);
   EXPECT_EQ(albedo.channels, 3);
+}
+
+TEST(ImageIo, SamePixelsGiveTheSameBytesWhateverTheTime) {
+  // OpenImageIO would stamp EXR and TIFF files with the time of writing; furrow's outputs must be the
+  // same bytes for the same config and seed.
+  test::TempDir tmp;
+  const ImageF img = ramp(8, 8, 1, ColorSpace::data);
+  for (const char* ext : {".exr", ".tif", ".png"}) {
+    write_image(tmp / (std::string("a") + ext), img, std::string(ext) == ".png" ? PixelFormat::uint16 : PixelFormat::float32);
+    std::this_thread::sleep_for(std::chrono::milliseconds(1100));
+    write_image(tmp / (std::string("b") + ext), img, std::string(ext) == ".png" ? PixelFormat::uint16 : PixelFormat::float32);
+    EXPECT_EQ(test::read_text(tmp / (std::string("a") + ext)), test::read_text(tmp / (std::string("b") + ext))) << ext;
+  }
 }
 
 }  // namespace

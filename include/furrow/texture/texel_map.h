@@ -56,6 +56,11 @@ public:
   /// The triangle of texel i (row-major), -1 when empty; its three vertex indices.
   Index triangle(std::size_t texel) const { return texels_[texel].triangle; }
   const std::array<Index, 3>& triangle_vertices(Index t) const { return triangles_[t]; }
+  /// Triangle t's three face corners (indices into the mesh's face_vertices / face_uvs), for the UVs
+  /// of its corners.
+  const std::array<Index, 3>& triangle_corners(Index t) const { return corners_[t]; }
+  /// The face triangle t comes from.
+  Index triangle_face(Index t) const { return faces_[t]; }
   /// Barycentric weights of the triangle's corners 1 and 2 at texel i (corner 0 is 1 - b1 - b2).
   float b1(std::size_t texel) const { return texels_[texel].b1; }
   float b2(std::size_t texel) const { return texels_[texel].b2; }
@@ -81,7 +86,8 @@ public:
 private:
   void build_chunks();
   Index width_ = 0, height_ = 0, vertex_count_ = 0, inside_count_ = 0;
-  std::vector<std::array<Index, 3>> triangles_;
+  std::vector<std::array<Index, 3>> triangles_, corners_;
+  std::vector<Index> faces_;
   std::vector<TexelRef> texels_;  // per texel, interleaved: one stream for the per-frame pass
   std::vector<std::uint8_t> coverage_;
   std::vector<Index> chunk_offsets_{0}, chunk_triangles_;

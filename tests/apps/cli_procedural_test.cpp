@@ -1,0 +1,79 @@
+// furrow make-expression-maps -> build-maps -> synth on ICT-FaceKit (docs/procedural.md), and its
+// bad input.
+#include "support/test_data.h"
+
+#include <furrow/io/expression_set.h>
+#include <furrow/io/identity.h>
+#include <furrow/io/image_io.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+
+namespace furrow {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path ict(const std::string& name) { return test::data_path("ict-facekit/FaceXModel/" + name); }
+
+void expect_ok(const test::RunResult& r) { ASSERT_EQ(r.exit_code, 0) << r.err << r.out; }
+
+TEST(CliProcedural, FurrowTexturesBuildMapsThatSynthesise) {
+  test::TempDir tmp;
+  expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", ict("generic_neutral_mesh.obj").string(), "--materials",
+                              "M_Face", "--size", "512", "--neutral-only", "-o", (tmp / "id").string()}));
+  expect_ok(test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model",
+                              ict("").string(), "--expressions", "browInnerUp_L+browInnerUp_R", "browDown_L+browDown_R",
+                              "jawOpen", "--quiet", "-o", (tmp / "expr").string()}));
+  const ExpressionSet set = load_expression_set(tmp / "expr" / "expressions.json");
+  ASSERT_EQ(set.expressions.size(), 3u);
+  EXPECT_TRUE(set.generated);
+  EXPECT_EQ(set.expressions[0].name, "browInnerUp_L+browInnerUp_R");
+  // The forehead furrows are in the displacement: it differs from the neutral's (zero) somewhere.
+  const ImageF d = read_image(set.expressions[0].displacement, ColorSpace::data);
+  double peak = 0;
+  for (float v : d.pixels) peak = std::max(peak, std::abs(double(v) - 0.0));
+  EXPECT_GT(peak, 0.005) << "furrows deeper than 0.05 mm";
+  expect_ok(test::run_furrow({"build-maps", "--neutral", (tmp / "id").string(), "--expressions",
+                              (tmp / "expr" / "expressions.json").string(), "--quiet", "-o", (tmp / "maps").string()}));
+  const Identity maps = load_identity(tmp / "maps");
+  EXPECT_TRUE(maps.has_wrinkle_maps);
+  std::size_t furrowed = 0;
+  for (std::size_t i = 0; i < maps.maps.displacement_compressed.pixels.size(); ++i) {
+    furrowed += maps.maps.displacement_compressed.pixels[i] != maps.maps.displacement_neutral.pixels[i];
+  }
+  EXPECT_GT(furrowed, 1000u) << "the compressed displacement carries the furrows";
+  expect_ok(test::run_furrow({"synth", "--identity", (tmp / "maps").string(), "--expression",
+                              ict("browInnerUp_L.obj").string(), "-o", (tmp / "frame").string()}));
+  // Same seed, same bytes.
+  expect_ok(test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model",
+                              ict("").string(), "--expressions", "browInnerUp_L+browInnerUp_R", "browDown_L+browDown_R",
+                              "jawOpen", "--quiet", "-o", (tmp / "expr2").string()}));
+  for (const char* f : {"browDown_L_and_browDown_R.displacement.exr", "browDown_L_and_browDown_R.albedo.png"}) {
+    EXPECT_TRUE(test::read_text(tmp / "expr" / f) == test::read_text(tmp / "expr2" / f)) << f << " differs between runs";
+  }
+}
+
+TEST(CliProcedural, BadInputWritesNothing) {
+  test::TempDir tmp;
+  expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", ict("generic_neutral_mesh.obj").string(), "--materials",
+                              "M_Face", "--size", "64", "--neutral-only", "-o", (tmp / "id").string()}));
+  const auto refused = [&](const std::vector<std::string>& extra, int code, const std::string& fragment) {
+    std::vector<std::string> args{"make-expression-maps", "--identity", (tmp / "id").string(), "-o", (tmp / "out").string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    const auto r = test::run_furrow(args);
+    EXPECT_EQ(r.exit_code, code) << r.err;
+    EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
+    EXPECT_FALSE(fs::exists(tmp / "out"));
+  };
+  refused({"--model", ict("").string(), "--expressions", "noSuchShape"}, 1, "noSuchShape");
+  refused({"--model", ict("").string(), "--expressions", "jawOpen", "jawOpen"}, 1, "listed twice");
+  refused({"--model", ict("").string(), "--expressions", "jawOpen", "--deep-wavelength", "0"}, 1, "deep furrow wavelength");
+  refused({"--model", (tmp / "nowhere").string(), "--expressions", "jawOpen"}, 2, "nowhere");
+  // A model of another topology: the facecap head.
+  refused({"--model", test::data_path("facecap/derived/facecap_decoded.glb").string(), "--expressions", "jawOpen"}, 1, "fit it first");
+}
+
+}  // namespace
+}  // namespace furrow

@@ -1,0 +1,206 @@
+// Procedural furrows on ICT-FaceKit, anatomy as a check (docs/procedural.md): both sides of each
+// shape applied together, the dominant furrow direction from the structure tensor of the generated
+// height in the regions where those shapes wrinkle a real face, and over every compressed texel the
+// angle between the generated furrows and the direction perpendicular to the compression.
+#include "support/test_data.h"
+
+#include <furrow/io/obj.h>
+#include <furrow/io/vertex_mask.h>
+#include <furrow/texture/furrows.h>
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <numbers>
+#include <string>
+#include <vector>
+
+namespace furrow {
+namespace {
+namespace fs = std::filesystem;
+
+constexpr Index kSize = 1024;
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+fs::path ict(const std::string& name) { return test::data_path("ict-facekit/FaceXModel/" + name); }
+
+struct Ict {
+  Mesh neutral = read_obj(ict("generic_neutral_mesh.obj"));
+  std::vector<Index> landmarks = read_vertex_mask(ict("vertex_indices.json"), "idx_to_landmark_verts");
+  TexelMap texels{neutral, kSize, kSize, [] {
+                    TexelMapOptions o;
+                    o.materials = {"M_Face"};
+                    o.gutter = 0;
+                    return o;
+                  }()};
+  Eigen::Vector3f landmark(int i) const { return neutral.positions.row(landmarks[static_cast<std::size_t>(i)]).transpose(); }
+  // The rest position a texel shows.
+  Eigen::Vector3f position(std::size_t i) const {
+    const Index t = texels.triangle(i);
+    const auto& v = texels.triangle_vertices(t);
+    const float b1 = texels.b1(i), b2 = texels.b2(i);
+    return ((1 - b1 - b2) * neutral.positions.row(v[0]) + b1 * neutral.positions.row(v[1]) + b2 * neutral.positions.row(v[2]))
+        .transpose();
+  }
+  MatrixX3fR both(const std::string& shape) const {
+    MatrixX3fR p = neutral.positions;
+    for (const char* side : {"_L", "_R"}) p += read_obj(ict(shape + side + ".obj")).positions - neutral.positions;
+    return p;
+  }
+};
+
+const Ict& scene() {
+  static const Ict s;
+  return s;
+}
+
+FurrowOptions ict_options() {
+  FurrowOptions o;  // defaults: centimetres, fine 1.5 mm and deep 4 mm
+  o.texels.materials = {"M_Face"};
+  return o;
+}
+
+const FurrowGenerator& generator() {
+  static const FurrowGenerator g(scene().neutral, ImageF(kSize, kSize, 3, ColorSpace::srgb, 0.6f),
+                                 ImageF(kSize, kSize, 1, ColorSpace::data, 0.0f), ict_options());
+  return g;
+}
+
+// The dominant furrow direction over the texels `in` selects, as the angle in degrees between the
+// furrows on the surface (projected onto the face's frontal x-y plane) and the horizontal (x).
+// Structure tensor of the height gradient (texel space) -> furrow direction in texel space -> 3D
+// through the rest surface's texel Jacobian (central differences of the texels' positions).
+double furrow_angle_to_horizontal(const FurrowMaps& f, const std::function<bool(const Eigen::Vector3f&)>& in,
+                                  std::size_t* count) {
+  const Ict& s = scene();
+  Eigen::Matrix2d st = Eigen::Matrix2d::Zero();
+  Eigen::Vector3d jx = Eigen::Vector3d::Zero(), jy = Eigen::Vector3d::Zero();
+  *count = 0;
+  for (Index y = 1; y + 1 < kSize; ++y) {
+    for (Index x = 1; x + 1 < kSize; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * kSize + x;
+      if (s.texels.triangle(i) < 0 || f.strain.pixels[i] <= 0 || !in(s.position(i))) continue;
+      const std::size_t l = i - 1, r = i + 1, u = i - kSize, d = i + kSize;
+      if (s.texels.triangle(l) < 0 || s.texels.triangle(r) < 0 || s.texels.triangle(u) < 0 || s.texels.triangle(d) < 0) continue;
+      const double gx = 0.5 * (f.height.pixels[r] - f.height.pixels[l]), gy = 0.5 * (f.height.pixels[d] - f.height.pixels[u]);
+      st(0, 0) += gx * gx;
+      st(1, 1) += gy * gy;
+      st(0, 1) += gx * gy;
+      jx += 0.5 * (s.position(r) - s.position(l)).cast<double>();
+      jy += 0.5 * (s.position(d) - s.position(u)).cast<double>();
+      ++*count;
+    }
+  }
+  st(1, 0) = st(0, 1);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> eig(st);
+  const Eigen::Vector2d g = eig.eigenvectors().col(1);  // dominant gradient (across the furrows)
+  const Eigen::Vector2d along(-g.y(), g.x());
+  const Eigen::Vector3d v = along.x() * jx + along.y() * jy;
+  double a = std::atan2(std::abs(v.y()), std::abs(v.x())) * kDeg;  // 0 = horizontal, 90 = vertical
+  return a;
+}
+
+TEST(IctFurrows, AnatomyForeheadGlabellaAndNose) {
+  const Ict& s = scene();
+  float brow_y = 0, brow_z = 0;
+  for (int i = 17; i <= 26; ++i) {
+    brow_y += s.landmark(i).y() / 10;
+    brow_z += s.landmark(i).z() / 10;
+  }
+  const float x_mid = 0.5f * (s.landmark(21).x() + s.landmark(22).x());
+  const float half_brows = 0.5f * std::abs(s.landmark(26).x() - s.landmark(17).x());
+  const float inner = std::abs(s.landmark(22).x() - s.landmark(21).x());
+  const float nose_top = s.landmark(27).y(), nose_mid = s.landmark(29).y();
+  const auto forehead = [&](const Eigen::Vector3f& p) {
+    return p.y() > brow_y + 1.0f && p.y() < brow_y + 4.5f && std::abs(p.x() - x_mid) < 0.6f * half_brows &&
+           p.z() > brow_z - 1.5f;
+  };
+  const auto glabella = [&](const Eigen::Vector3f& p) {
+    return std::abs(p.x() - x_mid) < 0.35f * inner && p.y() > nose_top - 0.3f && p.y() < brow_y + 0.8f;
+  };
+  const auto bridge = [&](const Eigen::Vector3f& p) {
+    return std::abs(p.x() - x_mid) < 0.9f && p.y() > nose_mid && p.y() < nose_top + 0.2f;
+  };
+  struct Check {
+    const char* shape;
+    const char* region;
+    std::function<bool(const Eigen::Vector3f&)> in;
+    double expected, tolerance;
+  };
+  const std::vector<Check> checks = {{"browInnerUp", "forehead", forehead, 0.0, 20.0},
+                                     {"browOuterUp", "forehead", forehead, 0.0, 20.0},
+                                     {"browDown", "between the brows", glabella, 90.0, 25.0},
+                                     {"noseSneer", "nose bridge", bridge, 0.0, 25.0}};
+  for (std::size_t k = 0; k < checks.size(); ++k) {
+    const Check& c = checks[k];
+    const FurrowMaps f = generator().generate(s.both(c.shape), k);
+    std::size_t n = 0;
+    const double angle = furrow_angle_to_horizontal(f, c.in, &n);
+    std::printf("[ict furrows] %s_L+R, %s: furrows at %.1f deg from horizontal (expected %.0f +- %.0f), %zu texels\n",
+                c.shape, c.region, angle, c.expected, c.tolerance, n);
+    EXPECT_GT(n, 200u) << c.shape << ": too few compressed texels in the " << c.region;
+    EXPECT_NEAR(angle, c.expected, c.tolerance) << c.shape << ", " << c.region;
+  }
+}
+
+TEST(IctFurrows, FurrowsRunPerpendicularToTheCompressionEverywhere) {
+  // In 16 x 16 texel blocks with furrows: the generated height's dominant furrow direction (structure
+  // tensor) against the mean direction perpendicular to the compression (the orientation field),
+  // weighted by the block's gradient energy; over every shape applied on both sides.
+  const Ict& s = scene();
+  double weighted = 0, weight = 0;
+  std::vector<double> deviations;
+  const std::vector<std::string> shapes = {"browInnerUp", "browDown", "eyeSquint", "noseSneer", "mouthSmile", "cheekSquint"};
+  for (std::size_t k = 0; k < shapes.size(); ++k) {
+    const FurrowMaps f = generator().generate(s.both(shapes[k]), 10 + k);
+    constexpr Index B = 16;
+    for (Index by = 0; by + B <= kSize; by += B) {
+      for (Index bx = 0; bx + B <= kSize; bx += B) {
+        Eigen::Matrix2d st = Eigen::Matrix2d::Zero(), ot = Eigen::Matrix2d::Zero();
+        int n = 0;
+        for (Index y = std::max<Index>(by, 1); y < std::min<Index>(by + B, kSize - 1); ++y) {
+          for (Index x = std::max<Index>(bx, 1); x < std::min<Index>(bx + B, kSize - 1); ++x) {
+            const std::size_t i = static_cast<std::size_t>(y) * kSize + x;
+            const double ox = f.orientation.pixels[2 * i], oy = f.orientation.pixels[2 * i + 1];
+            if (ox == 0 && oy == 0) continue;
+            const double gx = 0.5 * (f.height.pixels[i + 1] - f.height.pixels[i - 1]);
+            const double gy = 0.5 * (f.height.pixels[i + kSize] - f.height.pixels[i - kSize]);
+            st(0, 0) += gx * gx;
+            st(1, 1) += gy * gy;
+            st(0, 1) += gx * gy;
+            ot(0, 0) += ox * ox;
+            ot(1, 1) += oy * oy;
+            ot(0, 1) += ox * oy;
+            ++n;
+          }
+        }
+        if (n < B * B / 2 || st.trace() <= 0) continue;
+        st(1, 0) = st(0, 1);
+        ot(1, 0) = ot(0, 1);
+        const Eigen::Vector2d g = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(st).eigenvectors().col(1);
+        const Eigen::Vector2d o = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(ot).eigenvectors().col(1);
+        // Furrows along o means the height's gradient is perpendicular to o.
+        const double dev = std::asin(std::min(1.0, std::abs(g.dot(o)))) * kDeg;
+        deviations.push_back(dev);
+        weighted += st.trace() * dev;
+        weight += st.trace();
+      }
+    }
+  }
+  ASSERT_GT(deviations.size(), 100u);
+  std::sort(deviations.begin(), deviations.end());
+  const double mean = weighted / weight;
+  const double p90 = deviations[deviations.size() * 9 / 10];
+  std::printf("[ict furrows] %zu blocks: furrows off perpendicular to the compression by %.1f deg (energy-weighted mean), "
+              "median %.1f, 90th percentile %.1f\n",
+              deviations.size(), mean, deviations[deviations.size() / 2], p90);
+  EXPECT_LT(mean, 15.0);
+}
+
+}  // namespace
+}  // namespace furrow
