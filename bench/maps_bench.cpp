@@ -12,6 +12,7 @@
 #include <furrow/io/image_io.h>
 #include <furrow/io/obj.h>
 #include <furrow/texture/fixtures.h>
+#include <furrow/texture/furrows.h>
 #include <furrow/texture/wrinkle_map_builder.h>
 
 #include <benchmark/benchmark.h>
@@ -146,9 +147,36 @@ void read_and_write_maps(benchmark::State& state) {
   state.SetLabel("read 20 x (PNG albedo + EXR displacement), write 2 PNG + 2 EXR, " + std::to_string(kSize) + "^2");
 }
 
+// Issue 11's path for an identity without scans: procedural furrow textures for the 20 expressions
+// (FurrowGenerator: strain, orientation, two Gabor layers, albedo darkening), each folded into the
+// builder as it is made, then the aggregated maps.
+void procedural_maps(benchmark::State& state) {
+  const Scene& s = scene();
+  FurrowOptions fo;
+  fo.texels.materials = s.materials;
+  if (s.materials.empty()) fo.units_per_mm = 0.01;  // the 2-unit grid as 200 mm
+  WrinkleMapOptions o;
+  o.texels.materials = s.materials;
+  o.keep_weights = false;
+  const FurrowGenerator g(s.neutral, s.neutral_maps.albedo_neutral, s.neutral_maps.displacement_neutral, fo);
+  for (auto _ : state) {
+    WrinkleMapBuilder b(s.neutral, s.neutral_maps.albedo_neutral, s.neutral_maps.displacement_neutral, o);
+    for (int k = 0; k < kExpressions; ++k) {
+      const FurrowMaps f = g.generate(s.expressions[static_cast<std::size_t>(k)], static_cast<std::uint64_t>(k));
+      b.add(s.names[static_cast<std::size_t>(k)], s.expressions[static_cast<std::size_t>(k)], f.albedo, f.displacement);
+    }
+    WrinkleMaps maps = b.finish();
+    benchmark::DoNotOptimize(maps.displacement_compressed.pixels.data());
+  }
+  state.counters["s_per_expression"] =
+      benchmark::Counter(kExpressions, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.SetLabel(s.source + ", " + std::to_string(kSize) + "^2, generated + aggregated");
+}
+
 }  // namespace
 
 BENCHMARK(read_and_write_maps)->Name("read_write_maps_20_expressions_4k")->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
 BENCHMARK(build_maps)->Name("build_maps_20_expressions_4k")->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
+BENCHMARK(procedural_maps)->Name("procedural_maps_20_expressions_4k")->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);
 
 BENCHMARK_MAIN();
