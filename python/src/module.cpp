@@ -11,6 +11,7 @@ void bind_tension(py::module_& m);
 void bind_texel_map(py::module_& m);
 void bind_wrinkle_synthesis(py::module_& m);
 void bind_io(py::module_& m);
+void bind_model(py::module_& m);
 }  // namespace furrow::python
 
 PYBIND11_MODULE(furrow, m) {
@@ -32,4 +33,5 @@ PYBIND11_MODULE(furrow, m) {
   furrow::python::bind_texel_map(m);
   furrow::python::bind_wrinkle_synthesis(m);
   furrow::python::bind_io(m);
+  furrow::python::bind_model(m);
 }
