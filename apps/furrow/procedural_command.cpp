@@ -51,6 +51,9 @@ std::string stem_of(const std::string& name) {
 // "browInnerUp_L+browInnerUp_R": the model's expression weights (1 for each named shape).
 VectorXf weights_for(const FaceModel& model, const std::string& spec) {
   VectorXf w = VectorXf::Zero(model.expression_count());
+  if (spec.empty() || spec.front() == '+' || spec.back() == '+' || spec.find("++") != std::string::npos) {
+    throw InvalidInput("expression '" + spec + "' has an empty shape name (use A+B to combine shapes)");
+  }
   std::stringstream in(spec);
   std::string name;
   int n = 0;

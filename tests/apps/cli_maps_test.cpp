@@ -75,7 +75,7 @@ protected:
 };
 test::TempDir* MapsChain::tmp_ = nullptr;
 
-TEST_F(MapsChain, BuildMapsWritesAnIdentityWithWeightMapsAndItsRecord) {
+TEST_F(MapsChain, BuildMapsRecordsItAndEachPatternIsWhereItsExpressionDominates) {
   const Identity id = load_identity(dir("source"));
   EXPECT_TRUE(id.has_wrinkle_maps);
   EXPECT_TRUE(id.fixture);
@@ -96,36 +96,35 @@ TEST_F(MapsChain, BuildMapsWritesAnIdentityWithWeightMapsAndItsRecord) {
     changed += id.maps.albedo_compressed.pixels[i] != id.maps.albedo_neutral.pixels[i];
   }
   EXPECT_GT(changed, id.maps.albedo_neutral.pixels.size() / 4);
-}
-
-TEST_F(MapsChain, EachExpressionsPatternIsInTheCompressedMapWhereItDominates) {
-  const Identity id = load_identity(dir("source"));
-  const json prov = json::parse(id.provenance);
-  std::vector<ImageF> textures;
-  for (const auto& e : kBuild) textures.push_back(read_image(dir("expressions") / (e + ".albedo.png"), ColorSpace::srgb));
-  int expressions_seen = 0;
-  for (std::size_t j = 0; j < kBuild.size(); ++j) {
-    const ImageF w = read_image(dir("source") / prov["weight_maps"][kBuild[j]]["compress"].get<std::string>(), ColorSpace::data);
-    // Where expression j has >= 90 % of the softmax weight, the compressed map is its texture (up to
-    // the others' 10 % and 8-bit rounding), far closer to it than to the neutral.
-    std::size_t dominant = 0;
-    double own = 0, to_neutral = 0;
-    for (std::size_t i = 0; i < w.pixels.size(); ++i) {
-      if (w.pixels[i] < 0.9f) continue;
-      ++dominant;
-      own += distance(id.maps.albedo_compressed, textures[j], i);
-      to_neutral += distance(id.maps.albedo_compressed, id.maps.albedo_neutral, i);
+  {  // each expression's pattern is in the compressed map where that expression dominates
+    const Identity id = load_identity(dir("source"));
+    const json prov = json::parse(id.provenance);
+    std::vector<ImageF> textures;
+    for (const auto& e : kBuild) textures.push_back(read_image(dir("expressions") / (e + ".albedo.png"), ColorSpace::srgb));
+    int expressions_seen = 0;
+    for (std::size_t j = 0; j < kBuild.size(); ++j) {
+      const ImageF w = read_image(dir("source") / prov["weight_maps"][kBuild[j]]["compress"].get<std::string>(), ColorSpace::data);
+      // Where expression j has >= 90 % of the softmax weight, the compressed map is its texture (up to
+      // the others' 10 % and 8-bit rounding), far closer to it than to the neutral.
+      std::size_t dominant = 0;
+      double own = 0, to_neutral = 0;
+      for (std::size_t i = 0; i < w.pixels.size(); ++i) {
+        if (w.pixels[i] < 0.9f) continue;
+        ++dominant;
+        own += distance(id.maps.albedo_compressed, textures[j], i);
+        to_neutral += distance(id.maps.albedo_compressed, id.maps.albedo_neutral, i);
+      }
+      if (dominant < 50) continue;
+      ++expressions_seen;
+      const double rms_own = std::sqrt(own / (3.0 * dominant)), rms_neutral = std::sqrt(to_neutral / (3.0 * dominant));
+      EXPECT_LT(rms_own, 0.04) << kBuild[j] << " over " << dominant << " texels";
+      EXPECT_LT(rms_own, 0.25 * rms_neutral) << kBuild[j];
     }
-    if (dominant < 50) continue;
-    ++expressions_seen;
-    const double rms_own = std::sqrt(own / (3.0 * dominant)), rms_neutral = std::sqrt(to_neutral / (3.0 * dominant));
-    EXPECT_LT(rms_own, 0.04) << kBuild[j] << " over " << dominant << " texels";
-    EXPECT_LT(rms_own, 0.25 * rms_neutral) << kBuild[j];
+    EXPECT_GE(expressions_seen, 8);
   }
-  EXPECT_GE(expressions_seen, 8);
 }
 
-TEST_F(MapsChain, GraftPicksTheSourceAndRecordsIt) {
+TEST_F(MapsChain, GraftRecordsTheSourceAndTheGraftedIdentitySynthesisesIctExpressions) {
   const Identity g = load_identity(dir("grafted"));
   const Identity t = load_identity(dir("target"));
   const Identity s = load_identity(dir("source"));
@@ -146,75 +145,74 @@ TEST_F(MapsChain, GraftPicksTheSourceAndRecordsIt) {
   const Image8 sheet = read_image8(tmp_->path() / "graft.png");
   EXPECT_GT(sheet.width, 4 * 256);
   EXPECT_GT(sheet.height, 4 * 256);
-}
-
-TEST_F(MapsChain, TheGraftedIdentitySynthesisesIctExpressions) {
-  // 29 ICT expressions (the list's order, without the eye-gaze shapes, which move no skin), each on the
-  // target's own shape: target neutral + (expression - generic neutral).
-  const Mesh generic = read_obj(ict("generic_neutral_mesh"));
-  const Mesh target = read_obj(ict("identity001"));
-  std::vector<std::string> names;
-  for (const auto& e : ict_expressions()) {
-    if (e.rfind("eyeLook", 0) != 0 && names.size() < 29) names.push_back(e);
-  }
-  ASSERT_EQ(names.size(), 29u);
-  const Identity g = load_identity(dir("grafted"));
-  const ImageF neutral = g.maps.albedo_neutral;
-  int with_wrinkles = 0;
-  for (const auto& name : names) {
-    Mesh m = target;
-    m.positions += read_obj(ict(name)).positions - generic.positions;
-    const fs::path mesh = tmp_->path() / ("target_" + name + ".obj");
-    write_obj(mesh, m);
-    const fs::path out = tmp_->path() / ("frame_" + name);
-    const auto r = test::run_furrow({"synth", "--identity", dir("grafted").string(), "--expression", mesh.string(), "-o",
-                                     out.string()});
-    ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
-    const ImageF albedo = read_image(out / "albedo.png", ColorSpace::srgb);
-    const ImageF wc = read_image(out / "w_compress.exr", ColorSpace::data);
-    const ImageF we = read_image(out / "w_expand.exr", ColorSpace::data);
-    // Texels with no tension stay neutral; where the frame's weight is high and the (grafted) map has
-    // wrinkle content, the albedo changes.
-    std::size_t moved = 0, changed = 0, still = 0, unchanged = 0;
-    for (std::size_t i = 0; i < wc.pixels.size(); ++i) {
-      const bool diff = distance(albedo, neutral, i) > 1e-6;
-      const bool content = (wc.pixels[i] > 0.2f && distance(g.maps.albedo_compressed, neutral, i) > 0.0025) ||
-                           (we.pixels[i] > 0.2f && distance(g.maps.albedo_expanded, neutral, i) > 0.0025);
-      if (content) {
-        ++moved;
-        changed += diff;
-      } else if (wc.pixels[i] == 0.0f && we.pixels[i] == 0.0f) {
-        ++still;
-        unchanged += !diff;
-      }
+  {  // the grafted identity synthesises 29 ICT expressions
+    // 29 ICT expressions (the list's order, without the eye-gaze shapes, which move no skin), each on the
+    // target's own shape: target neutral + (expression - generic neutral).
+    const Mesh generic = read_obj(ict("generic_neutral_mesh"));
+    const Mesh target = read_obj(ict("identity001"));
+    std::vector<std::string> names;
+    for (const auto& e : ict_expressions()) {
+      if (e.rfind("eyeLook", 0) != 0 && names.size() < 29) names.push_back(e);
     }
-    EXPECT_EQ(unchanged, still) << name << ": texels with no tension must stay neutral";
-    if (moved > 0) {
-      EXPECT_GE(changed, moved * 99 / 100) << name;
-      ++with_wrinkles;
-    }
-    // For the expressions the maps were built from: where the frame compresses the face and the
-    // expression dominates the compressed map, the albedo moves towards that expression's pattern.
-    const auto it = std::find(kBuild.begin(), kBuild.end(), name);
-    if (it != kBuild.end()) {
-      const ImageF own = read_image(dir("expressions") / (name + ".albedo.png"), ColorSpace::srgb);
-      const ImageF dom = read_image(dir("source") / "weights" / (name + ".compress.png"), ColorSpace::data);
-      std::size_t n = 0, towards = 0;
+    ASSERT_EQ(names.size(), 29u);
+    const Identity g = load_identity(dir("grafted"));
+    const ImageF neutral = g.maps.albedo_neutral;
+    int with_wrinkles = 0;
+    for (const auto& name : names) {
+      Mesh m = target;
+      m.positions += read_obj(ict(name)).positions - generic.positions;
+      const fs::path mesh = tmp_->path() / ("target_" + name + ".obj");
+      write_obj(mesh, m);
+      const fs::path out = tmp_->path() / ("frame_" + name);
+      const auto r = test::run_furrow({"synth", "--identity", dir("grafted").string(), "--expression", mesh.string(), "-o",
+                                       out.string()});
+      ASSERT_EQ(r.exit_code, 0) << name << ": " << r.err;
+      const ImageF albedo = read_image(out / "albedo.png", ColorSpace::srgb);
+      const ImageF wc = read_image(out / "w_compress.exr", ColorSpace::data);
+      const ImageF we = read_image(out / "w_expand.exr", ColorSpace::data);
+      // Texels with no tension stay neutral; where the frame's weight is high and the (grafted) map has
+      // wrinkle content, the albedo changes.
+      std::size_t moved = 0, changed = 0, still = 0, unchanged = 0;
       for (std::size_t i = 0; i < wc.pixels.size(); ++i) {
-        if (wc.pixels[i] < 0.5f || dom.pixels[i] < 0.9f) continue;
-        ++n;
-        double dot = 0;
-        for (Index c = 0; c < 3; ++c) {
-          dot += double(albedo.pixels[3 * i + c] - neutral.pixels[3 * i + c]) * (own.pixels[3 * i + c] - neutral.pixels[3 * i + c]);
+        const bool diff = distance(albedo, neutral, i) > 1e-6;
+        const bool content = (wc.pixels[i] > 0.2f && distance(g.maps.albedo_compressed, neutral, i) > 0.0025) ||
+                             (we.pixels[i] > 0.2f && distance(g.maps.albedo_expanded, neutral, i) > 0.0025);
+        if (content) {
+          ++moved;
+          changed += diff;
+        } else if (wc.pixels[i] == 0.0f && we.pixels[i] == 0.0f) {
+          ++still;
+          unchanged += !diff;
         }
-        towards += dot > 0;
       }
-      if (n > 20) {
-        EXPECT_GE(towards, n * 95 / 100) << name << ": " << towards << " of " << n;
+      EXPECT_EQ(unchanged, still) << name << ": texels with no tension must stay neutral";
+      if (moved > 0) {
+        EXPECT_GE(changed, moved * 99 / 100) << name;
+        ++with_wrinkles;
+      }
+      // For the expressions the maps were built from: where the frame compresses the face and the
+      // expression dominates the compressed map, the albedo moves towards that expression's pattern.
+      const auto it = std::find(kBuild.begin(), kBuild.end(), name);
+      if (it != kBuild.end()) {
+        const ImageF own = read_image(dir("expressions") / (name + ".albedo.png"), ColorSpace::srgb);
+        const ImageF dom = read_image(dir("source") / "weights" / (name + ".compress.png"), ColorSpace::data);
+        std::size_t n = 0, towards = 0;
+        for (std::size_t i = 0; i < wc.pixels.size(); ++i) {
+          if (wc.pixels[i] < 0.5f || dom.pixels[i] < 0.9f) continue;
+          ++n;
+          double dot = 0;
+          for (Index c = 0; c < 3; ++c) {
+            dot += double(albedo.pixels[3 * i + c] - neutral.pixels[3 * i + c]) * (own.pixels[3 * i + c] - neutral.pixels[3 * i + c]);
+          }
+          towards += dot > 0;
+        }
+        if (n > 20) {
+          EXPECT_GE(towards, n * 95 / 100) << name << ": " << towards << " of " << n;
+        }
       }
     }
+    EXPECT_GE(with_wrinkles, 25);
   }
-  EXPECT_GE(with_wrinkles, 25);
 }
 
 // --- bad input: a clear error, nothing written ---

@@ -2,7 +2,9 @@
 // bad input.
 #include "support/test_data.h"
 
+#include <furrow/geometry/primitives.h>
 #include <furrow/io/expression_set.h>
+#include <furrow/io/obj.h>
 #include <furrow/io/identity.h>
 #include <furrow/io/image_io.h>
 
@@ -22,7 +24,7 @@ void expect_ok(const test::RunResult& r) { ASSERT_EQ(r.exit_code, 0) << r.err <<
 TEST(CliProcedural, FurrowTexturesBuildMapsThatSynthesise) {
   test::TempDir tmp;
   expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", ict("generic_neutral_mesh.obj").string(), "--materials",
-                              "M_Face", "--size", "512", "--neutral-only", "-o", (tmp / "id").string()}));
+                              "M_Face", "--size", "256", "--neutral-only", "-o", (tmp / "id").string()}));
   expect_ok(test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model",
                               ict("").string(), "--expressions", "browInnerUp_L+browInnerUp_R", "browDown_L+browDown_R",
                               "jawOpen", "--quiet", "-o", (tmp / "expr").string()}));
@@ -56,23 +58,42 @@ TEST(CliProcedural, FurrowTexturesBuildMapsThatSynthesise) {
 }
 
 TEST(CliProcedural, BadInputWritesNothing) {
+  // A model folder in ICT-FaceKit's layout on a small grid (reading the real one takes seconds).
   test::TempDir tmp;
-  expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", ict("generic_neutral_mesh.obj").string(), "--materials",
-                              "M_Face", "--size", "64", "--neutral-only", "-o", (tmp / "id").string()}));
-  const auto refused = [&](const std::vector<std::string>& extra, int code, const std::string& fragment) {
-    std::vector<std::string> args{"make-expression-maps", "--identity", (tmp / "id").string(), "-o", (tmp / "out").string()};
+  const Mesh grid = make_grid(6, 6, 2.0f, 2.0f);
+  fs::create_directories(tmp / "m");
+  write_obj(tmp / "m" / "generic_neutral_mesh.obj", grid);
+  Mesh moved = grid;
+  moved.positions.col(0) *= 0.8f;
+  write_obj(tmp / "m" / "identity000.obj", moved);
+  write_obj(tmp / "m" / "jawOpen.obj", moved);
+  write_obj(tmp / "other.obj", make_grid(3, 3, 2.0f, 2.0f));
+  expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", (tmp / "m" / "generic_neutral_mesh.obj").string(),
+                              "--size", "32", "--neutral-only", "-o", (tmp / "id").string()}));
+  expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", (tmp / "other.obj").string(), "--size", "32",
+                              "--neutral-only", "-o", (tmp / "other_id").string()}));
+  const auto refused = [&](const std::string& id, const std::vector<std::string>& extra, int code,
+                           const std::string& fragment) {
+    std::vector<std::string> args{"make-expression-maps", "--identity", (tmp / id).string(), "-o", (tmp / "out").string()};
     args.insert(args.end(), extra.begin(), extra.end());
     const auto r = test::run_furrow(args);
     EXPECT_EQ(r.exit_code, code) << r.err;
     EXPECT_NE(r.err.find(fragment), std::string::npos) << r.err;
     EXPECT_FALSE(fs::exists(tmp / "out"));
   };
-  refused({"--model", ict("").string(), "--expressions", "noSuchShape"}, 1, "noSuchShape");
-  refused({"--model", ict("").string(), "--expressions", "jawOpen", "jawOpen"}, 1, "listed twice");
-  refused({"--model", ict("").string(), "--expressions", "jawOpen", "--deep-wavelength", "0"}, 1, "deep furrow wavelength");
-  refused({"--model", (tmp / "nowhere").string(), "--expressions", "jawOpen"}, 2, "nowhere");
-  // A model of another topology: the facecap head.
-  refused({"--model", test::data_path("facecap/derived/facecap_decoded.glb").string(), "--expressions", "jawOpen"}, 1, "fit it first");
+  const std::string model = (tmp / "m").string();
+  refused("id", {"--model", model, "--expressions", "noSuchShape"}, 1, "noSuchShape");
+  refused("id", {"--model", model, "--expressions", "jawOpen", "jawOpen"}, 1, "listed twice");
+  refused("id", {"--model", model, "--expressions", "jawOpen+"}, 1, "empty shape name");
+  refused("id", {"--model", model, "--expressions", "jawOpen", "--deep-wavelength", "0"}, 1, "deep furrow wavelength");
+  refused("id", {"--model", (tmp / "nowhere").string(), "--expressions", "jawOpen"}, 2, "nowhere");
+  refused("other_id", {"--model", model, "--expressions", "jawOpen"}, 1, "fit it first");
+  expect_ok(test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model", model,
+                              "--expressions", "jawOpen", "--quiet", "-o", (tmp / "out").string()}));
+  const auto again = test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model", model,
+                                       "--expressions", "jawOpen", "--quiet", "-o", (tmp / "out").string()});
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.err.find("--force"), std::string::npos) << again.err;
 }
 
 }  // namespace
