@@ -181,9 +181,11 @@ public:
       fail(start, std::string(what) + ": matrix size " + std::to_string(rows) + " x " + std::to_string(cols) +
                       " is not plausible");
     }
-    Eigen::MatrixXf m(rows, cols);
+    // The file must hold the values before anything is allocated for them (a 300-byte file may claim
+    // a 2 GB matrix: found by face_model_fuzz).
     const std::size_t n = static_cast<std::size_t>(rows) * static_cast<std::size_t>(cols) * sizeof(float);
     need(n, what);
+    Eigen::MatrixXf m(rows, cols);
     if (n > 0) std::memcpy(m.data(), bytes_.data() + at_, n);  // an empty matrix has no data pointer
     at_ += n;
     for (Eigen::Index i = 0; i < m.size(); ++i) {

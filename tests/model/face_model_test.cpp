@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstring>
 #include <fstream>
 #include <random>
 
@@ -377,6 +378,13 @@ TEST(SfmFaceModel, ASmallModelReadsAndAHugeCountFailsBeforeAllocating) {
   // 1.3 GB for them (found by reading the reader for face_model_fuzz).
   test::write_text(tmp / "huge.bin", tetra_sfm(std::uint64_t{1} << 26));
   test::expect_invalid([&] { read_sfm_face_model(tmp / "huge.bin"); }, "file ends inside the triangles");
+  // A matrix header claiming 12 x 46 million floats (2.2 GB) in a short file: face_model_fuzz's
+  // out-of-memory input, refused before the matrix is allocated.
+  std::string big = tetra_sfm(4);
+  const std::int32_t cols = 46137345;
+  std::memcpy(&big[8], &cols, sizeof cols);  // the shape mean's column count
+  test::write_text(tmp / "big.bin", big);
+  test::expect_invalid([&] { read_sfm_face_model(tmp / "big.bin"); }, "file ends inside the shape mean");
 }
 
 }  // namespace
