@@ -7,6 +7,8 @@
 #include <furrow/geometry/tension.h>
 #include <furrow/io/obj.h>
 
+#include "bench_data.h"
+
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
 #include <tbb/global_control.h>
@@ -22,10 +24,7 @@ using namespace furrow;
 
 namespace {
 
-fs::path shared_dir() {
-  if (const char* env = std::getenv("FURROW_SHARED"); env && *env) return env;
-  return FURROW_BENCH_SHARED_DIR;
-}
+using furrow::bench::shared_dir;
 
 struct Pair {
   Mesh rest;

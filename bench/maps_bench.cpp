@@ -15,6 +15,8 @@
 #include <furrow/texture/furrows.h>
 #include <furrow/texture/wrinkle_map_builder.h>
 
+#include "bench_data.h"
+
 #include <benchmark/benchmark.h>
 #include <nlohmann/json.hpp>
 
@@ -47,8 +49,7 @@ struct Scene {
 const Scene& scene() {
   static const Scene s = [] {
     Scene sc;
-    const char* env = std::getenv("FURROW_SHARED");
-    const fs::path shared = env && *env ? fs::path(env) : fs::path(FURROW_BENCH_SHARED_DIR);
+    const fs::path shared = furrow::bench::shared_dir();
     const fs::path ict = shared / "data/ict-facekit/FaceXModel";
     std::error_code ec;
     if (fs::exists(ict / "vertex_indices.json", ec)) {

@@ -12,6 +12,8 @@
 #include <furrow/model/face_model.h>
 #include <furrow/model/sampling.h>
 
+#include "bench_data.h"
+
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
@@ -44,8 +46,7 @@ std::vector<MatrixX3fR> columns(const ShapeDeltas& d) {
 const Models& models() {
   static const Models m = [] {
     Models r;
-    const char* env = std::getenv("FURROW_SHARED");
-    const fs::path shared = env && *env ? fs::path(env) : fs::path(FURROW_BENCH_SHARED_DIR);
+    const fs::path shared = furrow::bench::shared_dir();
     const fs::path ict = shared / "data/ict-facekit/FaceXModel";
     std::error_code ec;
     if (fs::exists(ict / "generic_neutral_mesh.obj", ec)) {

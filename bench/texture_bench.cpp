@@ -11,6 +11,8 @@
 #include <furrow/texture/fixtures.h>
 #include <furrow/texture/wrinkle_synthesis.h>
 
+#include "bench_data.h"
+
 #include <benchmark/benchmark.h>
 #include <tbb/global_control.h>
 
@@ -36,8 +38,7 @@ struct Scene {
 const Scene& scene() {
   static const Scene s = [] {
     Scene sc;
-    const char* env = std::getenv("FURROW_SHARED");
-    const fs::path shared = env && *env ? fs::path(env) : fs::path(FURROW_BENCH_SHARED_DIR);
+    const fs::path shared = furrow::bench::shared_dir();
     const fs::path ict = shared / "data/ict-facekit/FaceXModel";
     std::error_code ec;
     if (fs::exists(ict / "jawOpen.obj", ec)) {

@@ -139,11 +139,7 @@ void run_clean(const CleanCommand& cmd) {
     require(mesh.has_uvs(), cmd.uv_mesh + " has no texture coordinates; baking regions needs a UV layout");
     TexelMapOptions to;
     to.gutter = cmd.gutter;
-    if (!cmd.materials.empty()) {
-      std::stringstream ms(cmd.materials);
-      std::string m;
-      while (std::getline(ms, m, ',')) to.materials.push_back(m);
-    }
+    to.materials = split_materials(cmd.materials);
     const TexelMap texels(mesh, W, H, to);
     try {
       coarse = coarse_mask_from_vertices(texels, keep);

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <iostream>
+#include <sstream>
 #include <unistd.h>
 
 namespace furrow::cli {
@@ -51,6 +52,13 @@ void FrameFlags::add_to(CLI::App& app) {
                "Weld vertices at identical positions before computing tension (meshes split along UV seams); "
                "results are mapped back to the input's vertices");
   app.add_option("--weld-tolerance", weld_tolerance, "With --weld: merge vertices closer than this distance");
+}
+
+std::vector<std::string> split_materials(const std::string& text) {
+  std::vector<std::string> names;
+  std::stringstream in(text);
+  for (std::string m; std::getline(in, m, ',');) names.push_back(m);
+  return names;
 }
 
 std::string extension_of(const std::filesystem::path& path) {

@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace furrow::cli {
 
@@ -86,6 +87,9 @@ private:
   std::filesystem::path out_, tmp_;
   bool committed_ = false;
 };
+
+/// A comma-separated material list ("M_Face,M_Neck") as names; empty text gives none.
+std::vector<std::string> split_materials(const std::string& text);
 
 /// Lower-case extension of a path (".csv").
 std::string extension_of(const std::filesystem::path& path);

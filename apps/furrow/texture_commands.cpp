@@ -291,11 +291,7 @@ void run_bake(const BakeCommand& cmd) {
   }
   TexelMapOptions to;
   to.gutter = cmd.gutter;
-  if (!cmd.materials.empty()) {
-    std::stringstream ms(cmd.materials);
-    std::string m;
-    while (std::getline(ms, m, ',')) to.materials.push_back(m);
-  }
+  to.materials = split_materials(cmd.materials);
   const Index w = cmd.width > 0 ? cmd.width : cmd.size, h = cmd.height > 0 ? cmd.height : cmd.size;
   const TexelMap map(mesh, w, h, to);
   const ImageF img = map.bake(values);
@@ -318,11 +314,7 @@ void run_fixture(const FixtureCommand& cmd) {
   id.name = cmd.name.empty() ? fs::path(cmd.output).filename().string() : cmd.name;
   id.fixture = true;
   id.neutral = read_mesh_file(cmd.mesh);
-  if (!cmd.materials.empty()) {
-    std::stringstream ms(cmd.materials);
-    std::string m;
-    while (std::getline(ms, m, ',')) id.uv_materials.push_back(m);
-  }
+  id.uv_materials = split_materials(cmd.materials);
   id.maps = make_fixture_maps(cmd.size, cmd.size, cmd.seed);
   id.has_wrinkle_maps = !cmd.neutral_only;
   const fs::path uv = cmd.uv_mesh.empty() ? fs::path(cmd.mesh) : fs::path(cmd.uv_mesh);

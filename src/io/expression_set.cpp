@@ -2,6 +2,8 @@
 #include <furrow/core/error.h>
 #include <furrow/io/expression_set.h>
 
+#include "detail/json_keys.h"
+
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -14,34 +16,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-void only_keys(const json& j, const std::set<std::string>& allowed, const std::string& where) {
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    if (!allowed.count(it.key())) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw InvalidInput(where + ": unknown key '" + it.key() + "' (allowed: " + list + ")");
-    }
-  }
-}
-
-std::string string_of(const json& j, const std::string& k, const std::string& where) {
-  const auto it = j.find(k);
-  if (it == j.end()) throw InvalidInput(where + ": missing key '" + k + "'");
-  if (!it->is_string() || it->get<std::string>().empty()) {
-    throw InvalidInput(where + ": '" + k + "' must be a non-empty string; found " + it->dump());
-  }
-  return it->get<std::string>();
-}
-
-double number_of(const json& j, const std::string& k, double fallback, const std::string& where) {
-  const auto it = j.find(k);
-  if (it == j.end()) return fallback;
-  if (!it->is_number() || !std::isfinite(it->get<double>())) {
-    throw InvalidInput(where + ": '" + k + "' must be a finite number; found " + it->dump());
-  }
-  return it->get<double>();
-}
 
 fs::path resolve(const fs::path& base, const std::string& p) {
   const fs::path path(p);
@@ -58,7 +32,7 @@ ExpressionSet parse_expression_set(std::string_view text, const fs::path& base, 
     throw InvalidInput(source + ": not valid JSON (" + e.what() + ")");
   }
   if (!j.is_object()) throw InvalidInput(source + ": the expression list must be a JSON object");
-  only_keys(j, {"furrow_expressions", "generated", "albedo_color_space", "displacement", "expressions"}, source);
+  detail::json_only_keys(j, {"furrow_expressions", "generated", "albedo_color_space", "displacement", "expressions"}, source);
   const auto v = j.find("furrow_expressions");
   if (v == j.end()) throw InvalidInput(source + ": missing key 'furrow_expressions' (the format version, 1)");
   if (!v->is_number_integer() || *v != json(1)) {
@@ -70,7 +44,7 @@ ExpressionSet parse_expression_set(std::string_view text, const fs::path& base, 
     set.generated = j["generated"].get<bool>();
   }
   if (j.contains("albedo_color_space")) {
-    const std::string cs = string_of(j, "albedo_color_space", source);
+    const std::string cs = detail::json_string(j, "albedo_color_space", source);
     if (cs != "srgb" && cs != "linear") {
       throw InvalidInput(source + ": 'albedo_color_space' must be \"srgb\" or \"linear\"; found \"" + cs + "\"");
     }
@@ -80,9 +54,9 @@ ExpressionSet parse_expression_set(std::string_view text, const fs::path& base, 
     const json& d = j["displacement"];
     const std::string dw = source + " displacement";
     if (!d.is_object()) throw InvalidInput(dw + " must be an object");
-    only_keys(d, {"mid_level", "scale"}, dw);
-    set.displacement_mid_level = number_of(d, "mid_level", 0.0, dw);
-    set.displacement_scale = number_of(d, "scale", 1.0, dw);
+    detail::json_only_keys(d, {"mid_level", "scale"}, dw);
+    set.displacement_mid_level = detail::json_number(d, "mid_level", 0.0, dw);
+    set.displacement_scale = detail::json_number(d, "scale", 1.0, dw);
     if (set.displacement_scale == 0.0) throw InvalidInput(dw + ": 'scale' must not be 0");
   }
   const auto list = j.find("expressions");
@@ -94,15 +68,15 @@ ExpressionSet parse_expression_set(std::string_view text, const fs::path& base, 
     const json& e = (*list)[k];
     const std::string where = source + " expression " + std::to_string(k);
     if (!e.is_object()) throw InvalidInput(where + " must be an object; found " + e.dump());
-    only_keys(e, {"name", "mesh", "target", "albedo", "displacement"}, where);
+    detail::json_only_keys(e, {"name", "mesh", "target", "albedo", "displacement"}, where);
     ExpressionScan s;
-    s.name = string_of(e, "name", where);
+    s.name = detail::json_string(e, "name", where);
     if (!names.insert(s.name).second) throw InvalidInput(where + ": the name '" + s.name + "' is listed twice");
     const std::string named = where + " (" + s.name + ")";
-    s.mesh = resolve(base, string_of(e, "mesh", named));
-    if (e.contains("target")) s.target = string_of(e, "target", named);
-    if (e.contains("albedo")) s.albedo = resolve(base, string_of(e, "albedo", named));
-    if (e.contains("displacement")) s.displacement = resolve(base, string_of(e, "displacement", named));
+    s.mesh = resolve(base, detail::json_string(e, "mesh", named));
+    if (e.contains("target")) s.target = detail::json_string(e, "target", named);
+    if (e.contains("albedo")) s.albedo = resolve(base, detail::json_string(e, "albedo", named));
+    if (e.contains("displacement")) s.displacement = resolve(base, detail::json_string(e, "displacement", named));
     set.expressions.push_back(std::move(s));
   }
   return set;

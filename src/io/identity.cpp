@@ -3,6 +3,8 @@
 #include <furrow/io/identity.h>
 #include <furrow/io/obj.h>
 
+#include "detail/json_keys.h"
+
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -15,39 +17,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-const json& key(const json& j, const std::string& k, const std::string& where) {
-  const auto it = j.find(k);
-  if (it == j.end()) throw InvalidInput(where + ": missing key '" + k + "'");
-  return *it;
-}
-
-std::string string_key(const json& j, const std::string& k, const std::string& where) {
-  const json& v = key(j, k, where);
-  if (!v.is_string() || v.get<std::string>().empty()) {
-    throw InvalidInput(where + ": '" + k + "' must be a non-empty string; found " + v.dump());
-  }
-  return v.get<std::string>();
-}
-
-double number_key(const json& j, const std::string& k, double fallback, const std::string& where) {
-  const auto it = j.find(k);
-  if (it == j.end()) return fallback;
-  if (!it->is_number() || !std::isfinite(it->get<double>())) {
-    throw InvalidInput(where + ": '" + k + "' must be a finite number; found " + it->dump());
-  }
-  return it->get<double>();
-}
-
-void only_keys(const json& j, const std::set<std::string>& allowed, const std::string& where) {
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    if (!allowed.count(it.key())) {
-      std::string list;
-      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw InvalidInput(where + ": unknown key '" + it.key() + "' (allowed: " + list + ")");
-    }
-  }
-}
 
 fs::path resolve(const fs::path& dir, const std::string& p) {
   const fs::path path(p);
@@ -84,17 +53,17 @@ IdentityManifest parse_identity_manifest(std::string_view text, const std::strin
   }
   const std::string& where = source;
   if (!j.is_object()) throw InvalidInput(where + ": the manifest must be a JSON object");
-  only_keys(j, {"furrow_identity", "name", "neutral_mesh", "uv_mesh", "uv_materials", "fixture", "albedo",
+  detail::json_only_keys(j, {"furrow_identity", "name", "neutral_mesh", "uv_mesh", "uv_materials", "fixture", "albedo",
                 "displacement", "provenance"},
             where);
-  const json& version = key(j, "furrow_identity", where);
+  const json& version = detail::json_key(j, "furrow_identity", where);
   // Compare as JSON numbers: get<int>() would wrap 4294967297 to 1.
   if (!version.is_number_integer() || version != json(1)) {
     throw InvalidInput(where + ": 'furrow_identity' must be 1 (the format version); found " + version.dump());
   }
 
   IdentityManifest m;
-  if (j.contains("name")) m.name = string_key(j, "name", where);
+  if (j.contains("name")) m.name = detail::json_string(j, "name", where);
   if (j.contains("fixture")) {
     if (!j["fixture"].is_boolean()) throw InvalidInput(where + ": 'fixture' must be true or false; found " + j["fixture"].dump());
     m.fixture = j["fixture"].get<bool>();
@@ -107,19 +76,19 @@ IdentityManifest parse_identity_manifest(std::string_view text, const std::strin
       m.uv_materials.push_back(e.get<std::string>());
     }
   }
-  m.neutral_mesh = string_key(j, "neutral_mesh", where);
-  if (j.contains("uv_mesh")) m.uv_mesh = string_key(j, "uv_mesh", where);
+  m.neutral_mesh = detail::json_string(j, "neutral_mesh", where);
+  if (j.contains("uv_mesh")) m.uv_mesh = detail::json_string(j, "uv_mesh", where);
 
-  const json& albedo = key(j, "albedo", where);
+  const json& albedo = detail::json_key(j, "albedo", where);
   const std::string aw = where + " albedo";
   if (!albedo.is_object()) throw InvalidInput(aw + " must be an object");
-  only_keys(albedo, {"color_space", "neutral", "compressed", "expanded"}, aw);
-  const std::string cs = albedo.contains("color_space") ? string_key(albedo, "color_space", aw) : "srgb";
+  detail::json_only_keys(albedo, {"color_space", "neutral", "compressed", "expanded"}, aw);
+  const std::string cs = albedo.contains("color_space") ? detail::json_string(albedo, "color_space", aw) : "srgb";
   if (cs != "srgb" && cs != "linear") throw InvalidInput(aw + ": color_space must be \"srgb\" or \"linear\"; found \"" + cs + "\"");
   m.albedo_color_space = cs == "srgb" ? ColorSpace::srgb : ColorSpace::linear;
-  m.albedo_neutral = string_key(albedo, "neutral", aw);
+  m.albedo_neutral = detail::json_string(albedo, "neutral", aw);
   // Either all four wrinkle maps are named, or none (a neutral-only identity).
-  const json& disp_group = key(j, "displacement", where);
+  const json& disp_group = detail::json_key(j, "displacement", where);
   const int named = int(albedo.contains("compressed")) + int(albedo.contains("expanded")) +
                     int(disp_group.is_object() && disp_group.contains("compressed")) +
                     int(disp_group.is_object() && disp_group.contains("expanded"));
@@ -129,22 +98,22 @@ IdentityManifest parse_identity_manifest(std::string_view text, const std::strin
   }
   m.has_wrinkle_maps = named == 4;
   if (m.has_wrinkle_maps) {
-    m.albedo_compressed = string_key(albedo, "compressed", aw);
-    m.albedo_expanded = string_key(albedo, "expanded", aw);
+    m.albedo_compressed = detail::json_string(albedo, "compressed", aw);
+    m.albedo_expanded = detail::json_string(albedo, "expanded", aw);
   }
 
-  const json& disp = key(j, "displacement", where);
+  const json& disp = detail::json_key(j, "displacement", where);
   const std::string dw = where + " displacement";
   if (!disp.is_object()) throw InvalidInput(dw + " must be an object");
-  only_keys(disp, {"mid_level", "scale", "units", "neutral", "compressed", "expanded"}, dw);
-  m.displacement_mid_level = number_key(disp, "mid_level", 0.0, dw);
-  m.displacement_scale = number_key(disp, "scale", 1.0, dw);
+  detail::json_only_keys(disp, {"mid_level", "scale", "units", "neutral", "compressed", "expanded"}, dw);
+  m.displacement_mid_level = detail::json_number(disp, "mid_level", 0.0, dw);
+  m.displacement_scale = detail::json_number(disp, "scale", 1.0, dw);
   if (m.displacement_scale == 0.0) throw InvalidInput(dw + ": 'scale' must not be 0");
-  if (disp.contains("units")) m.displacement_units = string_key(disp, "units", dw);
-  m.displacement_neutral = string_key(disp, "neutral", dw);
+  if (disp.contains("units")) m.displacement_units = detail::json_string(disp, "units", dw);
+  m.displacement_neutral = detail::json_string(disp, "neutral", dw);
   if (m.has_wrinkle_maps) {
-    m.displacement_compressed = string_key(disp, "compressed", dw);
-    m.displacement_expanded = string_key(disp, "expanded", dw);
+    m.displacement_compressed = detail::json_string(disp, "compressed", dw);
+    m.displacement_expanded = detail::json_string(disp, "expanded", dw);
   }
   if (j.contains("provenance")) {
     if (!j["provenance"].is_object()) {
