@@ -19,3 +19,7 @@ furrow_require(OpenCV libopencv-dev COMPONENTS core imgproc video)
 # dlib's 68-point shape predictor (package libdlib-data); read at run time by furrow_detect.
 set(FURROW_DLIB_SHAPE_PREDICTOR "/usr/share/dlib/shape_predictor_68_face_landmarks.dat" CACHE FILEPATH
     "dlib's 68-point shape predictor (Debian package libdlib-data)")
+# Embree 3 for ray queries (closest point, visibility, path tracing): target `embree`.
+furrow_require(embree libembree-dev 3)
+# OpenSubdiv through cmake/FindOpenSubdiv.cmake (Debian's config file is broken): OpenSubdiv::osdCPU.
+furrow_require(OpenSubdiv libosd-dev MODULE)
