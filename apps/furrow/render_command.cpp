@@ -1,0 +1,509 @@
+// furrow render: one synthesised frame of an identity, path traced under an HDR environment, with its
+// ground truth (normals, depth, segmentation, 68 + 2 landmarks with visibility, dense landmarks, camera).
+#include "commands.h"
+#include "common.h"
+#include "blender_scene.h"
+
+#include <furrow/core/color.h>
+#include <furrow/core/error.h>
+#include <furrow/geometry/displacement.h>
+#include <furrow/geometry/subdivision.h>
+#include <furrow/io/face_model_io.h>
+#include <furrow/io/identity.h>
+#include <furrow/io/image_io.h>
+#include <furrow/io/obj.h>
+#include <furrow/io/vertex_mask.h>
+#include <furrow/model/face_model.h>
+#include <furrow/model/sampling.h>
+#include <furrow/render/face_render.h>
+#include <furrow/render/face_scene.h>
+#include <furrow/render/path_tracer.h>
+#include <furrow/texture/wrinkle_synthesis.h>
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+namespace furrow::cli {
+namespace fs = std::filesystem;
+namespace {
+
+struct RenderCommand {
+  std::string identity, expression, coeffs, model, env = "studio", landmarks, output, pose, ablation = "full";
+  std::string subdivision = "auto";
+  int max_level = 2;
+  std::int64_t index = 0;
+  double env_rotation = 0, env_strength = 1, fov = 30, fill = 0.6, noise = 0.02;
+  Index size = 512;
+  int spp = 256, min_spp = 16, bounces = 4;
+  std::uint64_t seed = 0;
+  bool random_pose = false, exr = false, transparent = false, force = false, quiet = false;
+  bool export_blender = false;  ///< `furrow export-blender`: write the scene for Cycles instead of rendering
+  bool baked = false;           ///< export the displaced geometry itself instead of Blender modifiers
+};
+
+const char* kStudiolights = "/usr/share/blender/datafiles/studiolights/world";
+
+fs::path resolve_environment(const std::string& name) {
+  const fs::path p(name);
+  if (p.has_extension() || name.find('/') != std::string::npos) return p;
+  const fs::path s = fs::path(kStudiolights) / (name + ".exr");
+  if (!fs::exists(s)) {
+    throw InvalidInput("--env " + name + ": not a file, and " + s.string() +
+                       " does not exist (install Debian's blender-data, or give a path to an equirectangular .exr/.hdr)");
+  }
+  return s;
+}
+
+HeadPose parse_pose(const std::string& text) {
+  HeadPose p;
+  char c1 = 0, c2 = 0;
+  std::istringstream in(text);
+  if (!(in >> p.yaw_deg >> c1 >> p.pitch_deg >> c2 >> p.roll_deg) || c1 != ',' || c2 != ',' || !in.eof() ||
+      !std::isfinite(p.yaw_deg) || !std::isfinite(p.pitch_deg) || !std::isfinite(p.roll_deg)) {
+    throw InvalidInput("--pose " + text + ": expected YAW,PITCH,ROLL in degrees, e.g. 20,-5,0");
+  }
+  require(std::abs(p.yaw_deg) <= 90 && std::abs(p.pitch_deg) <= 90 && std::abs(p.roll_deg) <= 90,
+          "--pose " + text + ": each angle must be within +-90 degrees");
+  return p;
+}
+
+nlohmann::json matrix_json(const Eigen::MatrixXd& m) {
+  nlohmann::json rows = nlohmann::json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    nlohmann::json r = nlohmann::json::array();
+    for (Eigen::Index j = 0; j < m.cols(); ++j) r.push_back(m(i, j));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+// The frame's expression (and identity) coefficients from a JSON: {"expression": [...], "identity": [...]}
+// or a `furrow sample` file ({"furrow_samples": 1, "samples" | "frames": [...]}, entry --index).
+void read_coefficients(const std::string& path, std::int64_t index, const FaceModel& model, VectorXf& beta,
+                       VectorXf& psi, nlohmann::json& record) {
+  std::ifstream in(path);
+  if (!in) throw IoError("cannot read --coeffs " + path);
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(in);
+  } catch (const nlohmann::json::exception& e) {
+    throw InvalidInput(path + ": not JSON (" + std::string(e.what()) + ")");
+  }
+  nlohmann::json entry = j;
+  if (j.is_object() && j.contains("furrow_samples")) {
+    const char* list = j.contains("samples") ? "samples" : "frames";
+    require(j.contains(list) && j[list].is_array(), path + ": a furrow_samples file without samples or frames");
+    require(index >= 0 && index < static_cast<std::int64_t>(j[list].size()),
+            path + ": --index " + std::to_string(index) + " is outside its " + std::to_string(j[list].size()) + " " + list);
+    entry = j[list][index];
+    if (!entry.contains("identity") && j.contains("identity")) entry["identity"] = j["identity"];
+  }
+  require(entry.is_object() && entry.contains("expression"), path + ": expected an object with \"expression\"");
+  auto read_vec = [&](const char* key, Index expected, VectorXf& out) {
+    out = VectorXf::Zero(expected);
+    if (!entry.contains(key)) return;
+    const nlohmann::json& a = entry[key];
+    require(a.is_array(), path + ": \"" + key + "\" must be an array of numbers");
+    require(static_cast<Index>(a.size()) == expected, path + ": \"" + key + "\" has " + std::to_string(a.size()) +
+                                                          " coefficients; the model has " + std::to_string(expected));
+    for (Index k = 0; k < expected; ++k) {
+      require(a[k].is_number() && std::isfinite(a[k].get<double>()),
+              path + ": \"" + key + "\"[" + std::to_string(k) + "] is not a finite number");
+      out[k] = a[k].get<float>();
+    }
+  };
+  read_vec("expression", model.expression_count(), psi);
+  read_vec("identity", model.identity_count(), beta);
+  record = {{"file", path}, {"index", index}};
+}
+
+// .npy (version 1.0) of a float32 C-order array.
+void write_npy(const fs::path& path, const std::vector<float>& data, std::size_t rows, std::size_t cols) {
+  std::ostringstream header;
+  header << "{'descr': '<f4', 'fortran_order': False, 'shape': (" << rows << ", " << cols << "), }";
+  std::string h = header.str();
+  const std::size_t total = 10 + h.size() + 1;
+  h.append((64 - total % 64) % 64, ' ');
+  h.push_back('\n');
+  write_file_atomically(path, Overwrite::forbid, [&](std::ostream& o) {
+    o.write("\x93NUMPY\x01\x00", 8);
+    const auto len = static_cast<std::uint16_t>(h.size());
+    const char le[2] = {static_cast<char>(len & 0xff), static_cast<char>(len >> 8)};
+    o.write(le, 2);
+    o.write(h.data(), static_cast<std::streamsize>(h.size()));
+    o.write(reinterpret_cast<const char*>(data.data()), static_cast<std::streamsize>(data.size() * sizeof(float)));
+  });
+}
+
+Image8 to_srgb8(const ImageF& color, bool alpha) {
+  Image8 out(color.height, color.width, alpha ? 4 : 3, ColorSpace::srgb);
+  for (Index y = 0; y < color.height; ++y)
+    for (Index x = 0; x < color.width; ++x) {
+      for (Index c = 0; c < 3; ++c) out.at(y, x, c) = linear_to_srgb8(color.at(y, x, c));
+      if (alpha) out.at(y, x, 3) = static_cast<std::uint8_t>(std::lround(std::clamp(color.at(y, x, 3), 0.0f, 1.0f) * 255));
+    }
+  return out;
+}
+
+// OBJ with per-vertex normals (v, vt, vn, usemtl, f v/vt/vn): Blender's importer turns vn into
+// custom normals, so Cycles shades the exported surface with furrow's normals.
+void write_obj_with_normals(const fs::path& path, const Mesh& mesh, const MatrixX3fR& normals) {
+  write_file_atomically(path, Overwrite::forbid, [&](std::ostream& o) {
+    o << std::setprecision(9);
+    for (Index v = 0; v < mesh.vertex_count(); ++v)
+      o << "v " << mesh.positions(v, 0) << " " << mesh.positions(v, 1) << " " << mesh.positions(v, 2) << "\n";
+    for (Index t = 0; t < static_cast<Index>(mesh.uvs.rows()); ++t) o << "vt " << mesh.uvs(t, 0) << " " << mesh.uvs(t, 1) << "\n";
+    for (Index v = 0; v < mesh.vertex_count(); ++v)
+      o << "vn " << normals(v, 0) << " " << normals(v, 1) << " " << normals(v, 2) << "\n";
+    Index material = -2;
+    for (Index f = 0; f < mesh.face_count(); ++f) {
+      const Index m = mesh.face_materials.empty() ? -1 : mesh.face_materials[f];
+      if (m != material && m >= 0) o << "usemtl " << mesh.material_names[m] << "\n";
+      material = m;
+      o << "f";
+      for (Index c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
+        const Index v = mesh.face_vertices[c] + 1;
+        o << " " << v << "/";
+        if (mesh.has_uvs()) o << mesh.face_uvs[c] + 1;
+        o << "/" << v;
+      }
+      o << "\n";
+    }
+  });
+}
+
+// `furrow export-blender`: the same scene for Blender (docs/render.md#blender): mesh (with Subdivision
+// Surface and Displace modifiers, or the displaced mesh itself with --baked), materials, camera,
+// environment and integrator settings, in a folder with scene.py.
+void write_blender_scene(const RenderCommand& cmd, const Identity& id, const PreparedFace& face, const fs::path& env_path) {
+  StagedDir staged(cmd.output, cmd.force);
+  const fs::path& dir = staged.path();
+  const fs::path final_dir = fs::absolute(cmd.output);
+  write_image(dir / "albedo.exr", *face.albedo, PixelFormat::float32);
+  nlohmann::json geo;
+  if (cmd.baked) {
+    write_obj_with_normals(dir / "mesh.obj", face.geometry.mesh, face.geometry.normals);
+    geo = {{"mode", "baked"}, {"level", face.subdivision_level}};
+  } else {
+    const Mesh& base = face.posed;
+    write_obj(dir / "mesh.obj", base);
+    write_image(dir / "displacement.exr", face.displacement, PixelFormat::float32);
+    // the vertices the displacement moves: those of the faces that own the map's tile
+    std::vector<char> used(base.vertex_count(), 0);
+    for (Index f = 0; f < base.face_count(); ++f) {
+      const bool owner = id.uv_materials.empty() || base.face_materials.empty() ||
+                         std::find(id.uv_materials.begin(), id.uv_materials.end(),
+                                   base.material_names[base.face_materials[f]]) != id.uv_materials.end();
+      if (owner)
+        for (Index c = base.face_offsets[f]; c < base.face_offsets[f + 1]; ++c) used[base.face_vertices[c]] = 1;
+    }
+    std::vector<Index> displaced_vertices;
+    for (Index v = 0; v < base.vertex_count(); ++v)
+      if (used[v]) displaced_vertices.push_back(v);
+    geo = {{"mode", "modifiers"}, {"level", face.subdivision_level}, {"displacement", (final_dir / "displacement.exr").string()},
+           {"mid_level", 0.0}, {"scale", 1.0}, {"displaced_vertices", displaced_vertices}};
+  }
+  geo["mesh"] = (final_dir / "mesh.obj").string();
+  nlohmann::json mats = nlohmann::json::array();
+  for (const SurfaceMaterial& m : face.materials) {
+    nlohmann::json e = {{"name", m.name}, {"albedo", {m.albedo.x(), m.albedo.y(), m.albedo.z()}},
+                        {"roughness", m.roughness}, {"ior", m.ior}, {"specular", m.specular}, {"visible", m.visible}};
+    if (m.albedo_map) e["albedo_map"] = (final_dir / "albedo.exr").string();
+    mats.push_back(e);
+  }
+  const nlohmann::json config = {
+      {"furrow_blender_scene", 1},
+      {"folder", final_dir.string()},
+      {"geometry", geo},
+      {"materials", mats},
+      {"camera", {{"K", matrix_json(face.camera.intrinsics())}, {"world_to_camera", matrix_json(face.camera.world_to_camera())},
+                  {"resolution", {face.camera.width, face.camera.height}}}},
+      {"environment", {{"file", fs::absolute(env_path).string()}, {"rotation_deg", cmd.env_rotation}, {"strength", cmd.env_strength}}},
+      {"render", {{"max_samples", cmd.spp}, {"max_bounces", cmd.bounces}, {"seed", cmd.seed % 2147483647},
+                  {"transparent_background", cmd.transparent}}}};
+  std::string script = kBlenderSceneScript;
+  const std::string marker = "FURROW_CONFIG_JSON";
+  const nlohmann::json as_string = config.dump(1, ' ', true);  // a JSON string literal is a Python one
+  script.replace(script.find(marker), marker.size(), as_string.dump(-1, ' ', true));
+  write_file_atomically(dir / "scene.py", Overwrite::forbid, [&](std::ostream& o) { o << script; });
+  staged.commit();
+  if (!cmd.quiet) std::cout << "wrote " << cmd.output << ": blender -b --factory-startup -P " << (final_dir / "scene.py").string() << "\n";
+}
+
+void run_render(const RenderCommand& cmd) {
+  // --- check everything before any work ---
+  require(!cmd.expression.empty() != !cmd.coeffs.empty(), "give exactly one of --expression MESH and --coeffs JSON");
+  require(cmd.coeffs.empty() || !cmd.model.empty(), "--coeffs needs --model DIR (the model the coefficients belong to)");
+  require(cmd.size >= 16 && cmd.size <= 8192, "--size must be 16 to 8192 pixels");
+  require(cmd.fov > 1 && cmd.fov < 120, "--fov must be in (1, 120) degrees");
+  require(cmd.fill > 0.05 && cmd.fill <= 2, "--fill must be in (0.05, 2]");
+  require(cmd.spp >= 1 && cmd.min_spp >= 1 && cmd.min_spp <= cmd.spp, "--spp and --min-spp must be >= 1 with --min-spp <= --spp");
+  require(cmd.noise >= 0 && std::isfinite(cmd.noise), "--noise must be >= 0");
+  require(cmd.bounces >= 0 && cmd.bounces <= 64, "--bounces must be 0 to 64");
+  require(std::isfinite(cmd.env_rotation), "--env-rotation must be finite");
+  require(std::isfinite(cmd.env_strength) && cmd.env_strength >= 0, "--env-strength must be >= 0");
+  require(!(cmd.random_pose && !cmd.pose.empty()), "give at most one of --pose and --random-pose");
+  int fixed_level = -1;
+  if (cmd.subdivision != "auto") {
+    try {
+      std::size_t used = 0;
+      fixed_level = std::stoi(cmd.subdivision, &used);
+      require(used == cmd.subdivision.size(), "");
+    } catch (const std::exception&) {
+      throw InvalidInput("--subdivision " + cmd.subdivision + ": expected 'auto' or a level 0 to " +
+                         std::to_string(kMaxSubdivisionLevel));
+    }
+    require(fixed_level >= 0 && fixed_level <= kMaxSubdivisionLevel,
+            "--subdivision " + cmd.subdivision + ": expected 'auto' or a level 0 to " + std::to_string(kMaxSubdivisionLevel));
+  }
+  require(cmd.max_level >= 0 && cmd.max_level <= kMaxSubdivisionLevel,
+          "--max-level must be 0 to " + std::to_string(kMaxSubdivisionLevel));
+  const Ablation ablation = parse_ablation(cmd.ablation);
+  const HeadPose given_pose = cmd.pose.empty() ? HeadPose{} : parse_pose(cmd.pose);
+  const fs::path env_path = resolve_environment(cmd.env);
+  prepare_output_dir(cmd.output, cmd.force);
+
+  const Identity id = load_identity(cmd.identity);
+  const Mesh& topology = id.neutral;
+
+  // --- the frame's positions ---
+  MatrixX3fR positions;
+  nlohmann::json frame_record;
+  if (!cmd.expression.empty()) {
+    Mesh m = read_mesh_file(cmd.expression);
+    if (m.vertex_count() != topology.vertex_count()) {
+      throw InvalidInput(cmd.expression + " has " + std::to_string(m.vertex_count()) + " vertices; identity " + id.name +
+                         " has " + std::to_string(topology.vertex_count()));
+    }
+    require_same_faces(topology, m, "the identity's neutral mesh", cmd.expression);
+    positions = std::move(m.positions);
+    frame_record = {{"expression_mesh", cmd.expression}};
+  } else {
+    const FaceModel model = read_face_model(cmd.model);
+    require(model.vertex_count() == topology.vertex_count(),
+            "--model " + cmd.model + " has " + std::to_string(model.vertex_count()) + " vertices; identity " + id.name +
+                " has " + std::to_string(topology.vertex_count()));
+    VectorXf beta, psi;
+    nlohmann::json rec;
+    read_coefficients(cmd.coeffs, cmd.index, model, beta, psi, rec);
+    // the identity's own neutral plus the model's offsets for these coefficients
+    const MatrixX3fR offset = model.evaluate(beta, psi) - model.mean().positions;
+    positions = topology.positions + offset;  // MatrixX3fR arithmetic
+    frame_record = {{"coefficients", rec}, {"model", cmd.model}, {"identity_coefficients", std::vector<float>(beta.data(), beta.data() + beta.size())},
+                    {"expression_coefficients", std::vector<float>(psi.data(), psi.data() + psi.size())}};
+  }
+  validate_positions(positions, topology.vertex_count(), "the frame");
+
+  // --- landmarks on the template ---
+  std::vector<Index> ibug68;
+  std::string landmarks_source = cmd.landmarks;
+  if (landmarks_source.empty() && !cmd.model.empty()) landmarks_source = (fs::path(cmd.model) / "vertex_indices.json").string();
+  if (!landmarks_source.empty()) {
+    ibug68 = read_vertex_mask(landmarks_source, "idx_to_landmark_verts");
+    require(ibug68.size() == 68, landmarks_source + ": idx_to_landmark_verts has " + std::to_string(ibug68.size()) +
+                                     " entries; expected the 68 iBUG points");
+    for (std::size_t k = 0; k < 68; ++k)
+      require(ibug68[k] >= 0 && ibug68[k] < topology.vertex_count(),
+              landmarks_source + ": landmark " + std::to_string(k) + " is vertex " + std::to_string(ibug68[k]) +
+                  "; the mesh has " + std::to_string(topology.vertex_count()) + " vertices");
+  }
+
+  const ImageFileF env_file = read_image_float(env_path);
+  ImageF env_map = env_file.image;
+  env_map.color_space = ColorSpace::linear;
+  const Environment env(env_map, static_cast<float>(cmd.env_strength), cmd.env_rotation);
+
+  // --- head pose ---
+  HeadPose pose = given_pose;
+  if (cmd.random_pose) {
+    Rng rng = Rng::for_stream(cmd.seed, 0x706f7365 /* "pose" */, 0);
+    const PosePrior prior;
+    pose.yaw_deg = rng.truncated_normal(prior.yaw.sigma_deg, prior.yaw.limit_deg);
+    pose.pitch_deg = rng.truncated_normal(prior.pitch.sigma_deg, prior.pitch.limit_deg);
+    pose.roll_deg = rng.truncated_normal(prior.roll.sigma_deg, prior.roll.limit_deg);
+  }
+  const Eigen::Matrix3d rot = rotation_matrix(pose);
+
+  // --- the frame: wrinkles, subdivision and displacement (docs/subdivision.md), pose, camera ---
+  FaceRendererOptions fo;
+  fo.subdivision_level = fixed_level;
+  fo.max_auto_level = cmd.max_level;
+  fo.uv_materials = id.uv_materials;
+  fo.landmark_vertices = ibug68;
+  const FaceRenderer renderer(topology, id.maps, fo);
+  FaceView view;
+  view.head_rotation = rot;
+  view.ablation = ablation;
+  view.width = view.height = cmd.size;
+  view.fov_x_deg = cmd.fov;
+  view.fill = cmd.fill;
+  const PreparedFace face = renderer.prepare(positions, view);
+  const int level = face.subdivision_level;
+  const Mesh& geometry = face.geometry.mesh;
+  const Camera& camera = face.camera;
+  if (!cmd.quiet) {
+    std::cerr << (cmd.export_blender ? "export-blender" : "render") << ": subdivision level " << level
+              << (fixed_level < 0 ? " (auto)" : "") << ", " << geometry.face_count() << " faces; displacement "
+              << std::setprecision(3) << face.geometry.heights.minCoeff() << " to " << face.geometry.heights.maxCoeff()
+              << " units\n";
+  }
+  if (cmd.export_blender) {
+    write_blender_scene(cmd, id, face, env_path);
+    return;
+  }
+  RenderOptions ro;
+  ro.min_samples = cmd.min_spp;
+  ro.max_samples = cmd.spp;
+  ro.noise_target = cmd.noise;
+  ro.max_bounces = cmd.bounces;
+  ro.seed = cmd.seed;
+  ro.transparent_background = cmd.transparent;
+  const RenderedFace rendered = renderer.render(face, env, ro);
+  const RenderResult& r = rendered.image;
+  if (!cmd.quiet) {
+    std::cerr << "render: " << std::fixed << std::setprecision(2) << r.seconds << " s, " << std::setprecision(1)
+              << r.mean_samples << " samples per pixel on average\n";
+  }
+  const std::vector<Index>& sparse = face.sparse_vertices;
+  const bool pupils = sparse.size() == 70;
+  const ProjectedPoints& sp = rendered.landmarks;
+  const ProjectedPoints& dp = rendered.dense;
+  const Eigen::Vector3d pivot = face.pivot;
+
+  // --- write ---
+  StagedDir staged(cmd.output, cmd.force);
+  const fs::path& dir = staged.path();
+  write_image(dir / "image.png", to_srgb8(r.color, cmd.transparent));
+  if (cmd.exr) write_image(dir / "image.exr", r.color, PixelFormat::float32);
+  write_image(dir / "normals.exr", r.normals, PixelFormat::float32);
+  {
+    Image8 n8(r.normals.height, r.normals.width, 3, ColorSpace::data);
+    for (std::size_t i = 0; i < r.normals.pixels.size(); ++i) {
+      const float v = r.normals.pixels[i];
+      n8.pixels[i] = static_cast<std::uint8_t>(std::lround(std::clamp(0.5f * v + 0.5f, 0.0f, 1.0f) * 255));
+    }
+    for (Index y = 0; y < n8.height; ++y)
+      for (Index x = 0; x < n8.width; ++x)
+        if (r.segmentation.at(y, x, 0) == 0)
+          for (int c = 0; c < 3; ++c) n8.at(y, x, c) = 0;
+    write_image(dir / "normals.png", n8);
+  }
+  write_image(dir / "depth.exr", r.depth, PixelFormat::float32);
+  write_image(dir / "seg.png", r.segmentation);
+  if (!sparse.empty()) {
+    write_file_atomically(dir / "ldmks.txt", Overwrite::forbid, [&](std::ostream& o) {
+      o << std::setprecision(9);
+      for (Index k = 0; k < sp.pixels.rows(); ++k) o << sp.pixels(k, 0) << " " << sp.pixels(k, 1) << "\n";
+    });
+  }
+  {
+    std::vector<float> d(static_cast<std::size_t>(dp.pixels.rows()) * 3);
+    for (Index k = 0; k < dp.pixels.rows(); ++k) {
+      d[3 * k] = static_cast<float>(dp.pixels(k, 0));
+      d[3 * k + 1] = static_cast<float>(dp.pixels(k, 1));
+      d[3 * k + 2] = dp.visible[k] ? 1.0f : 0.0f;
+    }
+    write_npy(dir / "dense_landmarks.npy", d, static_cast<std::size_t>(dp.pixels.rows()), 3);
+  }
+  nlohmann::json j;
+  j["furrow_render"] = 1;
+  j["identity"] = {{"name", id.name}, {"dir", cmd.identity}, {"has_wrinkle_maps", id.has_wrinkle_maps}};
+  j["frame"] = frame_record;
+  j["wrinkles"] = {{"ablation", ablation_name(ablation)}};
+  j["geometry"] = {{"subdivision_level", level}, {"subdivision_auto", fixed_level < 0},
+                   {"faces", geometry.face_count()}, {"vertices", geometry.vertex_count()},
+                   {"displacement_min", face.geometry.heights.minCoeff()},
+                   {"displacement_max", face.geometry.heights.maxCoeff()},
+                   {"displacement_units", id.displacement_units}};
+  if (fixed_level < 0) j["geometry"]["median_edge_texels"] = renderer.auto_level().median_edge_texels;
+  j["camera"] = {{"K", matrix_json(camera.intrinsics())},
+                 {"world_to_camera", matrix_json(camera.world_to_camera())},
+                 {"resolution", {camera.width, camera.height}},
+                 {"fov_x_deg", cmd.fov},
+                 {"convention", "OpenCV: x right, y down, z forward; pixel (i, j) spans [i, i+1) x [j, j+1)"}};
+  j["head_pose"] = {{"yaw_deg", pose.yaw_deg}, {"pitch_deg", pose.pitch_deg}, {"roll_deg", pose.roll_deg},
+                    {"rotation", matrix_json(rot)}, {"pivot", {pivot.x(), pivot.y(), pivot.z()}},
+                    {"sampled", cmd.random_pose}};
+  j["environment"] = {{"file", env_path.string()}, {"rotation_deg", cmd.env_rotation}, {"strength", cmd.env_strength}};
+  j["render"] = {{"seed", cmd.seed}, {"max_samples", cmd.spp}, {"min_samples", cmd.min_spp}, {"noise_target", cmd.noise},
+                 {"max_bounces", cmd.bounces}, {"mean_samples", r.mean_samples}, {"transparent_background", cmd.transparent},
+                 {"faces", geometry.face_count()}};
+  nlohmann::json classes = nlohmann::json::object();
+  for (int c : {0, 1, 3, 4, 9}) classes[std::to_string(c)] = segment_class_name(static_cast<SegmentClass>(c));
+  j["segmentation_classes"] = classes;
+  nlohmann::json pts = nlohmann::json::array();
+  for (Index k = 0; k < sp.pixels.rows(); ++k) {
+    pts.push_back({{"index", k}, {"vertex", sparse[k]}, {"x", sp.pixels(k, 0)}, {"y", sp.pixels(k, 1)},
+                   {"visible", sp.visible[k] != 0}});
+  }
+  j["landmarks"] = {{"source", landmarks_source}, {"points", pts},
+                    {"order", pupils ? "68 iBUG (0-based), then right and left pupil" : "68 iBUG (0-based)"}};
+  j["files"] = {"image.png", "normals.exr", "normals.png", "depth.exr", "seg.png", "ldmks.txt", "dense_landmarks.npy", "metadata.json"};
+  write_file_atomically(dir / "metadata.json", Overwrite::forbid, [&](std::ostream& o) {
+    o << j.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) << "\n";
+  });
+  staged.commit();
+  if (!cmd.quiet) std::cout << "wrote " << cmd.output << "\n";
+}
+
+void add_frame_flags(CLI::App* sub, const std::shared_ptr<RenderCommand>& cmd) {
+  sub->add_option("--identity", cmd->identity, "Identity directory (identity.json)")->required();
+  sub->add_option("--expression", cmd->expression, "Expression mesh in the identity's topology (.obj/.glb)");
+  sub->add_option("--coeffs", cmd->coeffs, "Coefficients JSON ({\"expression\": [...]} or a `furrow sample` file)");
+  sub->add_option("--index", cmd->index, "Entry of a `furrow sample` file given to --coeffs");
+  sub->add_option("--model", cmd->model, "The face model of --coeffs (its vertex_indices.json gives the landmarks)");
+  sub->add_option("--landmarks", cmd->landmarks, "JSON with idx_to_landmark_verts (68 vertex ids); default: the model's");
+  sub->add_option("--env", cmd->env, "Environment: a name in " + std::string(kStudiolights) + " or an .exr/.hdr path")
+      ->capture_default_str();
+  sub->add_option("--env-rotation", cmd->env_rotation, "Environment rotation about +Y, degrees")->capture_default_str();
+  sub->add_option("--env-strength", cmd->env_strength, "Environment strength")->capture_default_str();
+  sub->add_option("--size", cmd->size, "Image width and height, pixels")->capture_default_str();
+  sub->add_option("--spp", cmd->spp, "Maximum samples per pixel")->capture_default_str();
+  sub->add_option("--min-spp", cmd->min_spp, "Samples per pixel before the noise is judged")->capture_default_str();
+  sub->add_option("--noise", cmd->noise, "Per-pixel noise target (relative standard error; 0 = always --spp)")
+      ->capture_default_str();
+  sub->add_option("--bounces", cmd->bounces, "Maximum bounces after the first hit")->capture_default_str();
+  sub->add_option("--seed", cmd->seed, "Seed of the samples (and of --random-pose)")->capture_default_str();
+  sub->add_option("--pose", cmd->pose, "Head pose YAW,PITCH,ROLL in degrees");
+  sub->add_flag("--random-pose", cmd->random_pose, "Draw the head pose from the documented prior with --seed");
+  sub->add_option("--fov", cmd->fov, "Horizontal field of view, degrees")->capture_default_str();
+  sub->add_option("--fill", cmd->fill, "Share of the image the landmarks' bounding box spans")->capture_default_str();
+  sub->add_option("--subdivision", cmd->subdivision, "Catmull-Clark level, or 'auto' from the displacement map's texel density")
+      ->capture_default_str();
+  sub->add_option("--max-level", cmd->max_level, "Cap of the automatic level")->capture_default_str();
+  sub->add_option("--ablation", cmd->ablation, "Wrinkles: full, albedo, displacement or none")->capture_default_str();
+  sub->add_flag("--exr", cmd->exr, "Also write the linear image.exr");
+  sub->add_flag("--transparent", cmd->transparent, "Transparent background (alpha in image.png)");
+  sub->add_option("-o,--output", cmd->output, "Output directory")->required();
+  sub->add_flag("--force", cmd->force, "Overwrite the output directory");
+  sub->add_flag("--quiet", cmd->quiet, "No progress lines");
+}
+
+}  // namespace
+
+void add_render_command(CLI::App& app) {
+  {
+    auto cmd = std::make_shared<RenderCommand>();
+    CLI::App* sub = app.add_subcommand("render", "Path-trace one frame of an identity with its ground truth");
+    add_frame_flags(sub, cmd);
+    sub->callback([cmd] { run_render(*cmd); });
+  }
+  {
+    auto cmd = std::make_shared<RenderCommand>();
+    cmd->export_blender = true;
+    CLI::App* sub = app.add_subcommand(
+        "export-blender", "Write the scene `furrow render` would render as a Blender script (Cycles): blender -b -P DIR/scene.py");
+    add_frame_flags(sub, cmd);
+    sub->add_flag("--baked", cmd->baked,
+                  "Export furrow's subdivided, displaced mesh with its normals instead of Subdivision Surface and "
+                  "Displace modifiers (the exact geometry, for comparisons)");
+    sub->callback([cmd] { run_render(*cmd); });
+  }
+}
+}  // namespace furrow::cli

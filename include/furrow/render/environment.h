@@ -1,0 +1,75 @@
+#pragma once
+/// \file
+/// HDR environment lighting: an equirectangular (latitude-longitude) radiance map with importance
+/// sampling (docs/render.md#environment).
+///
+/// Directions are in world space (Y up). The mapping is Blender's after its Y-up to Z-up axis change
+/// (Blender x = x, y = -z, z = y), so `furrow export-blender` lights a scene the same way:
+///
+///     u = 0.5 + atan2(d_z, d_x) / (2 pi)            (wraps around)
+///     v = 0.5 + asin(d_y) / pi                      (v = 1 straight up, the image's top row)
+///
+/// evaluated at d = R_y(rotation_deg) d_world, where R_y is the right-handed rotation about +Y: the same
+/// as a Blender Mapping node (type Point) with rotation Z = rotation_deg in front of the Environment
+/// Texture. Lookups are bilinear with wrap-around in u (Cycles' "Linear").
+/// Sampling is piecewise constant over pixels with probability proportional to luminance x sin(theta),
+/// a marginal distribution over rows and a conditional one within each row.
+
+#include <furrow/core/image.h>
+#include <furrow/core/types.h>
+
+#include <Eigen/Core>
+
+#include <vector>
+
+namespace furrow {
+
+/// One sample of an Environment.
+struct EnvironmentSample {
+  Eigen::Vector3d direction;   ///< unit, world space
+  Eigen::Vector3f radiance;    ///< linear RGB
+  double pdf = 0;              ///< per unit solid angle
+};
+
+class Environment {
+public:
+  /// A constant radiance in every direction (a white furnace for tests).
+  static Environment constant(const Eigen::Vector3f& radiance);
+
+  /// `map`: H x W x 3 (or 4, alpha ignored) scene-linear RGB, W >= 2, H >= 2, finite. Negative values
+  /// are read as 0 (lossy EXR compression leaves tiny ones: Blender's studio.exr has -3e-6).
+  /// `strength` multiplies every value. \throws InvalidInput naming the non-finite pixel, or the size.
+  Environment(const ImageF& map, float strength = 1.0f, double rotation_deg = 0.0);
+
+  /// Radiance arriving from direction `d` (unit, world space).
+  Eigen::Vector3f eval(const Eigen::Vector3d& d) const;
+  /// Probability density (per solid angle) with which sample() returns direction `d`.
+  double pdf(const Eigen::Vector3d& d) const;
+  /// Draws a direction from two uniform numbers in [0, 1).
+  EnvironmentSample sample(double u1, double u2) const;
+
+  /// Direction of map coordinates (u, v) and back, including the rotation.
+  Eigen::Vector3d direction(double u, double v) const;
+  Eigen::Vector2d map_coordinates(const Eigen::Vector3d& d) const;
+
+  Index width() const { return width_; }
+  Index height() const { return height_; }
+  float strength() const { return strength_; }
+  double rotation_deg() const { return rotation_deg_; }
+  bool is_constant() const { return width_ == 0; }
+
+private:
+  Environment() = default;
+  Eigen::Vector3f texel(Index y, Index x) const;
+
+  Index width_ = 0, height_ = 0;
+  std::vector<float> rgb_;              // H x W x 3, strength applied
+  float strength_ = 1.0f;
+  double rotation_deg_ = 0.0, cos_rot_ = 1.0, sin_rot_ = 0.0;
+  Eigen::Vector3f constant_ = Eigen::Vector3f::Zero();
+  std::vector<double> row_cdf_;         // H + 1
+  std::vector<double> col_cdf_;         // H x (W + 1)
+  std::vector<double> pixel_prob_;      // H x W, probability of each pixel
+};
+
+}  // namespace furrow

@@ -1,0 +1,92 @@
+#pragma once
+/// \file
+/// One identity's frames from expression positions to a rendered image with ground truth: the
+/// per-frame wrinkle maps, Catmull-Clark subdivision and displacement, the head pose, a camera framing
+/// the face, the path tracer, and the 68 + 2 landmarks and dense landmarks with visibility
+/// (docs/render.md). What is the same for every frame (texel maps, the subdivision topology, the
+/// corneas, the landmark vertices) is built once, so a dataset pays it once per identity.
+
+#include <furrow/core/mesh.h>
+#include <furrow/geometry/displacement.h>
+#include <furrow/geometry/subdivision.h>
+#include <furrow/render/camera.h>
+#include <furrow/render/environment.h>
+#include <furrow/render/face_scene.h>
+#include <furrow/render/path_tracer.h>
+#include <furrow/texture/wrinkle_synthesis.h>
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace furrow {
+
+/// Settings fixed per identity.
+struct FaceRendererOptions {
+  int subdivision_level = -1;   ///< Catmull-Clark level; -1 = from the displacement map's texel density
+  int max_auto_level = 2;       ///< cap of the automatic level (2: a subdivided ICT-FaceKit face edge spans
+                                ///< about 1 pixel at 512 x 512; raise it for larger images)
+  std::vector<std::string> uv_materials;  ///< faces that own the maps' UV tile (ICT-FaceKit: M_Face); empty = all
+  std::vector<Index> landmark_vertices;   ///< the 68 iBUG vertices (ICT: idx_to_landmark_verts), or empty
+  FaceMaterialOptions materials;
+  SynthesisOptions synthesis;   ///< tension and texel-map settings of the wrinkle maps (uv_materials is applied)
+};
+
+/// Settings of one frame's view.
+struct FaceView {
+  Eigen::Matrix3d head_rotation = Eigen::Matrix3d::Identity();  ///< about the head's bounding-box centre
+  Ablation ablation = Ablation::full;  ///< which maps the wrinkles change
+  Index width = 512, height = 512;
+  double fov_x_deg = 30;               ///< horizontal field of view
+  double fill = 0.6;                   ///< share of the image the landmarks' (or mesh's) box spans, on the
+                                       ///< undisplaced surface: every ablation gets the same camera
+};
+
+/// A frame ready to render or export: world-space geometry, materials and camera.
+struct PreparedFace {
+  Mesh posed;                  ///< the base mesh with the frame's posed positions (corneas split)
+  DisplacedMesh geometry;      ///< subdivided and displaced; base vertex i is vertex i
+  std::shared_ptr<const ImageF> albedo;  ///< the frame's linear RGB albedo
+  ImageF displacement;         ///< the frame's heights (data, mid-level 0, scale 1)
+  std::vector<SurfaceMaterial> materials;
+  Camera camera;
+  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();  ///< centre of the head rotation
+  int subdivision_level = 0;
+  std::vector<Index> sparse_vertices;  ///< 68 iBUG, then right and left pupil (when the model has eyes)
+};
+
+/// A rendered frame and its 2D ground truth.
+struct RenderedFace {
+  RenderResult image;          ///< colour and per-pixel ground truth
+  ProjectedPoints landmarks;   ///< the sparse_vertices, projected, with visibility
+  ProjectedPoints dense;       ///< every base vertex, projected, with visibility
+};
+
+class FaceRenderer {
+public:
+  /// `neutral`: the identity's rest mesh with UVs (and materials); `maps`: its six wrinkle maps.
+  /// \throws InvalidInput for invalid maps or options, landmark vertices out of range, or a level that
+  ///   is out of range.
+  FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRendererOptions& options = {});
+  ~FaceRenderer();
+  FaceRenderer(FaceRenderer&&) noexcept;
+  FaceRenderer& operator=(FaceRenderer&&) noexcept;
+
+  /// The frame with expression positions `positions` (#V x 3, the neutral's topology).
+  /// \throws InvalidInput on a vertex-count mismatch, NaN, or a bad view.
+  PreparedFace prepare(PositionsRef positions, const FaceView& view) const;
+  /// Renders a prepared frame. \throws InvalidInput for bad options.
+  RenderedFace render(const PreparedFace& face, const Environment& environment, const RenderOptions& options) const;
+
+  int subdivision_level() const;
+  /// The automatic level's measurement (median_edge_texels etc.); level only when the level was given.
+  const AutoLevel& auto_level() const;
+  const Mesh& neutral() const;  ///< with the corneas split
+  const WrinkleSynthesizer& synthesizer() const;
+
+private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace furrow

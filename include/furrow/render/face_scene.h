@@ -1,0 +1,65 @@
+#pragma once
+/// \file
+/// What the renderer needs to know about a face model: its materials and segmentation classes, and
+/// the 2D landmarks to report (docs/render.md#faces).
+///
+/// Materials are recognised by name, as ICT-FaceKit names them (case-insensitive substrings):
+///
+/// | material                                   | BSDF                                         | class              |
+/// |--------------------------------------------|----------------------------------------------|--------------------|
+/// | `face` (M_Face), and any unknown name      | the frame's albedo map, roughness 0.45       | skin               |
+/// | `backhead`                                 | the albedo map's mean over the face, 0.5     | skin               |
+/// | `gums`, `tongue`                           | (0.42, 0.12, 0.12), 0.35                      | mouth_interior     |
+/// | `teeth`                                    | (0.75, 0.70, 0.60), 0.30                      | mouth_interior     |
+/// | `sclera`                                   | (0.78, 0.74, 0.70), 0.08                      | left/right_eye     |
+/// | `iris`                                     | (0.10, 0.06, 0.035), 0.08                     | left/right_eye     |
+/// | `lacrimal`, `eyeblend`, `occlusion`        | not rendered (ICT's alpha-blended overlays)  | -                  |
+/// | `eyelash`                                  | not rendered (cards for an alpha texture that ICT-FaceKit does not ship; opaque they are black bands) | - |
+/// | `cornea` (made by split_corneas())         | not rendered                                 | -                  |
+///
+/// All use ior 1.4 (skin's, Weyrich et al. 2006). Left and right come from where the material's
+/// vertices are, not its name: the side of +X (the subject's left in ICT-FaceKit) is left_eye.
+
+#include <furrow/core/mesh.h>
+#include <furrow/render/path_tracer.h>
+
+#include <memory>
+#include <vector>
+
+namespace furrow {
+
+/// Settings of face_materials().
+struct FaceMaterialOptions {
+  float skin_roughness = 0.45f;
+  float skin_specular = 1.0f;
+  float ior = 1.4f;
+};
+
+/// One SurfaceMaterial per material of `mesh` (or one when it has none), following the table above.
+/// `albedo` is the frame's linear RGB albedo in the mesh's UV layout (may be null: a mid-grey skin).
+/// \throws InvalidInput if the albedo map is not linear RGB(A) or the mesh has no UVs while one is given.
+std::vector<SurfaceMaterial> face_materials(const Mesh& mesh, std::shared_ptr<const ImageF> albedo,
+                                            const FaceMaterialOptions& options = {});
+
+/// ICT-FaceKit's sclera is a closed ball whose front bulges over the iris (the cornea). furrow has no
+/// refracting cornea, so this moves the sclera faces in front of each iris to a material
+/// `<sclera name>_Cornea`, which face_materials() leaves out: the iris shows through. The cornea is the
+/// cone about the eye's gaze (sclera centroid to iris centroid) whose half-angle is the widest angle
+/// of the iris' front dome (its vertices at least 80 % as far forward as its front-most one); a
+/// sclera face is moved when all its vertices are inside. Returns the number of faces moved; meshes
+/// without an iris and a sclera on the same side are left unchanged.
+Index split_corneas(Mesh& mesh);
+
+/// Landmark vertices of a face model.
+struct FaceLandmarkVertices {
+  std::vector<Index> ibug68;  ///< the 68 iBUG / Multi-PIE points, in order (ICT: idx_to_landmark_verts)
+  Index pupil_left = -1;      ///< the subject's left (+X) pupil, or -1 when the model has no eyes
+  Index pupil_right = -1;
+};
+
+/// The pupil vertices: for each iris material (name containing `iris`), the iris vertex farthest
+/// along the eye's gaze, the direction from its sclera's centroid to its own centroid. -1 where the
+/// mesh has no iris (or no sclera) on that side.
+void find_pupil_vertices(const Mesh& mesh, FaceLandmarkVertices& landmarks);
+
+}  // namespace furrow

@@ -1,0 +1,163 @@
+#pragma once
+/// \file
+/// The renderer of training images: a path tracer on Embree with HDR environment lighting, a skin
+/// material, and per-pixel ground truth (docs/render.md).
+///
+/// Light transport: unidirectional path tracing; next-event estimation of the environment (importance
+/// sampled) and BSDF sampling, combined by multiple importance sampling (power heuristic); Russian
+/// roulette after three bounces. Surfaces are two-sided.
+///
+/// Material (the same node tree `furrow export-blender` writes for Cycles):
+///
+///     f = (1 - w) albedo / pi  +  w D G1(wo) G1(wi) / (4 |n.wo| |n.wi|),    w = specular x F(n.wo; ior)
+///
+/// with F the exact dielectric Fresnel reflectance, D the GGX distribution and G1 its separable Smith
+/// masking term, alpha = roughness^2: Cycles' Mix Shader of a Diffuse BSDF (roughness 0) and a Glossy
+/// BSDF (GGX), with the mix factor a Fresnel node times `specular`.
+///
+/// Sampling: the pixel position and the first three bounces' light, lobe and direction choices come
+/// from Owen-scrambled Sobol pairs (Burley 2020), each pair decorrelated by its own index shuffle;
+/// deeper bounces from PCG32.
+///
+/// Determinism: every pixel's sample sequence depends only on (seed, pixel); pixels stop adaptively on
+/// their own estimate; sums are per pixel in double. The same inputs give the same bytes on any number
+/// of threads.
+
+#include <furrow/core/image.h>
+#include <furrow/core/mesh.h>
+#include <furrow/render/camera.h>
+#include <furrow/render/environment.h>
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace furrow {
+
+/// Segmentation classes, numbered as in Microsoft's Face Synthetics (`{id}_seg.png`).
+enum class SegmentClass : std::uint8_t {
+  background = 0,
+  skin = 1,
+  nose = 2,
+  right_eye = 3,
+  left_eye = 4,
+  right_brow = 5,
+  left_brow = 6,
+  right_ear = 7,
+  left_ear = 8,
+  mouth_interior = 9,
+  top_lip = 10,
+  bottom_lip = 11,
+  neck = 12,
+  hair = 13,
+  beard = 14,
+  clothing = 15,
+  glasses = 16,
+  headwear = 17,
+  facewear = 18,
+  ignore = 255,
+};
+
+/// The snake_case name of a class ("left_eye"); "unknown" for values outside the list.
+const char* segment_class_name(SegmentClass c);
+
+/// One surface material (see the file comment for the BSDF).
+struct SurfaceMaterial {
+  std::string name;
+  Eigen::Vector3f albedo{0.5f, 0.5f, 0.5f};   ///< linear RGB, where there is no albedo map
+  std::shared_ptr<const ImageF> albedo_map;    ///< optional H x W x 3 linear RGB, looked up at the UVs
+  float roughness = 0.45f;                     ///< Cycles roughness in [0, 1]; GGX alpha = roughness^2
+  float ior = 1.4f;                            ///< index of refraction of the Fresnel weight, > 1
+  float specular = 1.0f;                       ///< scales the Fresnel weight, in [0, 1]; 0 = diffuse only
+  SegmentClass segment = SegmentClass::skin;   ///< its class in the segmentation map
+  bool visible = true;                         ///< false: left out of the scene entirely
+  /// false: rendered, but not an occluder for landmark visibility (eyelashes in front of the eyelid
+  /// landmarks, which annotators place on the lid line behind them)
+  bool occludes_points = true;
+};
+
+/// Geometry and materials, with Embree's acceleration structure built once.
+class RenderScene {
+public:
+  /// `mesh`: polygons of any size (triangulated internally as fans), positions in world space.
+  /// `materials`: one per `mesh.material_names` entry, or exactly one when the mesh has no materials.
+  /// `vertex_normals`: #V x 3 shading normals, or empty for the mesh's angle-weighted vertex normals
+  ///   (geometry/displacement.h, as Blender computes them).
+  /// `face_segments`: optional class per face, overriding the material's.
+  /// \throws InvalidInput for an invalid mesh, a material count mismatch, a material whose albedo map
+  ///   is empty or not 3/4-channel, bad roughness/ior/specular, normals of the wrong size or non-finite.
+  RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> materials, const MatrixX3fR& vertex_normals = {},
+              std::vector<SegmentClass> face_segments = {});
+  ~RenderScene();
+  RenderScene(RenderScene&&) noexcept;
+  RenderScene& operator=(RenderScene&&) noexcept;
+
+  /// A ray hit: distance, triangle and barycentrics (point = (1-b1-b2) p0 + b1 p1 + b2 p2).
+  struct Hit {
+    bool hit = false;
+    double t = 0;
+    Index triangle = -1;
+    double b1 = 0, b2 = 0;
+  };
+  Hit intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_min, double t_max) const;
+  bool occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_min, double t_max) const;
+
+  Index triangle_count() const;
+  Index triangle_face(Index t) const;             ///< the mesh face triangle t came from
+  const SurfaceMaterial& triangle_material(Index t) const;
+  SegmentClass triangle_segment(Index t) const;
+  /// Length of the diagonal of the visible geometry's bounding box (the scale of ray offsets).
+  double extent() const;
+
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// Settings of render().
+struct RenderOptions {
+  int min_samples = 16;        ///< samples every pixel takes before its noise is judged
+  int max_samples = 256;       ///< at most this many per pixel
+  double noise_target = 0.02;  ///< a pixel stops once the standard error of its luminance mean is at
+                               ///< most noise_target x max(mean, 0.05); 0 = always max_samples
+  int max_bounces = 4;         ///< surface interactions after the first (Cycles' Max Bounces)
+  std::uint64_t seed = 0;      ///< the sample sequences
+  bool transparent_background = false;  ///< true: background pixels get radiance 0 and alpha 0
+};
+
+/// An image and its per-pixel ground truth. Ground truth is that of the ray through the pixel centre.
+struct RenderResult {
+  ImageF color;                 ///< H x W x 4: linear RGB and alpha (the share of samples hitting geometry)
+  ImageF normals;               ///< H x W x 3: camera-space unit shading normals, facing the camera; 0 = none
+  ImageF depth;                 ///< H x W x 1: camera-space z of the first hit (scene units); 0 = none
+  Image8 segmentation;          ///< H x W x 1: SegmentClass values
+  ImageF samples;               ///< H x W x 1: samples taken per pixel
+  double mean_samples = 0;      ///< over all pixels
+  double seconds = 0;           ///< wall time of the render
+};
+
+/// Renders `scene` seen by `camera` under `environment`.
+/// \throws InvalidInput for a bad camera or options.
+RenderResult render(const RenderScene& scene, const Camera& camera, const Environment& environment,
+                    const RenderOptions& options = {});
+
+/// Points seen by the camera, with visibility.
+struct ProjectedPoints {
+  MatrixX2dR pixels;              ///< #N x 2: (u, v) image coordinates (pixel units; see camera.h)
+  VectorXd depth;                 ///< #N: camera-space z
+  std::vector<std::uint8_t> visible;  ///< #N: 1 when the point is in front of the camera, inside the image
+                                      ///< and the first surface along its ray (within `tolerance`)
+};
+
+/// Projects world-space points (#N x 3, on or near the scene's surface) and tests their visibility by
+/// a ray cast from the camera centre: visible when nothing is hit before `distance - tolerance`, with
+/// tolerance = max(relative_tolerance x distance, 1e-6 x scene extent). Surfaces whose material has
+/// occludes_points = false are passed through.
+/// \throws InvalidInput for non-finite points or a bad camera.
+ProjectedPoints project_points(const RenderScene& scene, const Camera& camera, const MatrixX3dR& points,
+                               double relative_tolerance = 1e-3);
+
+}  // namespace furrow

@@ -1,0 +1,130 @@
+// Rendering with ground truth (include/furrow/render/face_render.h, path_tracer.h, camera.h,
+// environment.h): FaceRenderer per identity, frames rendered from numpy positions.
+#include "numpy_support.h"
+
+#include <furrow/render/camera.h>
+#include <furrow/render/environment.h>
+#include <furrow/render/face_render.h>
+#include <furrow/render/path_tracer.h>
+
+#include <pybind11/eigen.h>
+#include <pybind11/stl.h>
+
+#include <memory>
+
+namespace furrow::python {
+namespace {
+
+py::array points_array(const MatrixX2dR& p) {
+  py::array_t<double> a({static_cast<py::ssize_t>(p.rows()), static_cast<py::ssize_t>(2)});
+  std::copy(p.data(), p.data() + p.size(), a.mutable_data());
+  return std::move(a);
+}
+
+py::array visible_array(const std::vector<std::uint8_t>& v) {
+  py::array_t<bool> a(static_cast<py::ssize_t>(v.size()));
+  for (std::size_t i = 0; i < v.size(); ++i) a.mutable_data()[i] = v[i] != 0;
+  return std::move(a);
+}
+
+}  // namespace
+
+void bind_render(py::module_& m) {
+  py::class_<Camera>(m, "Camera",
+                     "A pinhole camera, OpenCV conventions: camera x right, y down, z forward; pixel (i, j) covers "
+                     "[i, i+1) x [j, j+1) (docs/render.md).")
+      .def(py::init<>())
+      .def_readwrite("width", &Camera::width)
+      .def_readwrite("height", &Camera::height)
+      .def_readwrite("fx", &Camera::fx)
+      .def_readwrite("fy", &Camera::fy)
+      .def_readwrite("cx", &Camera::cx)
+      .def_readwrite("cy", &Camera::cy)
+      .def_readwrite("rotation", &Camera::rotation, "R of world-to-camera (3, 3)")
+      .def_readwrite("translation", &Camera::translation, "t of world-to-camera (3,)")
+      .def("intrinsics", &Camera::intrinsics, "K (3, 3)")
+      .def("world_to_camera", &Camera::world_to_camera, "[R t; 0 1] (4, 4)")
+      .def("center", &Camera::center)
+      .def("project", &Camera::project, py::arg("world"), "(u, v, z) of a world point");
+  m.def("look_at_camera", &look_at_camera, py::arg("eye"), py::arg("target"), py::arg("up"), py::arg("width"),
+        py::arg("height"), py::arg("fov_x_deg"),
+        "A camera at `eye` looking at `target`, `up` up in the image, horizontal field of view in degrees.");
+
+  py::class_<Environment>(m, "Environment",
+                          "HDR equirectangular environment light, importance sampled (docs/render.md#light-transport).")
+      .def(py::init<const ImageF&, float, double>(), py::arg("map"), py::arg("strength") = 1.0f,
+           py::arg("rotation_deg") = 0.0, py::call_guard<py::gil_scoped_release>(),
+           "`map`: an ImageF (H, W, 3|4), scene-linear RGB (read_image_float(...).image, colour space set to linear).")
+      .def_static("constant", &Environment::constant, py::arg("radiance"), "The same radiance in every direction")
+      .def("eval", &Environment::eval, py::arg("direction"))
+      .def("pdf", &Environment::pdf, py::arg("direction"));
+
+  py::class_<RenderOptions>(m, "RenderOptions")
+      .def(py::init<>())
+      .def_readwrite("min_samples", &RenderOptions::min_samples)
+      .def_readwrite("max_samples", &RenderOptions::max_samples)
+      .def_readwrite("noise_target", &RenderOptions::noise_target)
+      .def_readwrite("max_bounces", &RenderOptions::max_bounces)
+      .def_readwrite("seed", &RenderOptions::seed)
+      .def_readwrite("transparent_background", &RenderOptions::transparent_background);
+
+  py::class_<FaceView>(m, "FaceView", "One frame's view: head rotation, ablation, image size, field of view, fill.")
+      .def(py::init<>())
+      .def_readwrite("head_rotation", &FaceView::head_rotation)
+      .def_readwrite("ablation", &FaceView::ablation)
+      .def_readwrite("width", &FaceView::width)
+      .def_readwrite("height", &FaceView::height)
+      .def_readwrite("fov_x_deg", &FaceView::fov_x_deg)
+      .def_readwrite("fill", &FaceView::fill);
+
+  py::class_<FaceRendererOptions>(m, "FaceRendererOptions")
+      .def(py::init<>())
+      .def_readwrite("subdivision_level", &FaceRendererOptions::subdivision_level, "-1 = from the displacement map")
+      .def_readwrite("max_auto_level", &FaceRendererOptions::max_auto_level)
+      .def_readwrite("uv_materials", &FaceRendererOptions::uv_materials)
+      .def_readwrite("landmark_vertices", &FaceRendererOptions::landmark_vertices, "the 68 iBUG vertices, or empty");
+
+  py::class_<FaceRenderer>(m, "FaceRenderer",
+                           "One identity's frames from expression positions to an image with ground truth; built once "
+                           "per identity (docs/render.md).")
+      .def(py::init<const Mesh&, WrinkleMaps, const FaceRendererOptions&>(), py::arg("neutral"), py::arg("maps"),
+           py::arg("options") = FaceRendererOptions{}, py::call_guard<py::gil_scoped_release>())
+      .def("subdivision_level", &FaceRenderer::subdivision_level)
+      .def(
+          "render",
+          [](const FaceRenderer& r, py::handle positions, const Environment& env, const FaceView& view,
+             const RenderOptions& options) {
+            const auto p = positions_view(positions, "positions", r.neutral().vertex_count());
+            auto face = std::make_unique<RenderedFace>();
+            Camera camera;
+            {
+              py::gil_scoped_release release;
+              const PreparedFace prepared = r.prepare(p, view);
+              camera = prepared.camera;
+              *face = r.render(prepared, env, options);
+            }
+            py::dict out;
+            out["color"] = py::cast(std::move(face->image.color));
+            out["normals"] = py::cast(std::move(face->image.normals));
+            out["depth"] = py::cast(std::move(face->image.depth));
+            out["segmentation"] = py::cast(std::move(face->image.segmentation));
+            out["samples"] = py::cast(std::move(face->image.samples));
+            out["landmarks"] = points_array(face->landmarks.pixels);
+            out["landmarks_visible"] = visible_array(face->landmarks.visible);
+            out["dense"] = points_array(face->dense.pixels);
+            out["dense_visible"] = visible_array(face->dense.visible);
+            out["camera"] = camera;
+            out["mean_samples"] = face->image.mean_samples;
+            return out;
+          },
+          py::arg("positions"), py::arg("environment"), py::arg("view") = FaceView{}, py::arg("options") = RenderOptions{},
+          "Renders the frame with expression `positions` (C-contiguous float32 (#V, 3), read in place). Returns a "
+          "dict: color (ImageF H x W x 4, linear RGBA), normals, depth, segmentation (Image8), samples, landmarks "
+          "(N, 2) and landmarks_visible (68 iBUG then right and left pupil), dense and dense_visible (every vertex), "
+          "camera, mean_samples. Releases the GIL.");
+
+  m.def("segment_class_name", [](int c) { return segment_class_name(static_cast<SegmentClass>(c)); }, py::arg("value"),
+        "Name of a segmentation class value (Face Synthetics numbering)");
+}
+
+}  // namespace furrow::python

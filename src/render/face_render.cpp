@@ -1,0 +1,160 @@
+#include <furrow/render/face_render.h>
+
+#include <furrow/core/error.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <string>
+
+namespace furrow {
+
+struct FaceRenderer::Impl {
+  FaceRendererOptions options;
+  Mesh neutral;  // corneas split
+  std::unique_ptr<WrinkleSynthesizer> synth;
+  std::unique_ptr<Subdivider> subdivider;
+  AutoLevel auto_level;
+  int level = 0;
+  FaceLandmarkVertices landmarks;
+  Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+};
+
+FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRendererOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  Impl& s = *impl_;
+  s.options = options;
+  validate(neutral, "the identity's neutral mesh");
+  require(neutral.has_uvs(), "face renderer: the neutral mesh has no UVs");
+  require(options.subdivision_level >= -1 && options.subdivision_level <= kMaxSubdivisionLevel,
+          "face renderer: subdivision level must be -1 (automatic) to " + std::to_string(kMaxSubdivisionLevel));
+  require(options.max_auto_level >= 0 && options.max_auto_level <= kMaxSubdivisionLevel,
+          "face renderer: the automatic level's cap must be 0 to " + std::to_string(kMaxSubdivisionLevel));
+  require(options.landmark_vertices.empty() || options.landmark_vertices.size() == 68,
+          "face renderer: " + std::to_string(options.landmark_vertices.size()) +
+              " landmark vertices given; expected the 68 iBUG points");
+  for (std::size_t k = 0; k < options.landmark_vertices.size(); ++k)
+    require(options.landmark_vertices[k] >= 0 && options.landmark_vertices[k] < neutral.vertex_count(),
+            "face renderer: landmark " + std::to_string(k) + " is vertex " + std::to_string(options.landmark_vertices[k]) +
+                "; the mesh has " + std::to_string(neutral.vertex_count()) + " vertices");
+  SynthesisOptions so = options.synthesis;
+  so.texels.materials = options.uv_materials;
+  const Index disp_w = maps.displacement_neutral.width, disp_h = maps.displacement_neutral.height;
+  s.synth = std::make_unique<WrinkleSynthesizer>(neutral, std::move(maps), so);
+
+  s.neutral = neutral;
+  split_corneas(s.neutral);
+  s.landmarks.ibug68 = options.landmark_vertices;
+  find_pupil_vertices(s.neutral, s.landmarks);
+
+  if (options.subdivision_level >= 0) {
+    s.level = options.subdivision_level;
+    s.auto_level.level = s.level;
+  } else {
+    AutoLevelOptions ao;
+    ao.max_level = options.max_auto_level;
+    ao.materials = options.uv_materials;
+    s.auto_level = auto_subdivision_level(neutral, disp_w, disp_h, ao);
+    s.level = s.auto_level.level;
+  }
+  SubdivisionOptions sub;
+  sub.level = s.level;
+  s.subdivider = std::make_unique<Subdivider>(s.neutral, sub);
+  const Eigen::Vector3d lo = neutral.positions.colwise().minCoeff().cast<double>().transpose();
+  const Eigen::Vector3d hi = neutral.positions.colwise().maxCoeff().cast<double>().transpose();
+  s.pivot = 0.5 * (lo + hi);
+}
+
+FaceRenderer::~FaceRenderer() = default;
+FaceRenderer::FaceRenderer(FaceRenderer&&) noexcept = default;
+FaceRenderer& FaceRenderer::operator=(FaceRenderer&&) noexcept = default;
+
+int FaceRenderer::subdivision_level() const { return impl_->level; }
+const AutoLevel& FaceRenderer::auto_level() const { return impl_->auto_level; }
+const Mesh& FaceRenderer::neutral() const { return impl_->neutral; }
+const WrinkleSynthesizer& FaceRenderer::synthesizer() const { return *impl_->synth; }
+
+PreparedFace FaceRenderer::prepare(PositionsRef positions, const FaceView& view) const {
+  const Impl& s = *impl_;
+  validate_positions(positions, s.neutral.vertex_count(), "the frame");
+  require(view.head_rotation.allFinite() &&
+              (view.head_rotation * view.head_rotation.transpose() - Eigen::Matrix3d::Identity()).norm() < 1e-6 &&
+              view.head_rotation.determinant() > 0,
+          "face view: the head rotation must be a rotation matrix");
+  require(std::isfinite(view.fill) && view.fill > 0.05 && view.fill <= 2, "face view: fill must be in (0.05, 2]");
+  PreparedFace f;
+  f.pivot = s.pivot;
+  f.subdivision_level = s.level;
+
+  // wrinkles for this frame (tension of the unposed expression against the neutral)
+  WrinkleFrame frame = s.synth->synthesize(positions, view.ablation);
+  auto albedo = std::make_shared<ImageF>(std::move(frame.albedo));
+  albedo->color_space = ColorSpace::linear;
+  if (albedo->channels == 4) {  // the renderer reads RGB
+    ImageF rgb(albedo->height, albedo->width, 3, ColorSpace::linear);
+    for (std::size_t i = 0, n = static_cast<std::size_t>(albedo->height) * albedo->width; i < n; ++i)
+      for (int c = 0; c < 3; ++c) rgb.pixels[i * 3 + c] = albedo->pixels[i * 4 + c];
+    *albedo = std::move(rgb);
+  }
+  f.albedo = albedo;
+  f.displacement = std::move(frame.displacement);
+  f.displacement.color_space = ColorSpace::data;
+
+  // head pose about the head's centre
+  f.posed = s.neutral;
+  for (Index v = 0; v < f.posed.vertex_count(); ++v) {
+    const Eigen::Vector3d p = positions.row(v).cast<double>().transpose();
+    f.posed.positions.row(v) = (view.head_rotation * (p - s.pivot) + s.pivot).transpose().cast<float>();
+  }
+
+  // displaced geometry
+  DisplacementOptions dopt;
+  dopt.materials = s.options.uv_materials;
+  const SubdividedMesh refined = s.subdivider->evaluate(f.posed.positions);
+  f.geometry = displace(refined, f.displacement, dopt);
+  f.materials = face_materials(f.geometry.mesh, f.albedo, s.options.materials);
+
+  // camera: in front of the face (+Z), looking at the landmarks' (or the mesh's) box centre
+  f.sparse_vertices = s.landmarks.ibug68;
+  if (s.landmarks.pupil_left >= 0 && s.landmarks.pupil_right >= 0) {
+    f.sparse_vertices.push_back(s.landmarks.pupil_right);  // Face Synthetics: right pupil first
+    f.sparse_vertices.push_back(s.landmarks.pupil_left);
+  }
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  // framed on the undisplaced surface, so that every ablation of a frame has the same camera
+  auto extend = [&](Index v) {
+    const Eigen::Vector3d p = refined.mesh.positions.row(v).cast<double>().transpose();
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  };
+  if (s.landmarks.ibug68.empty()) {
+    for (Index v = 0; v < f.posed.vertex_count(); ++v) extend(v);
+  } else {
+    for (Index v : s.landmarks.ibug68) extend(v);
+  }
+  const Eigen::Vector3d target = 0.5 * (lo + hi);
+  const double half = 0.5 * std::max(hi.x() - lo.x(), (hi.y() - lo.y()) * view.width / double(view.height));
+  require(std::isfinite(view.fov_x_deg) && view.fov_x_deg > 1 && view.fov_x_deg < 120,
+          "face view: field of view must be in (1, 120) degrees");
+  const double tan_half = std::tan(0.5 * view.fov_x_deg * std::numbers::pi / 180.0);
+  const Eigen::Vector3d mlo = f.posed.positions.colwise().minCoeff().cast<double>().transpose();
+  const Eigen::Vector3d mhi = f.posed.positions.colwise().maxCoeff().cast<double>().transpose();
+  const double distance = std::max(half, 1e-6) / (view.fill * tan_half) + 0.5 * (mhi.z() - mlo.z());
+  f.camera = look_at_camera(target + Eigen::Vector3d(0, 0, distance), target, {0, 1, 0}, view.width, view.height,
+                            view.fov_x_deg);
+  return f;
+}
+
+RenderedFace FaceRenderer::render(const PreparedFace& f, const Environment& env, const RenderOptions& options) const {
+  const RenderScene scene(f.geometry.mesh, f.materials, f.geometry.normals);
+  RenderedFace out;
+  out.image = furrow::render(scene, f.camera, env, options);
+  MatrixX3dR sparse(static_cast<Index>(f.sparse_vertices.size()), 3);
+  for (std::size_t k = 0; k < f.sparse_vertices.size(); ++k)
+    sparse.row(static_cast<Index>(k)) = f.geometry.mesh.positions.row(f.sparse_vertices[k]).cast<double>();
+  out.landmarks = project_points(scene, f.camera, sparse);
+  out.dense = project_points(scene, f.camera, f.geometry.mesh.positions.topRows(f.posed.vertex_count()).cast<double>());
+  return out;
+}
+
+}  // namespace furrow

@@ -1,0 +1,239 @@
+#include <furrow/render/face_scene.h>
+
+#include <furrow/core/error.h>
+
+#include <algorithm>
+#include <cctype>
+#include <string>
+
+namespace furrow {
+namespace {
+
+std::string lower(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return s;
+}
+bool has(const std::string& s, const char* part) { return s.find(part) != std::string::npos; }
+
+// Mean x of the vertices used by faces of material `m` (0 when none).
+double material_mean_x(const Mesh& mesh, Index m) {
+  double sum = 0;
+  std::size_t n = 0;
+  for (Index f = 0; f < mesh.face_count(); ++f) {
+    if (mesh.face_materials.empty() || mesh.face_materials[f] != m) continue;
+    for (Index c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
+      sum += mesh.positions(mesh.face_vertices[c], 0);
+      ++n;
+    }
+  }
+  return n ? sum / n : 0.0;
+}
+
+Eigen::Vector3f mean_albedo_over(const Mesh& mesh, const ImageF& albedo, const std::vector<Index>& mats) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  double n = 0;
+  for (Index f = 0; f < mesh.face_count(); ++f) {
+    const Index m = mesh.face_materials.empty() ? 0 : mesh.face_materials[f];
+    if (!mats.empty() && std::find(mats.begin(), mats.end(), m) == mats.end()) continue;
+    for (Index c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
+      const double u = mesh.uvs(mesh.face_uvs[c], 0), v = mesh.uvs(mesh.face_uvs[c], 1);
+      const double fu = u - std::floor(u), fv = v - std::floor(v);
+      const Index x = std::clamp<Index>(static_cast<Index>(fu * albedo.width), 0, albedo.width - 1);
+      const Index y = std::clamp<Index>(static_cast<Index>((1 - fv) * albedo.height), 0, albedo.height - 1);
+      for (int k = 0; k < 3; ++k) sum[k] += albedo.at(y, x, k);
+      n += 1;
+    }
+  }
+  if (n == 0) return Eigen::Vector3f(0.5f, 0.5f, 0.5f);
+  return (sum / n).cast<float>().cwiseMax(0.0f).cwiseMin(1.0f);
+}
+
+}  // namespace
+
+std::vector<SurfaceMaterial> face_materials(const Mesh& mesh, std::shared_ptr<const ImageF> albedo,
+                                            const FaceMaterialOptions& o) {
+  if (albedo) {
+    require(!albedo->empty() && (albedo->channels == 3 || albedo->channels == 4) &&
+                albedo->color_space == ColorSpace::linear,
+            "face materials: the albedo map must be a linear RGB or RGBA image");
+    require(mesh.has_uvs(), "face materials: an albedo map needs a mesh with UVs");
+  }
+  const std::vector<std::string> names = mesh.material_names.empty() ? std::vector<std::string>{"face"}
+                                                                      : mesh.material_names;
+  std::vector<SurfaceMaterial> out(names.size());
+  std::vector<Index> skin_materials;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const std::string n = lower(names[i]);
+    const bool special = has(n, "backhead") || has(n, "gums") || has(n, "tongue") || has(n, "teeth") ||
+                         has(n, "sclera") || has(n, "iris") || has(n, "eyelash") || has(n, "lacrimal") ||
+                         has(n, "eyeblend") || has(n, "occlusion") || has(n, "cornea");
+    if (!special) skin_materials.push_back(static_cast<Index>(i));
+  }
+  const Eigen::Vector3f skin_mean = albedo ? mean_albedo_over(mesh, *albedo, skin_materials)
+                                           : Eigen::Vector3f(0.5f, 0.5f, 0.5f);
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    SurfaceMaterial& m = out[i];
+    m.name = names[i];
+    m.ior = o.ior;
+    const std::string n = lower(names[i]);
+    const SegmentClass eye_side = material_mean_x(mesh, static_cast<Index>(i)) > 0 ? SegmentClass::left_eye
+                                                                                   : SegmentClass::right_eye;
+    if (has(n, "lacrimal") || has(n, "eyeblend") || has(n, "occlusion") || has(n, "cornea")) {
+      m.visible = false;
+    } else if (has(n, "backhead")) {
+      m.albedo = skin_mean;
+      m.roughness = 0.5f;
+      m.specular = o.skin_specular;
+    } else if (has(n, "gums") || has(n, "tongue")) {
+      m.albedo = {0.42f, 0.12f, 0.12f};
+      m.roughness = 0.35f;
+      m.segment = SegmentClass::mouth_interior;
+    } else if (has(n, "teeth")) {
+      m.albedo = {0.75f, 0.70f, 0.60f};
+      m.roughness = 0.30f;
+      m.segment = SegmentClass::mouth_interior;
+    } else if (has(n, "sclera") && !has(n, "cornea")) {
+      m.albedo = {0.78f, 0.74f, 0.70f};
+      m.roughness = 0.08f;
+      m.segment = eye_side;
+    } else if (has(n, "iris")) {
+      m.albedo = {0.10f, 0.06f, 0.035f};
+      m.roughness = 0.08f;
+      m.segment = eye_side;
+    } else if (has(n, "eyelash")) {  // alpha-textured cards, and ICT-FaceKit ships no texture for them
+      m.visible = false;
+      m.segment = eye_side;
+      m.occludes_points = false;
+    } else {  // the face and anything unknown: skin with the albedo map
+      m.albedo = skin_mean;
+      m.albedo_map = albedo;
+      m.roughness = o.skin_roughness;
+      m.specular = o.skin_specular;
+    }
+  }
+  return out;
+}
+
+namespace {
+struct Part {
+  Index material = -1;
+  std::vector<Index> vertices;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+};
+
+Part collect_part(const Mesh& mesh, Index m) {
+  Part p;
+  p.material = m;
+  std::vector<char> seen(mesh.vertex_count(), 0);
+  for (Index f = 0; f < mesh.face_count(); ++f) {
+    if (mesh.face_materials[f] != m) continue;
+    for (Index c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
+      const Index v = mesh.face_vertices[c];
+      if (!seen[v]) {
+        seen[v] = 1;
+        p.vertices.push_back(v);
+        p.centroid += mesh.positions.row(v).cast<double>().transpose();
+      }
+    }
+  }
+  if (!p.vertices.empty()) p.centroid /= static_cast<double>(p.vertices.size());
+  return p;
+}
+
+// Each iris with the sclera on its side (by the sign of x).
+std::vector<std::pair<Part, Part>> eyes(const Mesh& mesh) {
+  std::vector<std::pair<Part, Part>> out;
+  if (mesh.material_names.empty()) return out;
+  std::vector<Part> irises, scleras;
+  for (std::size_t i = 0; i < mesh.material_names.size(); ++i) {
+    const std::string n = lower(mesh.material_names[i]);
+    if (has(n, "cornea")) continue;
+    if (has(n, "iris")) irises.push_back(collect_part(mesh, static_cast<Index>(i)));
+    if (has(n, "sclera")) scleras.push_back(collect_part(mesh, static_cast<Index>(i)));
+  }
+  for (const Part& iris : irises) {
+    if (iris.vertices.empty()) continue;
+    for (const Part& s : scleras)
+      if (!s.vertices.empty() && (s.centroid.x() > 0) == (iris.centroid.x() > 0)) {
+        out.emplace_back(iris, s);
+        break;
+      }
+  }
+  return out;
+}
+
+// The eye's axis: from the sclera's centroid through the centroid of the iris' front dome (its
+// vertices at least 80 % as far forward, along the first guess sclera -> iris centroid, as the
+// front-most one), and the dome's vertices.
+struct EyeAxis {
+  Eigen::Vector3d centre, gaze;
+  std::vector<Index> dome;
+};
+EyeAxis eye_axis(const Mesh& mesh, const Part& iris, const Part& sclera) {
+  EyeAxis a;
+  a.centre = sclera.centroid;
+  const Eigen::Vector3d guess = (iris.centroid - a.centre).normalized();
+  double front = -1e300;
+  for (Index v : iris.vertices) front = std::max(front, (mesh.positions.row(v).cast<double>().transpose() - a.centre).dot(guess));
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (Index v : iris.vertices) {
+    const Eigen::Vector3d p = mesh.positions.row(v).cast<double>().transpose() - a.centre;
+    if (p.dot(guess) >= 0.8 * front) {
+      a.dome.push_back(v);
+      sum += p;
+    }
+  }
+  a.gaze = sum.norm() > 0 ? Eigen::Vector3d(sum.normalized()) : guess;
+  return a;
+}
+
+double cosine_to(const EyeAxis& a, const Eigen::Vector3d& world) {
+  const Eigen::Vector3d p = world - a.centre;
+  const double n = p.norm();
+  return n > 0 ? p.dot(a.gaze) / n : -1.0;
+}
+}  // namespace
+
+Index split_corneas(Mesh& mesh) {
+  Index moved = 0;
+  for (const auto& [iris, sclera] : eyes(mesh)) {
+    const EyeAxis axis = eye_axis(mesh, iris, sclera);
+    double cos_limit = 1.0;  // cosine of the cone's half-angle: the dome's widest vertex
+    for (Index v : axis.dome) cos_limit = std::min(cos_limit, cosine_to(axis, mesh.positions.row(v).cast<double>().transpose()));
+    const Index cornea = static_cast<Index>(mesh.material_names.size());
+    bool any = false;
+    for (Index f = 0; f < mesh.face_count(); ++f) {
+      if (mesh.face_materials[f] != sclera.material) continue;
+      bool inside = true;
+      for (Index k = mesh.face_offsets[f]; k < mesh.face_offsets[f + 1] && inside; ++k)
+        inside = cosine_to(axis, mesh.positions.row(mesh.face_vertices[k]).cast<double>().transpose()) >= cos_limit;
+      if (inside) {
+        mesh.face_materials[f] = cornea;
+        any = true;
+        ++moved;
+      }
+    }
+    if (any) mesh.material_names.push_back(mesh.material_names[sclera.material] + "_Cornea");
+  }
+  return moved;
+}
+
+void find_pupil_vertices(const Mesh& mesh, FaceLandmarkVertices& lm) {
+  lm.pupil_left = lm.pupil_right = -1;
+  for (const auto& [iris, sclera] : eyes(mesh)) {
+    const EyeAxis axis = eye_axis(mesh, iris, sclera);
+    if (axis.dome.empty()) continue;
+    Index best = axis.dome.front();
+    double best_cos = -2;
+    for (Index v : axis.dome) {  // the dome vertex nearest the axis
+      const double c = cosine_to(axis, mesh.positions.row(v).cast<double>().transpose());
+      if (c > best_cos) {
+        best_cos = c;
+        best = v;
+      }
+    }
+    (iris.centroid.x() > 0 ? lm.pupil_left : lm.pupil_right) = best;
+  }
+}
+
+}  // namespace furrow

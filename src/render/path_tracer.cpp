@@ -1,0 +1,616 @@
+#include <furrow/render/path_tracer.h>
+
+#include <furrow/core/error.h>
+#include <furrow/geometry/displacement.h>
+
+#include <embree3/rtcore.h>
+#include <tbb/blocked_range2d.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <array>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <string>
+
+namespace furrow {
+namespace {
+constexpr double kPi = std::numbers::pi;
+using Vec3 = Eigen::Vector3d;
+
+// ---- random numbers: PCG32 (O'Neill), seeded per pixel by SplitMix64 --------------------------------
+std::uint64_t splitmix64(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ull;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
+  return x ^ (x >> 31);
+}
+
+class Pcg32 {
+public:
+  Pcg32(std::uint64_t seed, std::uint64_t stream) : inc_((stream << 1u) | 1u) {
+    next();
+    state_ += seed;
+    next();
+  }
+  std::uint32_t next() {
+    const std::uint64_t old = state_;
+    state_ = old * 6364136223846793005ull + inc_;
+    const auto xorshifted = static_cast<std::uint32_t>(((old >> 18u) ^ old) >> 27u);
+    const auto rot = static_cast<std::uint32_t>(old >> 59u);
+    return (xorshifted >> rot) | (xorshifted << ((32u - rot) & 31u));
+  }
+  double uniform() { return next() * (1.0 / 4294967296.0); }  // [0, 1)
+
+private:
+  std::uint64_t state_ = 0;
+  std::uint64_t inc_;
+};
+
+
+// ---- quasi-random samples: Owen-scrambled Sobol (0,2)-sequence pairs, decorrelated per dimension
+// pair by shuffling the sample index (Burley 2020, "Practical Hash-based Owen Scrambling") --------
+std::uint32_t reverse_bits(std::uint32_t x) {
+  x = ((x >> 1) & 0x55555555u) | ((x & 0x55555555u) << 1);
+  x = ((x >> 2) & 0x33333333u) | ((x & 0x33333333u) << 2);
+  x = ((x >> 4) & 0x0F0F0F0Fu) | ((x & 0x0F0F0F0Fu) << 4);
+  x = ((x >> 8) & 0x00FF00FFu) | ((x & 0x00FF00FFu) << 8);
+  return (x >> 16) | (x << 16);
+}
+std::uint32_t laine_karras(std::uint32_t x, std::uint32_t seed) {
+  x += seed;
+  x ^= x * 0x6c50b47cu;
+  x ^= x * 0xb82f1e52u;
+  x ^= x * 0xc7afe638u;
+  x ^= x * 0x8d22f6e6u;
+  return x;
+}
+std::uint32_t owen_scramble(std::uint32_t x, std::uint32_t seed) {
+  return reverse_bits(laine_karras(reverse_bits(x), seed));
+}
+std::uint32_t sobol_dim1(std::uint32_t i) {  // the second Sobol dimension (direction numbers 1, 3, 5, 15, ...)
+  std::uint32_t r = 0;
+  for (std::uint32_t v = 1u << 31; i; i >>= 1, v ^= v >> 1)
+    if (i & 1u) r ^= v;
+  return r;
+}
+std::uint32_t hash32(std::uint64_t a, std::uint64_t b) { return static_cast<std::uint32_t>(splitmix64(a ^ splitmix64(b)) >> 32); }
+
+// The random numbers of one camera sample: stratified pairs for the pixel and the first bounces,
+// PCG32 for the rest. Pure function of (pixel seed, sample index).
+class Sampler {
+public:
+  Sampler(std::uint64_t pixel_seed, std::uint32_t index)
+      : seed_(pixel_seed), index_(index), rng_(splitmix64(pixel_seed ^ (0xA5A5A5A5ull + index)), index) {}
+  /// The pair `dim` (0 = pixel, then 4 per bounce for the first kStratifiedBounces bounces).
+  void pair(int dim, double& a, double& b) {
+    if (dim >= kPairs) {
+      a = rng_.uniform();
+      b = rng_.uniform();
+      return;
+    }
+    const std::uint32_t i = owen_scramble(index_, hash32(seed_, 3 * dim + 0));
+    a = owen_scramble(reverse_bits(i), hash32(seed_, 3 * dim + 1)) * (1.0 / 4294967296.0);
+    b = owen_scramble(sobol_dim1(i), hash32(seed_, 3 * dim + 2)) * (1.0 / 4294967296.0);
+  }
+  double uniform() { return rng_.uniform(); }
+  static constexpr int kStratifiedBounces = 3;
+  static constexpr int kPairs = 1 + 3 * kStratifiedBounces;
+
+private:
+  std::uint64_t seed_;
+  std::uint32_t index_;
+  Pcg32 rng_;
+};
+
+double luminance(const Vec3& c) { return 0.2126 * c.x() + 0.7152 * c.y() + 0.0722 * c.z(); }
+
+// Exact dielectric Fresnel reflectance for cosine `cosi` and relative index `eta` (as Cycles computes it).
+double fresnel_dielectric(double cosi, double eta) {
+  const double c = std::abs(cosi);
+  double g = eta * eta - 1 + c * c;
+  if (g <= 0) return 1.0;
+  g = std::sqrt(g);
+  const double a = (g - c) / (g + c);
+  const double b = (c * (g + c) - 1) / (c * (g - c) + 1);
+  return 0.5 * a * a * (1 + b * b);
+}
+
+// Orthonormal basis around unit n (Duff et al. 2017).
+void basis(const Vec3& n, Vec3& t, Vec3& b) {
+  const double sign = std::copysign(1.0, n.z());
+  const double a = -1.0 / (sign + n.z());
+  const double bb = n.x() * n.y() * a;
+  t = Vec3(1.0 + sign * n.x() * n.x() * a, sign * bb, -sign * n.x());
+  b = Vec3(bb, sign + n.y() * n.y() * a, -n.y());
+}
+
+double ggx_d(double cos_h, double a2) {
+  const double c2 = cos_h * cos_h;
+  const double d = c2 * (a2 - 1) + 1;
+  return a2 / (kPi * d * d);
+}
+double ggx_g1(double cos_v, double a2) {
+  const double c2 = cos_v * cos_v;
+  const double tan2 = std::max(0.0, 1 - c2) / std::max(c2, 1e-300);
+  return 2.0 / (1.0 + std::sqrt(1.0 + a2 * tan2));
+}
+
+struct Shading {
+  Vec3 p, ng, ns;     // point, geometric and shading normals (both facing the incoming ray's origin)
+  Vec3 albedo;
+  double alpha2 = 0;  // GGX alpha^2
+  double spec_weight = 0;  // w = specular x F(n.wo)
+  double spec_prob = 0;    // probability of sampling the glossy lobe
+};
+
+// BSDF value (times nothing) and pdf of sampling wi from wo.
+void eval_bsdf(const Shading& s, const Vec3& wo, const Vec3& wi, Vec3& f, double& pdf) {
+  const double cos_o = s.ns.dot(wo), cos_i = s.ns.dot(wi);
+  f.setZero();
+  pdf = 0;
+  if (cos_o <= 0 || cos_i <= 0) return;
+  f = (1 - s.spec_weight) * s.albedo / kPi;
+  double pdf_spec = 0;
+  if (s.spec_weight > 0) {
+    const Vec3 h = (wo + wi).normalized();
+    const double cos_h = std::max(0.0, s.ns.dot(h));
+    const double d = ggx_d(cos_h, s.alpha2);
+    const double g = ggx_g1(cos_o, s.alpha2) * ggx_g1(cos_i, s.alpha2);
+    f += Vec3::Constant(s.spec_weight * d * g / (4 * cos_o * cos_i));
+    pdf_spec = d * cos_h / (4 * std::max(wo.dot(h), 1e-300));
+  }
+  pdf = s.spec_prob * pdf_spec + (1 - s.spec_prob) * cos_i / kPi;
+}
+
+bool sample_bsdf(const Shading& s, const Vec3& wo, double u0, double u1, double u2, Vec3& wi, Vec3& f, double& pdf) {
+  Vec3 t, b;
+  basis(s.ns, t, b);
+  if (u0 < s.spec_prob) {
+    const double tan2 = s.alpha2 * u1 / std::max(1 - u1, 1e-300);
+    const double cos_h = 1.0 / std::sqrt(1 + tan2);
+    const double sin_h = std::sqrt(std::max(0.0, 1 - cos_h * cos_h));
+    const double phi = 2 * kPi * u2;
+    const Vec3 h = (sin_h * std::cos(phi)) * t + (sin_h * std::sin(phi)) * b + cos_h * s.ns;
+    wi = 2 * wo.dot(h) * h - wo;
+  } else {
+    const double r = std::sqrt(u1), phi = 2 * kPi * u2;
+    wi = (r * std::cos(phi)) * t + (r * std::sin(phi)) * b + std::sqrt(std::max(0.0, 1 - u1)) * s.ns;
+  }
+  eval_bsdf(s, wo, wi, f, pdf);
+  return pdf > 0;
+}
+
+Vec3 sample_texture(const ImageF& img, double u, double v) {
+  const double fx = u * img.width - 0.5;
+  const double fy = (1.0 - v) * img.height - 0.5;
+  const double x0f = std::floor(fx), y0f = std::floor(fy);
+  const double tx = fx - x0f, ty = fy - y0f;
+  auto wrap = [](long long i, Index n) { return static_cast<Index>(((i % n) + n) % n); };
+  const Index x0 = wrap(static_cast<long long>(x0f), img.width), x1 = wrap(static_cast<long long>(x0f) + 1, img.width);
+  const Index y0 = wrap(static_cast<long long>(y0f), img.height), y1 = wrap(static_cast<long long>(y0f) + 1, img.height);
+  auto px = [&](Index y, Index x) {
+    return Vec3(img.at(y, x, 0), img.at(y, x, 1), img.at(y, x, 2));
+  };
+  return (1 - ty) * ((1 - tx) * px(y0, x0) + tx * px(y0, x1)) + ty * ((1 - tx) * px(y1, x0) + tx * px(y1, x1));
+}
+
+double power_heuristic(double a, double b) {
+  const double a2 = a * a, b2 = b * b;
+  return a2 + b2 > 0 ? a2 / (a2 + b2) : 0.0;
+}
+}  // namespace
+
+const char* segment_class_name(SegmentClass c) {
+  switch (c) {
+    case SegmentClass::background: return "background";
+    case SegmentClass::skin: return "skin";
+    case SegmentClass::nose: return "nose";
+    case SegmentClass::right_eye: return "right_eye";
+    case SegmentClass::left_eye: return "left_eye";
+    case SegmentClass::right_brow: return "right_brow";
+    case SegmentClass::left_brow: return "left_brow";
+    case SegmentClass::right_ear: return "right_ear";
+    case SegmentClass::left_ear: return "left_ear";
+    case SegmentClass::mouth_interior: return "mouth_interior";
+    case SegmentClass::top_lip: return "top_lip";
+    case SegmentClass::bottom_lip: return "bottom_lip";
+    case SegmentClass::neck: return "neck";
+    case SegmentClass::hair: return "hair";
+    case SegmentClass::beard: return "beard";
+    case SegmentClass::clothing: return "clothing";
+    case SegmentClass::glasses: return "glasses";
+    case SegmentClass::headwear: return "headwear";
+    case SegmentClass::facewear: return "facewear";
+    case SegmentClass::ignore: return "ignore";
+  }
+  return "unknown";
+}
+
+struct RenderScene::Impl {
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  std::vector<std::array<Index, 3>> tri_vertices;
+  std::vector<std::array<Index, 3>> tri_corners;
+  std::vector<Index> tri_face;
+  std::vector<Index> tri_material;
+  std::vector<SegmentClass> tri_segment;
+  MatrixX3fR positions;
+  MatrixX3fR normals;
+  MatrixX2fR uvs;
+  std::vector<Index> face_uvs;
+  std::vector<SurfaceMaterial> materials;
+  double extent = 1.0;
+
+  ~Impl() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+};
+
+RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> materials, const MatrixX3fR& vertex_normals,
+                         std::vector<SegmentClass> face_segments)
+    : impl_(std::make_unique<Impl>()) {
+  validate(mesh, "render mesh");
+  const std::size_t expected = mesh.material_names.empty() ? 1 : mesh.material_names.size();
+  require(materials.size() == expected, "render scene: the mesh has " + std::to_string(expected) +
+                                            " material(s), " + std::to_string(materials.size()) + " given");
+  for (const SurfaceMaterial& m : materials) {
+    const std::string what = "render material '" + m.name + "'";
+    require(m.albedo.allFinite() && m.albedo.minCoeff() >= 0 && m.albedo.maxCoeff() <= 1,
+            what + ": albedo must be in [0, 1]");
+    require(std::isfinite(m.roughness) && m.roughness >= 0 && m.roughness <= 1, what + ": roughness must be in [0, 1]");
+    require(std::isfinite(m.ior) && m.ior > 1 && m.ior < 10, what + ": ior must be in (1, 10)");
+    require(std::isfinite(m.specular) && m.specular >= 0 && m.specular <= 1, what + ": specular must be in [0, 1]");
+    if (m.albedo_map) {
+      require(!m.albedo_map->empty() && (m.albedo_map->channels == 3 || m.albedo_map->channels == 4),
+              what + ": the albedo map must be a non-empty RGB or RGBA image");
+      require(m.albedo_map->color_space == ColorSpace::linear, what + ": the albedo map must be linear RGB");
+      require(mesh.has_uvs(), what + ": has an albedo map but the mesh has no UVs");
+    }
+  }
+  require(face_segments.empty() || face_segments.size() == static_cast<std::size_t>(mesh.face_count()),
+          "render scene: " + std::to_string(face_segments.size()) + " face classes given for " +
+              std::to_string(mesh.face_count()) + " faces");
+  Impl& s = *impl_;
+  s.materials = std::move(materials);
+  s.positions = mesh.positions;
+  if (vertex_normals.rows() == 0) {
+    s.normals = angle_weighted_normals(mesh, mesh.positions);
+  } else {
+    require(vertex_normals.rows() == mesh.vertex_count(), "render scene: " + std::to_string(vertex_normals.rows()) +
+                                                              " vertex normals for " +
+                                                              std::to_string(mesh.vertex_count()) + " vertices");
+    require(vertex_normals.allFinite(), "render scene: vertex normals must be finite");
+    s.normals = vertex_normals;
+  }
+  s.uvs = mesh.uvs;
+  s.face_uvs = mesh.face_uvs;
+
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  for (Index f = 0; f < mesh.face_count(); ++f) {
+    const Index mat = mesh.face_materials.empty() ? 0 : mesh.face_materials[f];
+    require(mat >= 0 && static_cast<std::size_t>(mat) < s.materials.size(),
+            "render scene: face " + std::to_string(f) + " has material " + std::to_string(mat));
+    if (!s.materials[mat].visible) continue;
+    const SegmentClass seg = face_segments.empty() ? s.materials[mat].segment : face_segments[f];
+    const Index b = mesh.face_offsets[f], e = mesh.face_offsets[f + 1];
+    for (Index c = b + 1; c + 1 < e; ++c) {
+      s.tri_vertices.push_back({mesh.face_vertices[b], mesh.face_vertices[c], mesh.face_vertices[c + 1]});
+      s.tri_corners.push_back({b, c, c + 1});
+      s.tri_face.push_back(f);
+      s.tri_material.push_back(mat);
+      s.tri_segment.push_back(seg);
+    }
+    for (Index c = b; c < e; ++c) {
+      const Eigen::Vector3d p = mesh.positions.row(mesh.face_vertices[c]).cast<double>();
+      lo = lo.cwiseMin(p);
+      hi = hi.cwiseMax(p);
+    }
+  }
+  require(!s.tri_vertices.empty(), "render scene: no visible faces");
+  s.extent = std::max((hi - lo).norm(), 1e-12);
+
+  s.device = rtcNewDevice(nullptr);
+  if (!s.device) throw IoError("render scene: Embree could not create a device");
+  s.scene = rtcNewScene(s.device);
+  rtcSetSceneFlags(s.scene, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneBuildQuality(s.scene, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geom = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                         3 * sizeof(float), mesh.vertex_count()));
+  std::copy(mesh.positions.data(), mesh.positions.data() + 3 * static_cast<std::size_t>(mesh.vertex_count()), vb);
+  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                            3 * sizeof(unsigned), s.tri_vertices.size()));
+  for (std::size_t t = 0; t < s.tri_vertices.size(); ++t)
+    for (int k = 0; k < 3; ++k) ib[3 * t + k] = static_cast<unsigned>(s.tri_vertices[t][k]);
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(s.scene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(s.scene);
+}
+
+RenderScene::~RenderScene() = default;
+RenderScene::RenderScene(RenderScene&&) noexcept = default;
+RenderScene& RenderScene::operator=(RenderScene&&) noexcept = default;
+
+RenderScene::Hit RenderScene::intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
+                                        double t_max) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  rh.ray.org_x = static_cast<float>(o.x());
+  rh.ray.org_y = static_cast<float>(o.y());
+  rh.ray.org_z = static_cast<float>(o.z());
+  rh.ray.dir_x = static_cast<float>(d.x());
+  rh.ray.dir_y = static_cast<float>(d.y());
+  rh.ray.dir_z = static_cast<float>(d.z());
+  rh.ray.tnear = static_cast<float>(t_min);
+  rh.ray.tfar = static_cast<float>(std::min(t_max, 1e30));
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.flags = 0;
+  rh.ray.time = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &ctx, &rh);
+  Hit h;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
+  h.hit = true;
+  h.t = rh.ray.tfar;
+  h.triangle = static_cast<Index>(rh.hit.primID);
+  h.b1 = rh.hit.u;
+  h.b2 = rh.hit.v;
+  return h;
+}
+
+bool RenderScene::occluded(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRay r;
+  r.org_x = static_cast<float>(o.x());
+  r.org_y = static_cast<float>(o.y());
+  r.org_z = static_cast<float>(o.z());
+  r.dir_x = static_cast<float>(d.x());
+  r.dir_y = static_cast<float>(d.y());
+  r.dir_z = static_cast<float>(d.z());
+  r.tnear = static_cast<float>(t_min);
+  r.tfar = static_cast<float>(std::min(t_max, 1e30));
+  r.mask = 0xFFFFFFFFu;
+  r.flags = 0;
+  r.time = 0;
+  rtcOccluded1(impl_->scene, &ctx, &r);
+  return r.tfar < 0;
+}
+
+Index RenderScene::triangle_count() const { return static_cast<Index>(impl_->tri_vertices.size()); }
+Index RenderScene::triangle_face(Index t) const { return impl_->tri_face.at(t); }
+const SurfaceMaterial& RenderScene::triangle_material(Index t) const {
+  return impl_->materials.at(impl_->tri_material.at(t));
+}
+SegmentClass RenderScene::triangle_segment(Index t) const { return impl_->tri_segment.at(t); }
+double RenderScene::extent() const { return impl_->extent; }
+
+namespace {
+// The shading frame at a hit, with normals turned to face `wo` (towards where the ray came from).
+Shading shade(const RenderScene::Impl& s, const RenderScene::Hit& h, const Vec3& wo) {
+  Shading sh;
+  const auto& tv = s.tri_vertices[h.triangle];
+  const double b0 = 1 - h.b1 - h.b2;
+  const Vec3 p0 = s.positions.row(tv[0]).cast<double>(), p1 = s.positions.row(tv[1]).cast<double>(),
+             p2 = s.positions.row(tv[2]).cast<double>();
+  sh.p = b0 * p0 + h.b1 * p1 + h.b2 * p2;
+  Vec3 ng = (p1 - p0).cross(p2 - p0);
+  const double len = ng.norm();
+  ng = len > 0 ? Vec3(ng / len) : wo;
+  Vec3 ns = b0 * s.normals.row(tv[0]).cast<double>() + h.b1 * s.normals.row(tv[1]).cast<double>() +
+            h.b2 * s.normals.row(tv[2]).cast<double>();
+  const double nlen = ns.norm();
+  ns = nlen > 0 ? Vec3(ns / nlen) : ng;
+  if (ng.dot(wo) < 0) ng = -ng;
+  if (ns.dot(ng) < 0) ns = -ns;
+  if (ns.dot(wo) <= 0) ns = ng;  // shading normal turned away from the viewer: fall back
+  sh.ng = ng;
+  sh.ns = ns;
+  const SurfaceMaterial& m = s.materials[s.tri_material[h.triangle]];
+  if (m.albedo_map) {
+    const auto& tc = s.tri_corners[h.triangle];
+    const Eigen::Vector2d uv = b0 * s.uvs.row(s.face_uvs[tc[0]]).cast<double>() +
+                               h.b1 * s.uvs.row(s.face_uvs[tc[1]]).cast<double>() +
+                               h.b2 * s.uvs.row(s.face_uvs[tc[2]]).cast<double>();
+    sh.albedo = sample_texture(*m.albedo_map, uv.x(), uv.y()).cwiseMax(0.0).cwiseMin(1.0);
+  } else {
+    sh.albedo = m.albedo.cast<double>();
+  }
+  const double alpha = std::max(static_cast<double>(m.roughness) * m.roughness, 1e-3);
+  sh.alpha2 = alpha * alpha;
+  sh.spec_weight = m.specular * fresnel_dielectric(ns.dot(wo), m.ior);
+  if (sh.spec_weight > 0) {
+    const double diffuse = (1 - sh.spec_weight) * luminance(sh.albedo);
+    sh.spec_prob = std::clamp(sh.spec_weight / (sh.spec_weight + diffuse), 0.1, 0.9);
+  }
+  return sh;
+}
+
+struct PathSample {
+  Vec3 radiance = Vec3::Zero();
+  bool hit = false;
+};
+
+PathSample trace_path(const RenderScene& scene, const Environment& env, const RenderOptions& opt, Vec3 o, Vec3 d,
+                      Sampler& rng) {
+  const RenderScene::Impl& s = scene.impl();
+  const double eps = 1e-6 * s.extent;
+  PathSample out;
+  Vec3 throughput = Vec3::Ones();
+  double bsdf_pdf = 0;  // of the ray being traced, 0 for the camera ray
+  for (int bounce = 0;; ++bounce) {
+    const RenderScene::Hit h = scene.intersect(o, d, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
+    if (!h.hit) {
+      if (bounce == 0) {
+        if (!opt.transparent_background) out.radiance += env.eval(d).cast<double>();
+      } else {
+        const double w = power_heuristic(bsdf_pdf, env.pdf(d));
+        out.radiance += throughput.cwiseProduct(env.eval(d).cast<double>()) * w;
+      }
+      break;
+    }
+    if (bounce == 0) out.hit = true;
+    if (bounce > opt.max_bounces) break;
+    const Vec3 wo = -d;
+    const Shading sh = shade(s, h, wo);
+    const Vec3 origin = sh.p + sh.ng * (4 * eps);
+    // next-event estimation of the environment
+    {
+      double u1, u2;
+      rng.pair(1 + 3 * bounce, u1, u2);
+      const EnvironmentSample es = env.sample(u1, u2);
+      if (es.pdf > 0 && es.direction.dot(sh.ng) > 0 && es.radiance.maxCoeff() > 0) {
+        Vec3 f;
+        double pdf_b;
+        eval_bsdf(sh, wo, es.direction, f, pdf_b);
+        if (pdf_b > 0 && !scene.occluded(origin, es.direction, 0.0, std::numeric_limits<double>::infinity())) {
+          const double w = power_heuristic(es.pdf, pdf_b);
+          out.radiance += throughput.cwiseProduct(f).cwiseProduct(es.radiance.cast<double>()) *
+                          (sh.ns.dot(es.direction) * w / es.pdf);
+        }
+      }
+    }
+    // continue by sampling the BSDF
+    Vec3 wi, f;
+    double pdf;
+    double u0, unused, u1, u2;
+    rng.pair(2 + 3 * bounce, u1, u2);
+    rng.pair(3 + 3 * bounce, u0, unused);
+    if (!sample_bsdf(sh, wo, u0, u1, u2, wi, f, pdf)) break;
+    if (wi.dot(sh.ng) <= 0) break;
+    throughput = throughput.cwiseProduct(f) * (sh.ns.dot(wi) / pdf);
+    if (bounce >= 3) {
+      const double q = std::max(0.05, 1 - throughput.maxCoeff());
+      if (rng.uniform() < q) break;
+      throughput /= 1 - q;
+    }
+    bsdf_pdf = pdf;
+    o = origin;
+    d = wi;
+  }
+  return out;
+}
+
+void validate(const RenderOptions& o) {
+  require(o.min_samples >= 1 && o.min_samples <= (1 << 20), "render: min_samples must be in [1, 2^20]");
+  require(o.max_samples >= o.min_samples && o.max_samples <= (1 << 20),
+          "render: max_samples must be in [min_samples, 2^20]");
+  require(std::isfinite(o.noise_target) && o.noise_target >= 0, "render: noise_target must be finite and >= 0");
+  require(o.max_bounces >= 0 && o.max_bounces <= 64, "render: max_bounces must be in [0, 64]");
+}
+}  // namespace
+
+RenderResult render(const RenderScene& scene, const Camera& camera, const Environment& env, const RenderOptions& opt) {
+  validate(camera);
+  validate(opt);
+  const auto start = std::chrono::steady_clock::now();
+  const Index w = camera.width, h = camera.height;
+  RenderResult r;
+  r.color = ImageF(h, w, 4, ColorSpace::linear);
+  r.normals = ImageF(h, w, 3, ColorSpace::data);
+  r.depth = ImageF(h, w, 1, ColorSpace::data);
+  r.segmentation = Image8(h, w, 1, ColorSpace::data);
+  r.samples = ImageF(h, w, 1, ColorSpace::data);
+  const Vec3 eye = camera.center();
+  const RenderScene::Impl& s = scene.impl();
+
+  tbb::parallel_for(tbb::blocked_range2d<Index>(0, h, 16, 0, w, 16), [&](const tbb::blocked_range2d<Index>& range) {
+    for (Index y = range.rows().begin(); y != range.rows().end(); ++y) {
+      for (Index x = range.cols().begin(); x != range.cols().end(); ++x) {
+        const std::uint64_t pixel = static_cast<std::uint64_t>(y) * w + x;
+        // ground truth: the ray through the pixel centre
+        {
+          const Vec3 d = camera.ray_direction(x + 0.5, y + 0.5);
+          const RenderScene::Hit hit = scene.intersect(eye, d, 0.0, std::numeric_limits<double>::infinity());
+          if (hit.hit) {
+            const Shading sh = shade(s, hit, -d);
+            const Vec3 n_cam = camera.rotation * sh.ns;
+            const Vec3 p_cam = camera.to_camera(sh.p);
+            for (int c = 0; c < 3; ++c) r.normals.at(y, x, c) = static_cast<float>(n_cam[c]);
+            r.depth.at(y, x, 0) = static_cast<float>(p_cam.z());
+            r.segmentation.at(y, x, 0) = static_cast<std::uint8_t>(scene.triangle_segment(hit.triangle));
+          }
+        }
+        const std::uint64_t pixel_seed = splitmix64(opt.seed ^ splitmix64(pixel));
+        Vec3 sum = Vec3::Zero();
+        double lum_sum = 0, lum_sq = 0, hits = 0;
+        int n = 0;
+        while (n < opt.max_samples) {
+          const int batch_end = n < opt.min_samples ? opt.min_samples : std::min(opt.max_samples, n + 8);
+          for (; n < batch_end; ++n) {
+            Sampler rng(pixel_seed, static_cast<std::uint32_t>(n));
+            double jx, jy;
+            rng.pair(0, jx, jy);
+            const Vec3 d = camera.ray_direction(x + jx, y + jy);
+            const PathSample ps = trace_path(scene, env, opt, eye, d, rng);
+            Vec3 v = ps.radiance;
+            if (!v.allFinite()) v.setZero();
+            sum += v;
+            const double l = luminance(v);
+            lum_sum += l;
+            lum_sq += l * l;
+            hits += ps.hit ? 1.0 : 0.0;
+          }
+          if (opt.noise_target <= 0) continue;
+          const double mean = lum_sum / n;
+          const double var = std::max(0.0, (lum_sq / n - mean * mean)) * n / std::max(n - 1, 1);
+          const double err = std::sqrt(var / n);
+          if (err <= opt.noise_target * std::max(mean, 0.05)) break;
+        }
+        for (int c = 0; c < 3; ++c) r.color.at(y, x, c) = static_cast<float>(sum[c] / n);
+        r.color.at(y, x, 3) = opt.transparent_background ? static_cast<float>(hits / n) : 1.0f;
+        r.samples.at(y, x, 0) = static_cast<float>(n);
+      }
+    }
+  });
+  double total = 0;
+  for (float v : r.samples.pixels) total += v;
+  r.mean_samples = total / (static_cast<double>(w) * h);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return r;
+}
+
+ProjectedPoints project_points(const RenderScene& scene, const Camera& camera, const MatrixX3dR& points,
+                               double relative_tolerance) {
+  validate(camera);
+  require(points.allFinite(), "project points: points must be finite");
+  require(std::isfinite(relative_tolerance) && relative_tolerance >= 0, "project points: tolerance must be >= 0");
+  const Index n = static_cast<Index>(points.rows());
+  ProjectedPoints out;
+  out.pixels.resize(n, 2);
+  out.depth.resize(n);
+  out.visible.assign(n, 0);
+  const Vec3 eye = camera.center();
+  tbb::parallel_for(Index(0), n, [&](Index i) {
+    const Vec3 p = points.row(i).transpose();
+    const Vec3 uvz = camera.project(p);
+    out.pixels(i, 0) = uvz.x();
+    out.pixels(i, 1) = uvz.y();
+    out.depth[i] = uvz.z();
+    if (uvz.z() <= 0 || uvz.x() < 0 || uvz.y() < 0 || uvz.x() >= camera.width || uvz.y() >= camera.height) return;
+    const Vec3 to = p - eye;
+    const double dist = to.norm();
+    const double tol = std::max(relative_tolerance * dist, 1e-6 * scene.extent());
+    const Vec3 d = to / dist;
+    double t0 = 0.0;
+    for (int guard = 0; guard < 64; ++guard) {
+      const RenderScene::Hit hit = scene.intersect(eye, d, t0, std::numeric_limits<double>::infinity());
+      if (!hit.hit || hit.t >= dist - tol) {
+        out.visible[i] = 1;
+        return;
+      }
+      if (scene.triangle_material(hit.triangle).occludes_points) return;
+      t0 = hit.t * (1 + 1e-7) + 1e-9 * scene.extent();  // pass through a non-occluder
+    }
+  });
+  return out;
+}
+
+}  // namespace furrow

@@ -1,0 +1,209 @@
+// furrow render on ICT-FaceKit with a fixture identity: the files, the ground truth's agreement with
+// the image, determinism, and the wrinkles changing the picture (docs/render.md).
+#include "support/test_data.h"
+
+#include <furrow/core/color.h>
+#include <furrow/io/image_io.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+namespace furrow {
+namespace {
+namespace fs = std::filesystem;
+
+fs::path ict(const std::string& name) { return test::data_path("ict-facekit/FaceXModel/" + name); }
+void expect_ok(const test::RunResult& r) { ASSERT_EQ(r.exit_code, 0) << r.err << r.out; }
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class CliRender : public ::testing::Test {
+protected:
+  static void SetUpTestSuite() {
+    tmp_ = new test::TempDir;
+    expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", ict("generic_neutral_mesh.obj").string(), "--materials",
+                                "M_Face", "--size", "256", "--seed", "5", "-o", (*tmp_ / "id").string()}));
+  }
+  static void TearDownTestSuite() { delete tmp_; }
+  static test::RunResult render(const std::string& out, std::vector<std::string> extra = {}) {
+    std::vector<std::string> args = {"render", "--identity", (*tmp_ / "id").string(), "--expression",
+                                     ict("browInnerUp_L.obj").string(), "--landmarks", ict("vertex_indices.json").string(),
+                                     "--size", "96", "--spp", "8", "--min-spp", "4", "--subdivision", "1", "--quiet",
+                                     "-o", (*tmp_ / out).string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return test::run_furrow(args);
+  }
+  static test::TempDir* tmp_;
+};
+test::TempDir* CliRender::tmp_ = nullptr;
+
+TEST_F(CliRender, WritesTheImageAndItsGroundTruth) {
+  expect_ok(render("a"));
+  const fs::path a = *tmp_ / "a";
+  for (const char* f : {"image.png", "normals.exr", "normals.png", "depth.exr", "seg.png", "ldmks.txt",
+                        "dense_landmarks.npy", "metadata.json"})
+    EXPECT_TRUE(fs::exists(a / f)) << f;
+  const Image8 img = read_image8(a / "image.png");
+  const Image8 seg = read_image8(a / "seg.png");
+  const ImageF depth = read_image(a / "depth.exr", ColorSpace::data);
+  ASSERT_EQ(img.width, 96);
+  int face = 0;
+  for (Index y = 0; y < 96; ++y)
+    for (Index x = 0; x < 96; ++x) {
+      const bool hit = seg.at(y, x, 0) != 0;
+      face += hit;
+      EXPECT_EQ(hit, depth.at(y, x, 0) > 0) << "depth exactly where the segmentation has the face";
+    }
+  EXPECT_GT(face, 96 * 96 / 5);
+  // 70 landmarks (68 iBUG + 2 pupils), inside the image and on the face
+  std::ifstream l(a / "ldmks.txt");
+  double x, y;
+  int n = 0;
+  while (l >> x >> y) {
+    ++n;
+    ASSERT_GE(x, 0);
+    ASSERT_LT(x, 96);
+    EXPECT_NE(seg.at(static_cast<Index>(y), static_cast<Index>(x), 0), 0) << "landmark " << n - 1;
+  }
+  EXPECT_EQ(n, 70);
+  const nlohmann::json j = nlohmann::json::parse(slurp(a / "metadata.json"));
+  EXPECT_EQ(j["camera"]["resolution"][0], 96);
+  EXPECT_EQ(j["landmarks"]["points"].size(), 70u);
+  EXPECT_EQ(j["geometry"]["subdivision_level"], 1);
+  // the right pupil (68) is on the image's left, the left pupil (69) on its right
+  EXPECT_LT(j["landmarks"]["points"][68]["x"].get<double>(), j["landmarks"]["points"][69]["x"].get<double>());
+  // the dense landmarks: one row (u, v, visible) per model vertex
+  const std::string npy = slurp(a / "dense_landmarks.npy");
+  EXPECT_EQ(npy.substr(1, 5), "NUMPY");
+  EXPECT_NE(npy.find("'shape': (26719, 3)"), std::string::npos);
+}
+
+TEST_F(CliRender, SameSeedSameBytesAndWrinklesChangeThePicture) {
+  expect_ok(render("b1", {"--seed", "3"}));
+  expect_ok(render("b2", {"--seed", "3"}));
+  expect_ok(render("b3", {"--seed", "3", "--ablation", "none"}));
+  EXPECT_EQ(slurp(*tmp_ / "b1" / "image.png"), slurp(*tmp_ / "b2" / "image.png"));
+  EXPECT_EQ(slurp(*tmp_ / "b1" / "metadata.json"), slurp(*tmp_ / "b2" / "metadata.json"));
+  const Image8 with = read_image8(*tmp_ / "b1" / "image.png"), without = read_image8(*tmp_ / "b3" / "image.png");
+  int changed = 0;
+  for (std::size_t i = 0; i < with.pixels.size(); ++i) changed += with.pixels[i] != without.pixels[i];
+  EXPECT_GT(changed, 50) << "the fixture's wrinkle maps show under browInnerUp";
+  // the segmentation does not depend on the wrinkles' albedo, only on geometry
+  EXPECT_EQ(read_image8(*tmp_ / "b1" / "seg.png").pixels.size(), read_image8(*tmp_ / "b3" / "seg.png").pixels.size());
+}
+
+
+TEST_F(CliRender, CoefficientsOfAFaceModelAndARandomPose) {
+  expect_ok(test::run_furrow({"sample", "--model", ict("").string(), "--count", "2", "--seed", "4", "--quiet", "-o",
+                              (*tmp_ / "samples").string()}));
+  const std::string samples = (*tmp_ / "samples" / "samples.json").string();
+  const std::vector<std::string> base = {"render", "--identity", (*tmp_ / "id").string(), "--coeffs", samples,
+                                         "--model", ict("").string(), "--size", "48", "--spp", "4", "--min-spp", "4",
+                                         "--subdivision", "0", "--quiet"};
+  auto args = [&](std::vector<std::string> extra) {
+    std::vector<std::string> a = base;
+    a.insert(a.end(), extra.begin(), extra.end());
+    return a;
+  };
+  expect_ok(test::run_furrow(args({"--index", "1", "--random-pose", "--seed", "9", "-o", (*tmp_ / "c1").string()})));
+  const nlohmann::json j = nlohmann::json::parse(slurp(*tmp_ / "c1" / "metadata.json"));
+  EXPECT_EQ(j["frame"]["coefficients"]["index"], 1);
+  EXPECT_EQ(j["frame"]["expression_coefficients"].size(), 53u);
+  EXPECT_TRUE(j["head_pose"]["sampled"].get<bool>());
+  EXPECT_NE(j["head_pose"]["yaw_deg"].get<double>(), 0.0);
+  EXPECT_EQ(j["landmarks"]["points"].size(), 70u) << "the model folder's vertex_indices.json gives the landmarks";
+  // the same seed draws the same pose
+  expect_ok(test::run_furrow(args({"--index", "1", "--random-pose", "--seed", "9", "-o", (*tmp_ / "c2").string()})));
+  EXPECT_EQ(slurp(*tmp_ / "c1" / "image.png"), slurp(*tmp_ / "c2" / "image.png"));
+  const test::RunResult bad = test::run_furrow(args({"--index", "5", "-o", (*tmp_ / "c3").string()}));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("--index 5 is outside its 2 samples"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(*tmp_ / "c3"));
+}
+
+bool have_blender() { return std::system("blender --version > /dev/null 2>&1") == 0; }
+
+// PSNR of the sRGB-encoded RGB of two linear EXRs, and their mean colours.
+double psnr_srgb(const fs::path& a, const fs::path& b, Eigen::Vector3d& mean_a, Eigen::Vector3d& mean_b) {
+  const ImageF x = read_image(a, ColorSpace::linear), y = read_image(b, ColorSpace::linear);
+  EXPECT_EQ(x.width, y.width);
+  EXPECT_EQ(x.height, y.height);
+  double se = 0;
+  mean_a.setZero();
+  mean_b.setZero();
+  for (Index r = 0; r < x.height; ++r)
+    for (Index c = 0; c < x.width; ++c)
+      for (Index k = 0; k < 3; ++k) {
+        mean_a[k] += x.at(r, c, k);
+        mean_b[k] += y.at(r, c, k);
+        const double d = linear_to_srgb(x.at(r, c, k)) - linear_to_srgb(y.at(r, c, k));
+        se += d * d;
+      }
+  const double n = double(x.width) * x.height;
+  mean_a /= n;
+  mean_b /= n;
+  return 10 * std::log10(3 * n / se);
+}
+
+TEST_F(CliRender, ExportBlenderWritesTheSceneAndItsFiles) {
+  expect_ok(test::run_furrow({"export-blender", "--identity", (*tmp_ / "id").string(), "--expression",
+                              ict("browInnerUp_L.obj").string(), "--size", "64", "--subdivision", "1", "--quiet", "-o",
+                              (*tmp_ / "ex").string()}));
+  for (const char* f : {"scene.py", "mesh.obj", "albedo.exr", "displacement.exr"})
+    EXPECT_TRUE(fs::exists(*tmp_ / "ex" / f)) << f;
+  const std::string script = slurp(*tmp_ / "ex" / "scene.py");
+  EXPECT_EQ(script.find("FURROW_CONFIG_JSON"), std::string::npos) << "the configuration is filled in";
+  EXPECT_NE(script.find("furrow_blender_scene"), std::string::npos);
+  EXPECT_NE(script.find("\\\"mode\\\": \\\"modifiers\\\""), std::string::npos) << "Subdivision Surface + Displace by default";
+  // the same scene twice: the same bytes
+  expect_ok(test::run_furrow({"export-blender", "--identity", (*tmp_ / "id").string(), "--expression",
+                              ict("browInnerUp_L.obj").string(), "--size", "64", "--subdivision", "1", "--quiet", "-o",
+                              (*tmp_ / "ex2").string()}));
+  EXPECT_EQ(slurp(*tmp_ / "ex" / "mesh.obj"), slurp(*tmp_ / "ex2" / "mesh.obj"));
+}
+
+// Cycles on the exported scene sees what furrow renders: the baked geometry gives the same picture up
+// to noise, the modifier set-up nearly so (Blender's Subdivision Surface and Displace differ slightly).
+TEST_F(CliRender, CyclesRendersTheExportedSceneAsFurrowDoes) {
+#ifdef FURROW_SANITIZED_BUILD
+  GTEST_SKIP() << "sanitizer build: the Cycles comparison runs in the Release pass (Blender is not instrumented)";
+#endif
+  if (!have_blender()) GTEST_SKIP() << "blender is not installed (scripts/setup.sh installs it)";
+  const std::vector<std::string> scene = {"--identity", (*tmp_ / "id").string(), "--expression",
+                                          ict("browInnerUp_L.obj").string(), "--landmarks",
+                                          ict("vertex_indices.json").string(), "--size", "48", "--spp", "128",
+                                          "--subdivision", "2", "--quiet"};
+  auto with = [&](std::vector<std::string> head, std::vector<std::string> tail) {
+    head.insert(head.end(), scene.begin(), scene.end());
+    head.insert(head.end(), tail.begin(), tail.end());
+    return head;
+  };
+  expect_ok(test::run_furrow(with({"render"}, {"--min-spp", "128", "--noise", "0", "--exr", "-o", (*tmp_ / "fr").string()})));
+  expect_ok(test::run_furrow(with({"export-blender"}, {"--baked", "-o", (*tmp_ / "bk").string()})));
+  expect_ok(test::run_furrow(with({"export-blender"}, {"-o", (*tmp_ / "md").string()})));
+  for (const char* mode : {"bk", "md"}) {
+    const fs::path out = *tmp_ / (std::string(mode) + "_cycles.exr");
+    const std::string cmd = "blender -b --factory-startup -P '" + (*tmp_ / mode / "scene.py").string() +
+                            "' -- --samples 128 --threads 2 --output '" + out.string() + "' > /dev/null 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    Eigen::Vector3d mf, mc;
+    const double p = psnr_srgb(*tmp_ / "fr" / "image.exr", out, mf, mc);
+    std::cout << "[" << mode << "] furrow vs Cycles: PSNR " << p << " dB, mean " << mf.transpose() << " vs "
+              << mc.transpose() << "\n";
+    for (int k = 0; k < 3; ++k) EXPECT_NEAR(mf[k], mc[k], 0.02 * mc[k] + 1e-3) << mode << " channel " << k;
+    EXPECT_GT(p, std::string(mode) == "bk" ? 30.0 : 26.0) << mode;
+  }
+}
+
+}  // namespace
+}  // namespace furrow

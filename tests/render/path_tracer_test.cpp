@@ -1,0 +1,250 @@
+#include <furrow/geometry/primitives.h>
+#include <furrow/render/path_tracer.h>
+
+#include "support/expect.h"
+
+#include <gtest/gtest.h>
+#include <tbb/task_arena.h>
+
+#include <cmath>
+
+namespace furrow {
+namespace {
+
+SurfaceMaterial diffuse(float albedo, SegmentClass segment = SegmentClass::skin) {
+  SurfaceMaterial m;
+  m.name = "diffuse";
+  m.albedo = Eigen::Vector3f::Constant(albedo);
+  m.specular = 0;
+  m.segment = segment;
+  return m;
+}
+
+// A unit sphere at the origin seen from +Z at distance 4.
+struct SphereScene {
+  Mesh mesh = make_uv_sphere(192, 96);
+  Camera camera = look_at_camera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 64, 64, 40);
+};
+
+// Distance along (origin, unit d) to the unit sphere, or -1.
+double hit_unit_sphere(const Eigen::Vector3d& o, const Eigen::Vector3d& d) {
+  const double b = o.dot(d), c = o.squaredNorm() - 1, disc = b * b - c;
+  if (disc < 0) return -1;
+  return -b - std::sqrt(disc);
+}
+
+TEST(PathTracer, WhiteFurnaceGivesTheAlbedo) {
+  SphereScene s;
+  const RenderScene scene(s.mesh, {diffuse(0.6f)});
+  RenderOptions o;
+  o.min_samples = o.max_samples = 64;
+  o.noise_target = 0;
+  o.max_bounces = 2;
+  const RenderResult r = render(scene, s.camera, Environment::constant({1, 1, 1}), o);
+  double sum = 0;
+  int n = 0;
+  for (Index y = 0; y < 64; ++y)
+    for (Index x = 0; x < 64; ++x) {
+      if (r.segmentation.at(y, x, 0) == 0) continue;
+      sum += r.color.at(y, x, 1);
+      ++n;
+    }
+  ASSERT_GT(n, 500);
+  EXPECT_FLOAT_EQ(r.color.at(1, 1, 0), 1.0f) << "the background shows the environment";
+  EXPECT_NEAR(sum / n, 0.6, 0.006) << "a convex Lambertian object under a uniform sky reflects its albedo";
+}
+
+TEST(PathTracer, GlossyLobeNeverCreatesEnergy) {
+  SphereScene s;
+  SurfaceMaterial m = diffuse(1.0f);
+  m.specular = 1;
+  m.roughness = 0.3f;
+  const RenderScene scene(s.mesh, {m});
+  RenderOptions o;
+  o.min_samples = o.max_samples = 64;
+  o.noise_target = 0;
+  const RenderResult r = render(scene, s.camera, Environment::constant({1, 1, 1}), o);
+  double sum = 0;
+  int n = 0;
+  for (Index y = 0; y < 64; ++y)
+    for (Index x = 0; x < 64; ++x)
+      if (r.segmentation.at(y, x, 0) != 0) {
+        sum += r.color.at(y, x, 0);
+        ++n;
+      }
+  EXPECT_LT(sum / n, 1.01);
+  EXPECT_GT(sum / n, 0.85);
+}
+
+TEST(PathTracer, NormalsAndDepthMatchTheAnalyticSphere) {
+  SphereScene s;
+  s.camera = look_at_camera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 96, 96, 40);
+  const RenderScene scene(s.mesh, {diffuse(0.5f)});
+  RenderOptions o;
+  o.min_samples = o.max_samples = 1;
+  const RenderResult r = render(scene, s.camera, Environment::constant({1, 1, 1}), o);
+  const Eigen::Vector3d eye = s.camera.center();
+  double worst_angle = 0, worst_depth = 0;
+  int hits = 0, mismatched = 0;
+  for (Index y = 0; y < 96; ++y)
+    for (Index x = 0; x < 96; ++x) {
+      const Eigen::Vector3d d = s.camera.ray_direction(x + 0.5, y + 0.5);
+      const double t = hit_unit_sphere(eye, d);
+      const bool rendered = r.segmentation.at(y, x, 0) != 0;
+      if ((t > 0) != rendered) {
+        ++mismatched;  // only where the polygon silhouette and the true one differ
+        continue;
+      }
+      if (!rendered) {
+        EXPECT_EQ(r.depth.at(y, x, 0), 0.0f);
+        EXPECT_EQ(r.normals.at(y, x, 2), 0.0f);
+        continue;
+      }
+      ++hits;
+      const Eigen::Vector3d p = eye + t * d;
+      const Eigen::Vector3d n_cam = s.camera.rotation * p.normalized();
+      const Eigen::Vector3d got(r.normals.at(y, x, 0), r.normals.at(y, x, 1), r.normals.at(y, x, 2));
+      EXPECT_NEAR(got.norm(), 1.0, 1e-5);
+      const double angle = std::acos(std::clamp(got.normalized().dot(n_cam), -1.0, 1.0)) * 180 / M_PI;
+      const double grazing = std::acos(std::clamp(-d.dot(p.normalized()), -1.0, 1.0)) * 180 / M_PI;
+      if (grazing < 80) worst_angle = std::max(worst_angle, angle);
+      if (grazing < 80)
+        worst_depth = std::max(worst_depth, std::abs(r.depth.at(y, x, 0) - s.camera.to_camera(p).z()));
+    }
+  EXPECT_GT(hits, 2500);
+  EXPECT_LE(mismatched, 8) << "pixels whose centre ray hits one of the sphere and its tessellation only";
+  EXPECT_LT(worst_angle, 0.5) << "degrees, away from the silhouette";
+  EXPECT_LT(worst_depth, 2e-3)  << "scene units, away from the silhouette (facets of 192 x 96 sag by up to 5e-4)";
+  // normals face the camera: camera space z points away from the viewer, so n.z < 0 at the centre
+  EXPECT_LT(r.normals.at(48, 48, 2), -0.99f);
+}
+
+TEST(PathTracer, SegmentationCoversExactlyTheRenderedPixels) {
+  SphereScene s;
+  // left half (+X, the subject's left) is "left_eye", the rest skin
+  std::vector<SegmentClass> classes(s.mesh.face_count(), SegmentClass::skin);
+  for (Index f = 0; f < s.mesh.face_count(); ++f) {
+    double cx = 0;
+    for (Index c = s.mesh.face_offsets[f]; c < s.mesh.face_offsets[f + 1]; ++c)
+      cx += s.mesh.positions(s.mesh.face_vertices[c], 0);
+    if (cx > 0) classes[f] = SegmentClass::left_eye;
+  }
+  const RenderScene scene(s.mesh, {diffuse(0.5f)}, {}, classes);
+  RenderOptions o;
+  o.min_samples = o.max_samples = 16;
+  o.noise_target = 0;
+  o.transparent_background = true;
+  const RenderResult r = render(scene, s.camera, Environment::constant({1, 1, 1}), o);
+  for (Index y = 0; y < 64; ++y)
+    for (Index x = 0; x < 64; ++x) {
+      const auto seg = static_cast<SegmentClass>(r.segmentation.at(y, x, 0));
+      const float a = r.color.at(y, x, 3);
+      if (seg == SegmentClass::background) {
+        EXPECT_LT(a, 1.0f) << x << "," << y << ": a background centre ray, yet every sample hit";
+      } else {
+        EXPECT_GT(a, 0.0f) << x << "," << y;
+        EXPECT_EQ(seg, x >= 32 ? SegmentClass::left_eye : SegmentClass::skin) << x << "," << y;
+      }
+      if (a == 0.0f) {
+        EXPECT_EQ(r.color.at(y, x, 0), 0.0f) << "transparent background has no radiance";
+      }
+    }
+  EXPECT_EQ(r.segmentation.at(32, 48, 0), static_cast<int>(SegmentClass::left_eye));
+  EXPECT_EQ(r.segmentation.at(32, 2, 0), 0);
+}
+
+TEST(PathTracer, ProjectedVertexLandsOnItsRenderedMarker) {
+  // A fine plane seen obliquely; the four quads around one vertex are the marker.
+  Mesh plane = make_grid(40, 40, 10, 10);
+  const Camera cam = look_at_camera({3, -2, 9}, {0.4, 0.3, 0}, {0, 1, 0}, 256, 192, 50);
+  for (Index target : {Index(21 * 41 + 19), Index(12 * 41 + 30), Index(26 * 41 + 8)}) {
+    std::vector<SegmentClass> classes(plane.face_count(), SegmentClass::skin);
+    for (Index f = 0; f < plane.face_count(); ++f)
+      for (Index c = plane.face_offsets[f]; c < plane.face_offsets[f + 1]; ++c)
+        if (plane.face_vertices[c] == target) classes[f] = SegmentClass::nose;
+    const RenderScene scene(plane, {diffuse(0.5f)}, {}, classes);
+    RenderOptions o;
+    o.min_samples = o.max_samples = 1;
+    const RenderResult r = render(scene, cam, Environment::constant({1, 1, 1}), o);
+    double sx = 0, sy = 0, n = 0;
+    for (Index y = 0; y < r.segmentation.height; ++y)
+      for (Index x = 0; x < r.segmentation.width; ++x)
+        if (r.segmentation.at(y, x, 0) == static_cast<int>(SegmentClass::nose)) {
+          sx += x + 0.5;
+          sy += y + 0.5;
+          ++n;
+        }
+    ASSERT_GT(n, 20) << "the marker is visible";
+    MatrixX3dR p(1, 3);
+    p.row(0) = plane.positions.row(target).cast<double>();
+    const ProjectedPoints pp = project_points(scene, cam, p);
+    EXPECT_EQ(pp.visible[0], 1);
+    EXPECT_NEAR(pp.pixels(0, 0), sx / n, 0.3) << "pixels";
+    EXPECT_NEAR(pp.pixels(0, 1), sy / n, 0.3) << "pixels";
+  }
+}
+
+TEST(PathTracer, VisibilityFromRayCasting) {
+  SphereScene s;
+  const RenderScene scene(s.mesh, {diffuse(0.5f)});
+  MatrixX3dR pts(4, 3);
+  pts << 0, 0, 1,        // nearest point, facing the camera
+      0, 0, -1,          // the far side
+      0.6, 0.0, 0.8,     // front, off centre
+      0, 0, 3;           // in front of the sphere, in the air
+  const ProjectedPoints pp = project_points(scene, s.camera, pts);
+  EXPECT_EQ(pp.visible[0], 1);
+  EXPECT_EQ(pp.visible[1], 0);
+  EXPECT_EQ(pp.visible[2], 1);
+  EXPECT_EQ(pp.visible[3], 1);
+  EXPECT_NEAR(pp.pixels(0, 0), 32, 1e-9);
+  EXPECT_NEAR(pp.depth[1], 5, 1e-9);
+  MatrixX3dR outside(1, 3);
+  outside << 100, 0, 0;
+  EXPECT_EQ(project_points(scene, s.camera, outside).visible[0], 0) << "outside the image";
+}
+
+TEST(PathTracer, SameSeedSameBytesOnAnyThreadCount) {
+  SphereScene s;
+  ImageF env_map(8, 16, 3, ColorSpace::linear, 0.2f);
+  env_map.at(1, 4, 0) = 30;
+  const Environment env(env_map);
+  SurfaceMaterial m = diffuse(0.7f);
+  m.specular = 1;
+  const RenderScene scene(s.mesh, {m});
+  RenderOptions o;
+  o.min_samples = 8;
+  o.max_samples = 64;
+  o.noise_target = 0.05;
+  o.seed = 11;
+  const RenderResult a = render(scene, s.camera, env, o);
+  RenderResult b;
+  tbb::task_arena one(1);
+  one.execute([&] { b = render(scene, s.camera, env, o); });
+  EXPECT_EQ(a.color.pixels, b.color.pixels);
+  EXPECT_EQ(a.samples.pixels, b.samples.pixels);
+  EXPECT_LT(a.mean_samples, 64) << "adaptive sampling stops early somewhere";
+  EXPECT_GT(a.mean_samples, 8);
+  o.seed = 12;
+  const RenderResult c = render(scene, s.camera, env, o);
+  EXPECT_NE(a.color.pixels, c.color.pixels);
+}
+
+TEST(PathTracer, RejectsBadScenesAndOptions) {
+  SphereScene s;
+  test::expect_invalid([&] { RenderScene sc(s.mesh, {}); }, "1 material(s), 0 given");
+  SurfaceMaterial m = diffuse(0.5f);
+  m.roughness = 2;
+  test::expect_invalid([&] { RenderScene sc(s.mesh, {m}); }, "roughness");
+  m = diffuse(0.5f);
+  m.visible = false;
+  test::expect_invalid([&] { RenderScene sc(s.mesh, {m}); }, "no visible faces");
+  test::expect_invalid([&] { RenderScene sc(s.mesh, {diffuse(0.5f)}, MatrixX3fR::Zero(3, 3)); }, "3 vertex normals");
+  const RenderScene scene(s.mesh, {diffuse(0.5f)});
+  RenderOptions o;
+  o.max_samples = 0;
+  test::expect_invalid([&] { render(scene, s.camera, Environment::constant({1, 1, 1}), o); }, "max_samples");
+}
+
+}  // namespace
+}  // namespace furrow
