@@ -1,0 +1,499 @@
+// furrow fit: a scan fitted into a face model's topology (landmark similarity, identity fit,
+// non-rigid ICP) and its textures moved into the model's UV layout, written as an identity
+// directory (docs/fitting.md, docs/texture.md#identity-directory).
+#include "commands.h"
+#include "common.h"
+
+#include <furrow/core/error.h>
+#include <furrow/fit/fit_scan.h>
+#include <furrow/fit/scan_landmarks.h>
+#include <furrow/fit/texture_transfer.h>
+#include <furrow/geometry/tension.h>
+#include <furrow/io/face_model_io.h>
+#include <furrow/io/identity.h>
+#include <furrow/io/image_io.h>
+#include <furrow/io/obj.h>
+#include <furrow/render/preview.h>
+#include <furrow/texture/texel_map.h>
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+namespace furrow::cli {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+struct FitCommand {
+  std::string model, scan, landmarks, texture, displacement, output, name;
+  std::string displacement_units = "scan", scan_units = "unknown", stiffness = "50,20,10,5,2.5,1.5";
+  std::string preview_expressions = "eyeBlink_L,jawOpen,browInnerUp_L,mouthSmile_L";
+  bool detect_landmarks = false, previews = false, flip_texture_v = false, no_nonrigid = false, force = false, quiet = false;
+  double displacement_mid_level = 0.5, displacement_scale = 1.0, max_distance = 1.5, identity_regularization = 2.0;
+  int iterations = 3, identity_iterations = 4, detect_size = 640;
+  Index texture_size = 1024, gutter = 4;
+};
+
+std::string read_text_file(const fs::path& path, const std::string& what) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) throw IoError("cannot open " + what + " " + path.string() + ": no such file");
+  if (fs::is_directory(path, ec)) throw InvalidInput(what + " " + path.string() + " is a folder, not a file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot open " + what + " " + path.string());
+  std::ostringstream s;
+  s << in.rdbuf();
+  if (in.bad()) throw IoError("cannot read " + what + " " + path.string());
+  return s.str();
+}
+
+// The model's 68 landmark vertices: ICT-FaceKit's vertex_indices.json `idx_to_landmark_verts`.
+std::vector<Index> landmark_vertices(const fs::path& model_dir, Index vertex_count) {
+  const fs::path p = model_dir / "vertex_indices.json";
+  std::error_code ec;
+  require(fs::is_directory(model_dir, ec) && fs::exists(p, ec),
+          "--model " + model_dir.string() + " has no vertex_indices.json (an ICT-FaceKit folder names its 68 landmark vertices there)");
+  json j;
+  try {
+    j = json::parse(read_text_file(p, "vertex_indices.json"));
+  } catch (const json::exception& e) {
+    throw InvalidInput(p.string() + " is not valid JSON (" + e.what() + ")");
+  }
+  require(j.is_object() && j.contains("idx_to_landmark_verts") && j["idx_to_landmark_verts"].is_array(),
+          p.string() + " has no idx_to_landmark_verts list");
+  std::vector<Index> v;
+  for (const json& x : j["idx_to_landmark_verts"]) {
+    require(x.is_number_integer(), p.string() + ": idx_to_landmark_verts holds a value that is not an integer");
+    const long long k = x.get<long long>();
+    require(k >= 0 && k < vertex_count, p.string() + ": landmark vertex " + std::to_string(k) + " is outside the model's " +
+                                            std::to_string(vertex_count) + " vertices");
+    v.push_back(static_cast<Index>(k));
+  }
+  return v;
+}
+
+std::vector<double> parse_list(const std::string& text, const std::string& flag) {
+  std::vector<double> out;
+  std::stringstream s(text);
+  std::string item;
+  while (std::getline(s, item, ',')) {
+    try {
+      std::size_t used = 0;
+      out.push_back(std::stod(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::logic_error&) {
+      throw InvalidInput(flag + " '" + text + "' must be a comma-separated list of numbers");
+    }
+  }
+  require(!out.empty(), flag + " is empty");
+  return out;
+}
+
+double unit_mm(const std::string& u) {
+  if (u == "mm") return 1.0;
+  if (u == "cm") return 10.0;
+  if (u == "m") return 1000.0;
+  return 0.0;
+}
+
+json stats_json(const DistanceStats& s, double to_mm) {
+  return {{"mean_mm", s.mean * to_mm}, {"p95_mm", s.p95 * to_mm}, {"max_mm", s.max * to_mm}, {"points", s.count}};
+}
+
+// Blue (0) -> cyan -> yellow -> red (>= hi).
+Eigen::RowVector3f heat(double t) {
+  t = std::clamp(t, 0.0, 1.0);
+  if (t < 1.0 / 3) return {0.0f, float(3 * t), 1.0f};
+  if (t < 2.0 / 3) return {float(3 * t - 1), 1.0f, float(2 - 3 * t)};
+  return {1.0f, float(3 - 3 * t), 0.0f};
+}
+
+ColorsF distance_colors(PositionsRef positions, const SurfaceQuery& scan, double to_mm, double hi_mm) {
+  ColorsF c(positions.rows(), 3);
+  for (Eigen::Index v = 0; v < positions.rows(); ++v) {
+    const SurfacePoint s = scan.closest_point(positions.row(v).transpose());
+    if (!s.found || s.on_boundary) {
+      c.row(v) << 0.75f, 0.75f, 0.75f;
+    } else {
+      c.row(v) = heat(s.distance * to_mm / hi_mm);
+    }
+  }
+  return c;
+}
+
+ColorsF albedo_colors(const Mesh& mesh, const ImageF& albedo) {
+  // Vertex colours from the transferred albedo at each vertex's (first) UV; sRGB -> linear.
+  ColorsF c = ColorsF::Constant(mesh.vertex_count(), 3, 0.5f);
+  std::vector<char> done(mesh.vertex_count(), 0);
+  for (Index k = 0; k < mesh.corner_count(); ++k) {
+    const Index v = mesh.face_vertices[k];
+    if (done[v]) continue;
+    done[v] = 1;
+    float s[4] = {0, 0, 0, 0};
+    const auto uv = mesh.uvs.row(mesh.face_uvs[k]);
+    if (uv[0] < 0 || uv[0] > 1 || uv[1] < 0 || uv[1] > 1) continue;
+    sample_bilinear(albedo, uv[0], uv[1], s);
+    for (int j = 0; j < 3; ++j) {
+      const float x = std::clamp(s[std::min<Index>(j, albedo.channels - 1)], 0.0f, 1.0f);
+      c(v, j) = x <= 0.04045f ? x / 12.92f : std::pow((x + 0.055f) / 1.055f, 2.4f);
+    }
+  }
+  return c;
+}
+
+void run_fit(const FitCommand& cmd) {
+  const auto start = std::chrono::steady_clock::now();
+  auto say = [&](const std::string& what) {
+    if (cmd.quiet) return;
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::cerr << "fit: " << what << " (" << std::fixed << std::setprecision(1) << s << " s)\n";
+  };
+  // Options first: a typo costs nothing.
+  require(cmd.landmarks.empty() != !cmd.detect_landmarks, "pass exactly one of --landmarks FILE and --detect-landmarks");
+  require(!cmd.detect_landmarks || !cmd.texture.empty(), "--detect-landmarks renders the scan with its texture: pass --texture");
+  require(cmd.texture_size >= 16 && cmd.texture_size <= 8192, "--texture-size must be 16 to 8192");
+  require(cmd.gutter >= 0 && cmd.gutter <= 64, "--gutter must be 0 to 64");
+  require(cmd.iterations >= 1 && cmd.iterations <= 100, "--iterations must be 1 to 100");
+  require(cmd.identity_iterations >= 0 && cmd.identity_iterations <= 100, "--identity-iterations must be 0 to 100");
+  require(cmd.detect_size >= 128 && cmd.detect_size <= 4096, "--detect-size must be 128 to 4096");
+  require(std::isfinite(cmd.displacement_scale) && cmd.displacement_scale != 0, "--displacement-scale must be finite and not 0");
+  require(std::isfinite(cmd.displacement_mid_level), "--displacement-mid-level must be finite");
+  require(cmd.max_distance > 0 && std::isfinite(cmd.max_distance), "--max-distance must be > 0");
+  require(cmd.displacement_units == "scan" || unit_mm(cmd.displacement_units) > 0,
+          "--displacement-units must be scan, mm, cm or m");
+  require(cmd.scan_units == "unknown" || unit_mm(cmd.scan_units) > 0, "--scan-units must be mm, cm, m or unknown");
+  FitOptions options;
+  options.icp.stiffness = parse_list(cmd.stiffness, "--stiffness");
+  options.icp.iterations_per_step = cmd.iterations;
+  options.identity_iterations = cmd.identity_iterations;
+  require(std::isfinite(cmd.identity_regularization) && cmd.identity_regularization >= 0, "--identity-regularization must be >= 0");
+  options.identity_regularization = cmd.identity_regularization;
+  options.max_distance = cmd.max_distance;
+  options.nonrigid = !cmd.no_nonrigid;
+  prepare_output_dir(cmd.output, cmd.force);
+
+  // Inputs: the scan and landmarks first (cheap), then the model.
+  const Mesh scan = read_mesh_file(cmd.scan);
+  require(scan.face_count() > 0, "scan " + cmd.scan + " has no faces (a scan to fit needs a surface)");
+  validate(scan, "scan " + cmd.scan);
+  MatrixX3dR scan_landmarks;
+  if (!cmd.landmarks.empty()) {
+    scan_landmarks = parse_scan_landmarks(read_text_file(cmd.landmarks, "landmarks"), "landmarks " + cmd.landmarks);
+    require(scan_landmarks.rows() == 68,
+            "landmarks: expected 68 points (iBUG order), found " + std::to_string(scan_landmarks.rows()) + " in " + cmd.landmarks);
+  }
+  ImageF texture, displacement;
+  if (!cmd.texture.empty()) {
+    require(scan.has_uvs(), "scan " + cmd.scan + " has no UVs, so --texture cannot be transferred");
+    texture = read_image(cmd.texture, ColorSpace::srgb);
+  }
+  if (!cmd.displacement.empty()) {
+    require(scan.has_uvs(), "scan " + cmd.scan + " has no UVs, so --displacement cannot be transferred");
+    const ImageF raw = read_image(cmd.displacement, ColorSpace::data);
+    displacement = ImageF(raw.height, raw.width, 1, ColorSpace::data);
+    for (std::size_t p = 0; p < displacement.pixels.size(); ++p) {
+      displacement.pixels[p] = static_cast<float>((raw.pixels[p * raw.channels] - cmd.displacement_mid_level) * cmd.displacement_scale);
+    }
+  }
+  if (cmd.flip_texture_v) {
+    for (ImageF* img : {&texture, &displacement}) {
+      const std::size_t row = static_cast<std::size_t>(img->width) * img->channels;
+      for (Index y = 0; y < img->height / 2; ++y) {
+        std::swap_ranges(img->pixels.begin() + static_cast<std::ptrdiff_t>(y * row),
+                         img->pixels.begin() + static_cast<std::ptrdiff_t>((y + 1) * row),
+                         img->pixels.begin() + static_cast<std::ptrdiff_t>((img->height - 1 - y) * row));
+      }
+    }
+  }
+  const FaceModel model = read_face_model(cmd.model);
+  const std::vector<Index> lm_vertices = landmark_vertices(cmd.model, model.vertex_count());
+  require(lm_vertices.size() == 68, "the model names " + std::to_string(lm_vertices.size()) +
+                                        " landmark vertices in vertex_indices.json; furrow fit needs the 68 iBUG points");
+  say("read scan " + cmd.scan + " (" + std::to_string(scan.vertex_count()) + " vertices) and model " + model.source);
+
+  json landmark_source;
+  ScanLandmarks detected;
+  if (cmd.detect_landmarks) {
+    const SurfaceQuery q(weld_by_position(scan).mesh);
+    ScanLandmarkOptions lo;
+    lo.render.size = cmd.detect_size;
+    detected = detect_scan_landmarks(weld_by_position(scan).mesh, q, texture, lo);
+    scan_landmarks = detected.points;
+    landmark_source = {{"kind", "detected"},
+                       {"detector", "dlib HOG face detector + 68-point shape predictor"},
+                       {"render", {{"view", "orthographic along -Z, +Y up"}, {"size", cmd.detect_size}}},
+                       {"detector_score", detected.detector_score}};
+    say("detected 68 landmarks on a frontal render (score " + std::to_string(detected.detector_score) + ")");
+  } else {
+    landmark_source = {{"kind", "file"}, {"file", fs::absolute(cmd.landmarks).lexically_normal().string()}};
+  }
+
+  const FitResult r = fit_scan(model, lm_vertices, scan, scan_landmarks, options);
+  say("fitted " + std::to_string(r.fitted_vertices) + " skin vertices (" + std::to_string(r.icp_steps.size()) +
+      " ICP steps)");
+
+  // Model units -> mm: through the scan's stated unit and the similarity's scale when known, else
+  // the model's own unit (the scan is then measured at the size the landmarks gave it).
+  double to_mm = 0;
+  std::string conversion;
+  if (unit_mm(cmd.scan_units) > 0) {
+    to_mm = unit_mm(cmd.scan_units) / r.scan_to_model.scale;
+    conversion = "scan units are " + cmd.scan_units + "; a model-frame length L is L / " +
+                 std::to_string(r.scan_to_model.scale) + " scan " + cmd.scan_units + " (the landmark similarity's scale)";
+  } else if (unit_mm(model.unit) > 0) {
+    to_mm = unit_mm(model.unit);
+    conversion = "the scan has no calibrated unit: distances are measured in the model's frame (" + model.unit +
+                 ") after the landmark similarity scaled the scan to the model's size";
+  } else {
+    to_mm = 1;
+    conversion = "neither the scan nor the model states a unit: distances are in model units, not mm";
+  }
+
+  // Texture transfer into the model's layout (the faces that own the UV tile).
+  Mesh fitted = model.mean();
+  fitted.positions = r.positions;
+  TexelMapOptions tmo;
+  tmo.gutter = cmd.gutter;
+  tmo.materials = {"M_Face"};
+  if (std::find(fitted.material_names.begin(), fitted.material_names.end(), "M_Face") == fitted.material_names.end()) {
+    tmo.materials.clear();
+  }
+  const SurfaceQuery scan_query(r.scan);
+  TextureTransferOptions tto;
+  tto.max_distance = cmd.max_distance;
+  const TexelMap map(fitted, cmd.texture_size, cmd.texture_size, tmo);
+  const TexelProjection proj = project_texels(map, fitted, scan_query, tto);
+  Identity id;
+  id.name = cmd.name.empty() ? fs::path(cmd.output).filename().string() : cmd.name;
+  id.neutral = fitted;
+  id.uv_materials = tmo.materials;
+  id.has_wrinkle_maps = false;
+  TransferredTexture albedo, disp;
+  if (!texture.empty()) {
+    albedo = transfer_texture(proj, scan_query, r.scan, texture, tto);
+    id.maps.albedo_neutral = albedo.image;
+    if (id.maps.albedo_neutral.channels == 4) {  // alpha is not albedo
+      ImageF rgb(albedo.image.height, albedo.image.width, 3, albedo.image.color_space);
+      for (std::size_t p = 0; p < rgb.pixels.size() / 3; ++p) {
+        for (int c = 0; c < 3; ++c) rgb.pixels[p * 3 + c] = albedo.image.pixels[p * 4 + c];
+      }
+      id.maps.albedo_neutral = rgb;
+    }
+  } else {
+    id.maps.albedo_neutral = ImageF(cmd.texture_size, cmd.texture_size, 3, ColorSpace::srgb, 0.5f);
+  }
+  double disp_to_model = 1;
+  if (!displacement.empty()) {
+    disp = transfer_texture(proj, scan_query, r.scan, displacement, tto);
+    disp_to_model = cmd.displacement_units == "scan" ? r.scan_to_model.scale
+                                                      : unit_mm(cmd.displacement_units) / std::max(unit_mm(model.unit), 1e-300);
+    require(cmd.displacement_units == "scan" || unit_mm(model.unit) > 0,
+            "--displacement-units " + cmd.displacement_units + " needs a model that states its unit; use --displacement-units scan");
+    for (float& v : disp.image.pixels) v = static_cast<float>(v * disp_to_model);
+    id.maps.displacement_neutral = disp.image;
+  } else {
+    id.maps.displacement_neutral = ImageF(cmd.texture_size, cmd.texture_size, 1, ColorSpace::data, 0.0f);
+  }
+  id.maps.albedo_compressed = id.maps.albedo_expanded = id.maps.albedo_neutral;
+  id.maps.displacement_compressed = id.maps.displacement_expanded = id.maps.displacement_neutral;
+  id.displacement_units = model.unit;
+  say("transferred textures (" + std::to_string(proj.projected_texels) + " of " + std::to_string(proj.layout_texels) +
+      " layout texels found the scan)");
+
+  json prov;
+  prov["made_by"] = "furrow fit";
+  prov["scan"] = {{"mesh", fs::absolute(cmd.scan).lexically_normal().string()},
+                  {"vertices", scan.vertex_count()},
+                  {"units", cmd.scan_units},
+                  {"texture", cmd.texture.empty() ? "" : fs::absolute(cmd.texture).lexically_normal().string()},
+                  {"displacement", cmd.displacement.empty() ? "" : fs::absolute(cmd.displacement).lexically_normal().string()},
+                  {"textures_flipped_v", cmd.flip_texture_v}};
+  prov["model"] = {{"source", model.source}, {"unit", model.unit}, {"vertices", model.vertex_count()}};
+  prov["landmarks"] = landmark_source;
+  json lm_model = json::array();
+  for (Eigen::Index l = 0; l < r.scan_landmarks.rows(); ++l) {
+    lm_model.push_back({r.scan_landmarks(l, 0), r.scan_landmarks(l, 1), r.scan_landmarks(l, 2)});
+  }
+  prov["landmarks"]["points_model_frame"] = lm_model;
+  json rot = json::array();
+  for (int i = 0; i < 3; ++i) rot.push_back({r.scan_to_model.rotation(i, 0), r.scan_to_model.rotation(i, 1), r.scan_to_model.rotation(i, 2)});
+  prov["scan_to_model"] = {{"scale", r.scan_to_model.scale},
+                           {"rotation", rot},
+                           {"translation", {r.scan_to_model.translation[0], r.scan_to_model.translation[1], r.scan_to_model.translation[2]}}};
+  json beta = json::array();
+  for (Eigen::Index k = 0; k < r.identity.size(); ++k) beta.push_back(r.identity[k]);
+  prov["identity_coefficients"] = beta;
+  prov["identity_names"] = model.identity_names();
+  prov["distance_conversion"] = conversion;
+  prov["mm_per_model_unit"] = to_mm;
+  prov["scan_to_fit"] = {{"region", "scan vertices whose closest point on the fit's narrow face area (ICT faces 0:6560) is not on its boundary"},
+                         {"before", stats_json(r.distance_before, to_mm)},
+                         {"identity", stats_json(r.distance_identity, to_mm)},
+                         {"after", stats_json(r.distance_after, to_mm)}};
+  // The 51 inner landmarks (17..67: brows, nose, eyes, mouth) without the jaw contour, whose 2D
+  // detections slide along the silhouette.
+  auto inner = [&](PositionsRef p) {
+    MatrixX3dR a(51, 3), b(51, 3);
+    for (int l = 17; l < 68; ++l) {
+      a.row(l - 17) = p.row(lm_vertices[l]).cast<double>();
+      b.row(l - 17) = r.scan_landmarks.row(l);
+    }
+    return point_distance(a, b);
+  };
+  prov["landmark_error_inner"] = {{"landmarks", "17..67"},
+                                  {"before", stats_json(inner(r.aligned_mean), to_mm)},
+                                  {"after", stats_json(inner(r.positions), to_mm)}};
+  prov["landmark_error"] = {{"before", stats_json(r.landmarks_before, to_mm)},
+                            {"identity", stats_json(r.landmarks_identity, to_mm)},
+                            {"after", stats_json(r.landmarks_after, to_mm)}};
+  json steps = json::array();
+  for (const IcpStep& s : r.icp_steps) {
+    steps.push_back({{"stiffness", s.stiffness}, {"landmark_weight", s.landmark_weight}, {"iterations", s.iterations},
+                     {"correspondences", s.correspondences}, {"mean_distance_mm", s.mean_distance * to_mm},
+                     {"landmark_rms_mm", s.landmark_rms * to_mm}});
+  }
+  prov["icp"] = {{"steps", steps}, {"fitted_vertices", r.fitted_vertices}, {"max_distance_model_units", cmd.max_distance}};
+  prov["texture_transfer"] = {{"size", cmd.texture_size}, {"gutter", cmd.gutter}, {"projected_texels", proj.projected_texels},
+                              {"layout_texels", proj.layout_texels}, {"fill_radius", tto.fill_radius}};
+  if (!displacement.empty()) {
+    prov["displacement"] = {{"mid_level", cmd.displacement_mid_level}, {"scale", cmd.displacement_scale},
+                            {"units", cmd.displacement_units}, {"to_model_units", disp_to_model}, {"written_units", model.unit}};
+  }
+  id.provenance = prov.dump();
+
+  StagedDir staged(cmd.output, cmd.force);
+  const fs::path tmp = staged.path();
+  write_file_atomically(tmp / "neutral.obj", Overwrite::forbid, [&](std::ostream& o) { write_obj(o, fitted); });
+  write_identity(tmp, id, tmp / "neutral.obj", tmp / "neutral.obj", Overwrite::allow);
+  {
+    // The manifest names the mesh relative to the directory, so the directory can move.
+    json m = json::parse(read_text_file(tmp / "identity.json", "identity.json"));
+    m["neutral_mesh"] = "neutral.obj";
+    m["uv_mesh"] = "neutral.obj";
+    write_file_atomically(tmp / "identity.json", Overwrite::allow, [&](std::ostream& o) { o << m.dump(2) << "\n"; });
+  }
+  if (cmd.previews) {
+    fs::create_directories(tmp / "previews");
+    PreviewOptions po;
+    po.width = po.height = 512;
+    po.faces_last = model.mean().face_count();
+    Mesh scan_view = r.scan;
+    const ColorsF grey = ColorsF::Constant(scan_view.vertex_count(), 3, 0.7f);
+    write_image(tmp / "previews" / "scan.png", render_preview(scan_view, scan_view.positions, grey, {512, 512}), Overwrite::forbid);
+    // The skin and eyes (faces before the teeth), coloured by distance to the scan (0 .. 5 mm).
+    Index skin_last = 0;
+    for (Index f = 0; f < fitted.face_count(); ++f) {
+      const std::string& m = fitted.face_materials.empty() ? std::string() : fitted.material_names[fitted.face_materials[f]];
+      if (m == "M_Face" || m == "M_BackHead") skin_last = f + 1;
+    }
+    po.faces_last = skin_last > 0 ? skin_last : fitted.face_count();
+    po.fit_first = 0;
+    po.fit_last = skin_last > 0 ? std::min<Index>(6560, skin_last) : 0;
+    write_image(tmp / "previews" / "before.png",
+                render_preview(fitted, r.aligned_mean, distance_colors(r.aligned_mean, scan_query, to_mm, 5.0), po), Overwrite::forbid);
+    write_image(tmp / "previews" / "identity.png",
+                render_preview(fitted, r.identity_positions, distance_colors(r.identity_positions, scan_query, to_mm, 5.0), po),
+                Overwrite::forbid);
+    write_image(tmp / "previews" / "after.png",
+                render_preview(fitted, r.positions, distance_colors(r.positions, scan_query, to_mm, 5.0), po), Overwrite::forbid);
+    po.specular = 0.05f;
+    write_image(tmp / "previews" / "albedo_on_fit.png",
+                render_preview(fitted, r.positions, albedo_colors(fitted, id.maps.albedo_neutral), po), Overwrite::forbid);
+    PreviewOptions tq = po;
+    tq.view = PreviewView::three_quarter;
+    write_image(tmp / "previews" / "albedo_on_fit_three_quarter.png",
+                render_preview(fitted, r.positions, albedo_colors(fitted, id.maps.albedo_neutral), tq), Overwrite::forbid);
+    // Tension of the fitted neutral under ICT expressions (the model's deltas added to the fit).
+    std::vector<std::string> names;
+    std::stringstream ss(cmd.preview_expressions);
+    for (std::string e; std::getline(ss, e, ',');) {
+      if (!e.empty()) names.push_back(e);
+    }
+    po.specular = 0.15f;
+    const TensionEvaluator tension(fitted);
+    for (const std::string& e : names) {
+      const Index k = model.find_expression(e);
+      MatrixX3fR posed = r.positions;
+      const ShapeDeltas& X = model.expression_deltas();
+      for (Index v = 0; v < posed.rows(); ++v) {
+        for (int a = 0; a < 3; ++a) posed(v, a) += X(3 * v + a, k);
+      }
+      const TensionResult t = tension.evaluate(posed);
+      write_image(tmp / "previews" / ("tension_" + e + ".png"),
+                  render_preview(fitted, posed, tension_colors(t.w_stretch, t.w_compress), po), Overwrite::forbid);
+    }
+    if (cmd.detect_landmarks) {
+      Image8 img = detected.render.image;
+      for (Eigen::Index l = 0; l < detected.pixels.rows(); ++l) {
+        const int cx = static_cast<int>(std::lround(detected.pixels(l, 0))), cy = static_cast<int>(std::lround(detected.pixels(l, 1)));
+        for (int dy = -2; dy <= 2; ++dy) {
+          for (int dx = -2; dx <= 2; ++dx) {
+            const int x = cx + dx, y = cy + dy;
+            if (x < 0 || y < 0 || x >= img.width || y >= img.height) continue;
+            img.at(y, x, 0) = 0;
+            img.at(y, x, 1) = 255;
+            img.at(y, x, 2) = 0;
+          }
+        }
+      }
+      write_image(tmp / "previews" / "detected_landmarks.png", img, Overwrite::forbid);
+    }
+    say("wrote previews");
+  }
+  staged.commit();
+  if (!cmd.quiet) {
+    std::cout << std::fixed << std::setprecision(2) << "fitted " << cmd.scan << " into " << model.source << ": scan-to-fit "
+              << r.distance_after.mean * to_mm << " mm mean, " << r.distance_after.p95 * to_mm << " mm p95 (before "
+              << r.distance_before.mean * to_mm << " / " << r.distance_before.p95 * to_mm << "); landmarks "
+              << r.landmarks_after.mean * to_mm << " mm mean (before " << r.landmarks_before.mean * to_mm << "); wrote "
+              << cmd.output << "\n";
+  }
+}
+
+}  // namespace
+
+void add_fit_command(CLI::App& app) {
+  auto cmd = std::make_shared<FitCommand>();
+  CLI::App* sub = app.add_subcommand(
+      "fit", "Fit a scan into a face model's topology and move its textures into the model's UV layout (an identity directory)");
+  sub->add_option("--model", cmd->model, "ICT-FaceKit model folder (with vertex_indices.json)")->required();
+  sub->add_option("--scan", cmd->scan, "scan mesh (.obj, .gltf, .glb), facing +Z with +Y up")->required();
+  sub->add_option("--landmarks", cmd->landmarks, "68 3D landmarks of the scan in iBUG order (menpo LJSON or a JSON list)");
+  sub->add_flag("--detect-landmarks", cmd->detect_landmarks,
+                "find the landmarks with dlib on a frontal textured render of the scan, lifted by ray casts");
+  sub->add_option("--texture", cmd->texture, "the scan's albedo (in its UVs)");
+  sub->add_option("--displacement", cmd->displacement, "the scan's displacement map (in its UVs), first channel");
+  sub->add_option("--displacement-mid-level", cmd->displacement_mid_level, "file value of zero height (default 0.5)");
+  sub->add_option("--displacement-scale", cmd->displacement_scale, "height = (value - mid level) * scale (default 1)");
+  sub->add_option("--displacement-units", cmd->displacement_units,
+                  "unit of the heights: scan (the scan's own unit; default), mm, cm or m");
+  sub->add_flag("--flip-texture-v", cmd->flip_texture_v,
+                "the scan's texture images are stored upside down relative to its UVs (Lee Perry-Smith's, made for three.js's flipY)");
+  sub->add_option("--scan-units", cmd->scan_units, "the scan's length unit for the reported distances: mm, cm, m or unknown");
+  sub->add_option("--texture-size", cmd->texture_size, "size of the transferred maps (default 1024)");
+  sub->add_option("--gutter", cmd->gutter, "texels of gutter around the UV islands (default 4)");
+  sub->add_option("--stiffness", cmd->stiffness, "non-rigid ICP stiffness schedule (default 50,20,10,5,2.5,1.5)");
+  sub->add_option("--iterations", cmd->iterations, "non-rigid ICP iterations per stiffness step (default 3)");
+  sub->add_option("--identity-iterations", cmd->identity_iterations, "identity / similarity alternations (default 4)");
+  sub->add_option("--identity-regularization", cmd->identity_regularization,
+                  "weight of the identity prior |beta|^2 (default 2; docs/fitting.md)");
+  sub->add_option("--max-distance", cmd->max_distance, "correspondences farther than this are rejected, model units (default 1.5)");
+  sub->add_flag("--no-nonrigid", cmd->no_nonrigid, "stop after the identity fit");
+  sub->add_option("--detect-size", cmd->detect_size, "render size for --detect-landmarks (default 640)");
+  sub->add_flag("--previews", cmd->previews, "also write pictures of the fit to IDENTITY_DIR/previews");
+  sub->add_option("--preview-expressions", cmd->preview_expressions, "expressions whose tension the previews show");
+  sub->add_option("--name", cmd->name, "identity name (default: the output folder's name)");
+  sub->add_option("-o,--output", cmd->output, "identity directory to write")->required();
+  sub->add_flag("--force", cmd->force, "overwrite an existing output");
+  sub->add_flag("--quiet", cmd->quiet, "no progress lines");
+  sub->callback([cmd] { run_fit(*cmd); });
+}
+
+}  // namespace furrow::cli

@@ -1,0 +1,58 @@
+#pragma once
+/// \file
+/// Moving a scan's textures into a model's UV layout: every texel of the layout (a TexelMap over the
+/// fitted mesh, gutter included) shows a point of the fitted surface; its closest point on the scan
+/// gives a scan triangle, the scan's UVs there, and a bilinear sample of the scan's texture. Texels
+/// whose fitted point has no acceptable scan point (too far, normals disagree, or off the scan's
+/// boundary: regions the scan does not show) copy the nearest transferred texel within
+/// `fill_radius` texels, and the mean of the transferred texels beyond that, so the map has no holes
+/// and no background.
+
+#include <furrow/core/image.h>
+#include <furrow/core/mesh.h>
+#include <furrow/fit/surface_query.h>
+#include <furrow/texture/texel_map.h>
+
+#include <limits>
+#include <vector>
+
+namespace furrow {
+
+struct TextureTransferOptions {
+  double max_distance = std::numeric_limits<double>::infinity();  ///< fitted-mesh units
+  double max_normal_angle_deg = 75.0;  ///< between the fitted and the scan normal
+  bool reject_boundary = true;         ///< a closest point on the scan's boundary is not a correspondence
+  Index fill_radius = 16;              ///< texels (8-neighbour steps) filled from the nearest transferred texel
+};
+
+/// Per texel of a layout, the scan point it shows.
+struct TexelProjection {
+  Index width = 0, height = 0;
+  std::vector<SurfacePoint> points;  ///< W*H, row-major; found = false where none was accepted
+  Index projected_texels = 0;        ///< texels with a scan point
+  Index layout_texels = 0;           ///< texels the layout covers (inside + gutter)
+};
+
+/// Projects each covered texel of `map` (built on `fitted`'s UVs) from the fitted surface
+/// (`fitted`'s positions) onto the scan. `scan` must be built on the scan mesh whose UVs are sampled
+/// later. \throws InvalidInput if the map was built for another vertex count or an option is out
+/// of range.
+TexelProjection project_texels(const TexelMap& map, const Mesh& fitted, const SurfaceQuery& scan,
+                               const TextureTransferOptions& options = {});
+
+/// A texture in the layout: image (H x W x C of the scan texture's C and colour space) and, per
+/// texel, 1 where it was sampled from the scan, 2 where filled from a neighbour, 3 where given the
+/// mean.
+struct TransferredTexture {
+  ImageF image;
+  std::vector<std::uint8_t> source;
+  Index sampled = 0, filled = 0, mean_filled = 0;
+};
+
+/// Samples `texture` (in `scan_mesh`'s UV layout) at every projected texel and fills the rest.
+/// \throws InvalidInput if the scan mesh has no UVs, the texture is empty, or no texel was
+/// projected (nothing to transfer).
+TransferredTexture transfer_texture(const TexelProjection& projection, const SurfaceQuery& scan, const Mesh& scan_mesh,
+                                    const ImageF& texture, const TextureTransferOptions& options = {});
+
+}  // namespace furrow

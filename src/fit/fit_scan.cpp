@@ -1,0 +1,320 @@
+#include <furrow/core/error.h>
+#include <furrow/fit/fit_scan.h>
+#include <furrow/fit/surface_query.h>
+#include <furrow/geometry/weld.h>
+
+#include <Eigen/Cholesky>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+namespace furrow {
+
+namespace {
+
+std::vector<bool> faces_of_materials(const Mesh& mesh, const std::vector<std::string>& materials) {
+  std::vector<bool> use(mesh.face_count(), materials.empty());
+  if (materials.empty()) return use;
+  std::set<Index> ids;
+  for (const std::string& m : materials) {
+    const auto it = std::find(mesh.material_names.begin(), mesh.material_names.end(), m);
+    if (it == mesh.material_names.end()) {
+      std::string names;
+      for (const auto& n : mesh.material_names) names += (names.empty() ? "" : ", ") + n;
+      throw InvalidInput("material " + m + " is not in the model's mesh (it has: " + (names.empty() ? "none" : names) + ")");
+    }
+    ids.insert(static_cast<Index>(it - mesh.material_names.begin()));
+  }
+  for (Index f = 0; f < mesh.face_count(); ++f) {
+    use[f] = !mesh.face_materials.empty() && ids.count(mesh.face_materials[f]) > 0;
+  }
+  return use;
+}
+
+MatrixX3dR rows_of(PositionsRef p, const std::vector<Index>& idx) {
+  MatrixX3dR out(static_cast<Eigen::Index>(idx.size()), 3);
+  for (std::size_t k = 0; k < idx.size(); ++k) out.row(static_cast<Eigen::Index>(k)) = p.row(idx[k]).cast<double>();
+  return out;
+}
+
+double percentile(std::vector<double> v, double q) {
+  if (v.empty()) return 0;
+  const std::size_t k = std::min(v.size() - 1, static_cast<std::size_t>(std::ceil(q * double(v.size())) - 1));
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+  return v[k];
+}
+
+DistanceStats stats_of(const std::vector<double>& d) {
+  DistanceStats s;
+  s.count = static_cast<Index>(d.size());
+  if (d.empty()) return s;
+  double sum = 0;
+  for (double x : d) {
+    sum += x;
+    s.max = std::max(s.max, x);
+  }
+  s.mean = sum / double(d.size());
+  s.p95 = percentile(d, 0.95);
+  return s;
+}
+
+}  // namespace
+
+namespace {
+
+Mesh submesh_of(const Mesh& mesh, const std::vector<bool>& use, std::vector<Index>& vertices) {
+  std::vector<Index> map(mesh.vertex_count(), -1);
+  vertices.clear();
+  Mesh out;
+  out.face_offsets = {0};
+  for (Index f = 0; f < mesh.face_count(); ++f) {
+    if (!use[f]) continue;
+    for (Index c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
+      const Index v = mesh.face_vertices[c];
+      if (map[v] < 0) {
+        map[v] = static_cast<Index>(vertices.size());
+        vertices.push_back(v);
+      }
+      out.face_vertices.push_back(map[v]);
+    }
+    out.face_offsets.push_back(static_cast<Index>(out.face_vertices.size()));
+  }
+  require(!vertices.empty(), "no face of the model's mesh has the materials asked for");
+  out.positions.resize(static_cast<Eigen::Index>(vertices.size()), 3);
+  for (std::size_t k = 0; k < vertices.size(); ++k) out.positions.row(static_cast<Eigen::Index>(k)) = mesh.positions.row(vertices[k]);
+  return out;
+}
+
+}  // namespace
+
+Mesh submesh_by_materials(const Mesh& mesh, const std::vector<std::string>& materials, std::vector<Index>& vertices) {
+  return submesh_of(mesh, faces_of_materials(mesh, materials), vertices);
+}
+
+Mesh submesh_by_faces(const Mesh& mesh, Index first, Index last, std::vector<Index>& vertices) {
+  if (first == 0 && last == 0) last = mesh.face_count();
+  require(first >= 0 && first < last && last <= mesh.face_count(),
+          "face range " + std::to_string(first) + ":" + std::to_string(last) + " is outside the mesh's " +
+              std::to_string(mesh.face_count()) + " faces");
+  std::vector<bool> use(mesh.face_count(), false);
+  for (Index f = first; f < last; ++f) use[f] = true;
+  return submesh_of(mesh, use, vertices);
+}
+
+DistanceStats point_distance(const MatrixX3dR& a, const MatrixX3dR& b) {
+  require(a.rows() == b.rows(), "point distance: the point sets differ in size");
+  std::vector<double> d(static_cast<std::size_t>(a.rows()));
+  for (Eigen::Index i = 0; i < a.rows(); ++i) d[static_cast<std::size_t>(i)] = (a.row(i) - b.row(i)).norm();
+  return stats_of(d);
+}
+
+DistanceStats surface_distance(PositionsRef points, const Mesh& surface, Index faces_first, Index faces_last,
+                               const MatrixX3fR& normals, double max_normal_angle_deg) {
+  require(normals.rows() == 0 || normals.rows() == points.rows(), "surface distance: normals do not match the points");
+  std::vector<Index> verts;
+  Mesh region = submesh_by_faces(surface, faces_first, faces_last, verts);
+  const SurfaceQuery q(region);
+  const double cos_max = std::cos(max_normal_angle_deg * M_PI / 180.0);
+  std::vector<double> d(static_cast<std::size_t>(points.rows()), -1.0);
+  tbb::parallel_for(Eigen::Index(0), points.rows(), [&](Eigen::Index i) {
+    const SurfacePoint s = q.closest_point(points.row(i).transpose());
+    if (!s.found || s.on_boundary) return;
+    if (normals.rows() > 0) {
+      const Eigen::Vector3f n = normals.row(i).transpose();
+      if (n.squaredNorm() > 0 && n.dot(q.normal_at(s)) < cos_max) return;
+    }
+    d[static_cast<std::size_t>(i)] = s.distance;
+  });
+  d.erase(std::remove(d.begin(), d.end(), -1.0), d.end());
+  return stats_of(d);
+}
+
+FitResult fit_scan(const FaceModel& model, const std::vector<Index>& landmark_vertices, const Mesh& scan_in,
+                   const MatrixX3dR& scan_landmarks, const FitOptions& options) {
+  require(model.vertex_count() > 0, "model: the face model is empty");
+  require(scan_in.face_count() > 0, "scan: the mesh has no faces (a scan to fit needs a surface)");
+  validate(scan_in, "scan");
+  const std::size_t nl = landmark_vertices.size();
+  require(nl >= 3, "model: needs at least 3 landmark vertices, has " + std::to_string(nl));
+  require(scan_landmarks.rows() == static_cast<Eigen::Index>(nl),
+          "landmarks: expected " + std::to_string(nl) + " points (one per landmark vertex of the model), found " +
+              std::to_string(scan_landmarks.rows()));
+  for (std::size_t l = 0; l < nl; ++l) {
+    require(landmark_vertices[l] >= 0 && landmark_vertices[l] < model.vertex_count(),
+            "model: landmark " + std::to_string(l) + " uses vertex " + std::to_string(landmark_vertices[l]) +
+                "; the model has " + std::to_string(model.vertex_count()) + " vertices");
+    require(scan_landmarks.row(static_cast<Eigen::Index>(l)).allFinite(), "landmarks: point " + std::to_string(l) + " is not finite");
+  }
+  require(options.identity_iterations >= 0 && options.identity_iterations <= 100, "fit: identity iterations must be 0 to 100");
+  require(std::isfinite(options.identity_regularization) && options.identity_regularization >= 0,
+          "fit: identity regularization must be finite and >= 0");
+  require(std::isfinite(options.identity_landmark_weight) && options.identity_landmark_weight >= 0,
+          "fit: identity landmark weight must be finite and >= 0");
+  require(options.max_distance > 0 && !std::isnan(options.max_distance), "fit: max distance must be > 0");
+  require(options.max_normal_angle_deg > 0 && options.max_normal_angle_deg <= 180, "fit: max normal angle must be in (0, 180]");
+  require(std::isfinite(options.contour_landmark_weight) && options.contour_landmark_weight >= 0,
+          "fit: contour landmark weight must be finite and >= 0");
+  std::vector<Index> rigid = options.rigid_landmarks;
+  if (rigid.empty()) {
+    for (Index l = nl == 68 ? 17 : 0; l < static_cast<Index>(nl); ++l) rigid.push_back(l);
+  }
+  for (Index l : rigid) {
+    require(l >= 0 && l < static_cast<Index>(nl), "fit: rigid landmark " + std::to_string(l) + " is not a landmark index");
+  }
+
+  const Mesh& mean = model.mean();
+  std::vector<Index> fit_vertices;
+  Mesh fit_mesh = submesh_by_materials(mean, options.fit_materials, fit_vertices);
+  {
+    std::vector<Index> unused;
+    (void)submesh_by_faces(mean, options.report_faces_first, options.report_faces_last, unused);  // validates the range
+  }
+  std::vector<Index> to_fit(mean.vertex_count(), -1);
+  for (std::size_t k = 0; k < fit_vertices.size(); ++k) to_fit[fit_vertices[k]] = static_cast<Index>(k);
+
+  FitResult r;
+  r.fitted_vertices = static_cast<Index>(fit_vertices.size());
+  const WeldResult weld = weld_by_position(scan_in);
+  const Mesh& scan_welded = weld.mesh;
+  const MatrixX3dR scan_lm_rigid = [&] {
+    MatrixX3dR m(static_cast<Eigen::Index>(rigid.size()), 3);
+    for (std::size_t k = 0; k < rigid.size(); ++k) m.row(static_cast<Eigen::Index>(k)) = scan_landmarks.row(rigid[k]);
+    return m;
+  }();
+  auto align_to = [&](PositionsRef model_positions) {
+    const MatrixX3dR target = rows_of(model_positions, landmark_vertices);
+    MatrixX3dR t(static_cast<Eigen::Index>(rigid.size()), 3);
+    for (std::size_t k = 0; k < rigid.size(); ++k) t.row(static_cast<Eigen::Index>(k)) = target.row(rigid[k]);
+    return align_similarity(scan_lm_rigid, t);
+  };
+  auto map_scan = [&](const Similarity& s) {
+    r.scan_to_model = s;
+    r.scan = scan_welded;
+    r.scan.positions = s.apply_float(scan_welded.positions);
+    r.scan_landmarks = s.apply_double(scan_landmarks);
+  };
+
+  const Index K = model.identity_count();
+  r.identity = VectorXf::Zero(K);
+  const VectorXf no_expression = VectorXf::Zero(model.expression_count());
+  MatrixX3fR current = model.evaluate(r.identity, no_expression);
+  map_scan(align_to(current));
+  r.aligned_mean = current;
+  r.distance_before = surface_distance(r.scan.positions, [&] { Mesh m = mean; m.positions = current; return m; }(),
+                                       options.report_faces_first, options.report_faces_last,
+                                     area_weighted_normals(r.scan, r.scan.positions));
+  r.landmarks_before = point_distance(rows_of(current, landmark_vertices), r.scan_landmarks);
+
+  // Identity coefficients: regularised least squares on closest points and landmarks, alternating
+  // with the similarity (which the identity's size changes).
+  const double cos_max = std::cos(options.max_normal_angle_deg * M_PI / 180.0);
+  const ShapeDeltas& I = model.identity_deltas();
+  for (int it = 0; it < options.identity_iterations && K > 0; ++it) {
+    const SurfaceQuery scan_query(r.scan);
+    Mesh cur_fit = fit_mesh;
+    for (std::size_t k = 0; k < fit_vertices.size(); ++k) cur_fit.positions.row(static_cast<Eigen::Index>(k)) = current.row(fit_vertices[k]);
+    const MatrixX3fR normals = area_weighted_normals(cur_fit, cur_fit.positions);
+    std::vector<Eigen::Vector3f> target(fit_vertices.size()), target_normal(fit_vertices.size());
+    std::vector<char> ok(fit_vertices.size(), 0);
+    tbb::parallel_for(std::size_t(0), fit_vertices.size(), [&](std::size_t k) {
+      const SurfacePoint s = scan_query.closest_point(cur_fit.positions.row(static_cast<Eigen::Index>(k)).transpose(),
+                                                      static_cast<float>(options.max_distance));
+      if (!s.found || s.on_boundary) return;
+      const Eigen::Vector3f n = normals.row(static_cast<Eigen::Index>(k)).transpose();
+      if (n.squaredNorm() > 0 && n.dot(scan_query.normal_at(s)) < cos_max) return;
+      target[k] = s.point;
+      target_normal[k] = scan_query.normal_at(s);
+      ok[k] = 1;
+    });
+    Eigen::MatrixXd AtA = Eigen::MatrixXd::Zero(K, K);
+    Eigen::VectorXd Atb = Eigen::VectorXd::Zero(K);
+    double rows = 0;
+    auto add = [&](Index v, const Eigen::Vector3d& u, double w) {
+      const Eigen::MatrixXd Iv = I.block(3 * static_cast<Eigen::Index>(v), 0, 3, K).cast<double>();
+      const Eigen::Vector3d m = mean.positions.row(v).cast<double>().transpose();
+      AtA += w * Iv.transpose() * Iv;
+      Atb += w * Iv.transpose() * (u - m);
+      rows += w;
+    };
+    // Closest points as point-to-plane rows (they converge without sliding), landmarks point-to-point.
+    for (std::size_t k = 0; k < fit_vertices.size(); ++k) {
+      if (!ok[k]) continue;
+      const Index v = fit_vertices[k];
+      const Eigen::Vector3d n = target_normal[k].cast<double>();
+      const Eigen::RowVectorXd a = n.transpose() * I.block(3 * static_cast<Eigen::Index>(v), 0, 3, K).cast<double>();
+      const double b = n.dot(target[k].cast<double>() - mean.positions.row(v).cast<double>().transpose());
+      AtA += a.transpose() * a;
+      Atb += a.transpose() * b;
+      rows += 1;
+    }
+    for (std::size_t l = 0; l < nl; ++l) {
+      add(landmark_vertices[l], r.scan_landmarks.row(static_cast<Eigen::Index>(l)).transpose(), options.identity_landmark_weight);
+    }
+    AtA += options.identity_regularization * std::max(rows, 1.0) * Eigen::MatrixXd::Identity(K, K) / 100.0;
+    const Eigen::VectorXd beta = AtA.ldlt().solve(Atb);
+    require(beta.allFinite(), "fit: the identity solve failed (non-finite coefficients)");
+    r.identity = beta.cast<float>();
+    current = model.evaluate(r.identity, no_expression);
+    map_scan(align_to(current));
+  }
+  r.identity_positions = current;
+  Mesh identity_mesh = mean;
+  identity_mesh.positions = current;
+  r.distance_identity = surface_distance(r.scan.positions, identity_mesh, options.report_faces_first, options.report_faces_last,
+                                     area_weighted_normals(r.scan, r.scan.positions));
+  r.landmarks_identity = point_distance(rows_of(current, landmark_vertices), r.scan_landmarks);
+
+  r.positions = current;
+  if (options.nonrigid) {
+    // Non-rigid ICP of the skin, landmarks as a soft term.
+    Mesh start = fit_mesh;
+    for (std::size_t k = 0; k < fit_vertices.size(); ++k) start.positions.row(static_cast<Eigen::Index>(k)) = current.row(fit_vertices[k]);
+    IcpLandmarks lm;
+    std::vector<double> w;
+    std::vector<Eigen::Index> rows_used;
+    for (std::size_t l = 0; l < nl; ++l) {
+      const Index v = to_fit[landmark_vertices[l]];
+      if (v < 0) continue;  // a landmark outside the fitted region does not take part
+      lm.vertices.push_back(v);
+      rows_used.push_back(static_cast<Eigen::Index>(l));
+      w.push_back(nl == 68 && l < 17 ? options.contour_landmark_weight : 1.0);
+    }
+    lm.targets.resize(static_cast<Eigen::Index>(rows_used.size()), 3);
+    for (std::size_t k = 0; k < rows_used.size(); ++k) lm.targets.row(static_cast<Eigen::Index>(k)) = r.scan_landmarks.row(rows_used[k]);
+    lm.weights = Eigen::Map<const VectorXd>(w.data(), static_cast<Eigen::Index>(w.size()));
+    NonrigidIcpOptions icp = options.icp;
+    icp.max_distance = options.max_distance;
+    icp.max_normal_angle_deg = options.max_normal_angle_deg;
+    const SurfaceQuery scan_query(r.scan);
+    const NonrigidIcpResult res = nonrigid_icp(start, scan_query, lm, {}, icp);
+    r.icp_steps = res.steps;
+    // Carry the vertices outside the fitted region by the displacement of their closest fitted point.
+    const SurfaceQuery region(start);
+    std::vector<char> fitted(mean.vertex_count(), 0);
+    for (std::size_t k = 0; k < fit_vertices.size(); ++k) {
+      r.positions.row(fit_vertices[k]) = res.positions.row(static_cast<Eigen::Index>(k));
+      fitted[fit_vertices[k]] = 1;
+    }
+    tbb::parallel_for(Index(0), mean.vertex_count(), [&](Index v) {
+      if (fitted[v]) return;
+      const SurfacePoint s = region.closest_point(current.row(v).transpose());
+      if (!s.found) return;
+      const auto& t = region.triangle_vertices(s.triangle);
+      const float b0 = 1 - s.b1 - s.b2;
+      const Eigen::RowVector3f d = b0 * (res.positions.row(t[0]) - start.positions.row(t[0])) +
+                                   s.b1 * (res.positions.row(t[1]) - start.positions.row(t[1])) +
+                                   s.b2 * (res.positions.row(t[2]) - start.positions.row(t[2]));
+      r.positions.row(v) = current.row(v) + d;
+    });
+  }
+  Mesh fitted_mesh = mean;
+  fitted_mesh.positions = r.positions;
+  r.distance_after = surface_distance(r.scan.positions, fitted_mesh, options.report_faces_first, options.report_faces_last,
+                                     area_weighted_normals(r.scan, r.scan.positions));
+  r.landmarks_after = point_distance(rows_of(r.positions, landmark_vertices), r.scan_landmarks);
+  return r;
+}
+
+}  // namespace furrow

@@ -1,0 +1,167 @@
+// furrow fit through the CLI: the James scan (file landmarks) and Lee Perry-Smith (detected
+// landmarks, displacement) become identity directories that load and drive `furrow synth`; bad
+// input gives one error line and writes nothing.
+#include "support/test_data.h"
+
+#include <furrow/geometry/primitives.h>
+#include <furrow/io/face_model_io.h>
+#include <furrow/io/identity.h>
+#include <furrow/io/obj.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+namespace furrow {
+namespace {
+namespace fs = std::filesystem;
+
+// A quick schedule keeps the tests short (and bearable under ASan); the docs use the defaults.
+const std::vector<std::string> kQuick = {"--stiffness", "20,5,2", "--iterations", "2", "--identity-iterations", "3",
+                                         "--texture-size", "256", "--quiet"};
+
+std::vector<std::string> args_with(std::vector<std::string> a, const std::vector<std::string>& more) {
+  a.insert(a.end(), more.begin(), more.end());
+  return a;
+}
+
+// The fitted neutral plus an ICT expression's deltas: an expression mesh of the fitted identity.
+void write_expression(const fs::path& out, const Identity& id, const std::string& name) {
+  IctModelOptions o;
+  o.identity_modes = 0;
+  o.expressions = {name};
+  const FaceModel m = read_ict_face_model(test::data_path("ict-facekit/FaceXModel"), o);
+  Mesh e = id.neutral;
+  for (Index v = 0; v < e.vertex_count(); ++v) {
+    for (int a = 0; a < 3; ++a) e.positions(v, a) += m.expression_deltas()(3 * v + a, 0);
+  }
+  write_obj(out, e);
+}
+
+TEST(CliFit, JamesBecomesAnIdentityThatSynthAccepts) {
+  test::TempDir tmp;
+  const fs::path out = tmp / "james";
+  const auto r = test::run_furrow(args_with(
+      {"fit", "--model", test::data_path("ict-facekit/FaceXModel").string(), "--scan",
+       test::data_path("james-menpo3d/james.obj").string(), "--landmarks", test::data_path("james-menpo3d/james.ljson").string(),
+       "--texture", test::data_path("james-menpo3d/james.jpg").string(), "--scan-units", "mm", "--previews", "-o", out.string()},
+      kQuick));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(r.err.empty()) << r.err;
+  const Identity id = load_identity(out);
+  EXPECT_EQ(id.neutral.vertex_count(), 26719);
+  EXPECT_FALSE(id.has_wrinkle_maps);
+  EXPECT_EQ(id.maps.albedo_neutral.width, 256);
+  EXPECT_EQ(id.uv_materials, std::vector<std::string>{"M_Face"});
+  // The manifest names the mesh inside the directory, so the directory can move.
+  const auto manifest = nlohmann::json::parse(test::read_text(out / "identity.json"));
+  EXPECT_EQ(manifest["neutral_mesh"], "neutral.obj");
+  const auto& p = manifest["provenance"];
+  EXPECT_EQ(p["landmarks"]["kind"], "file");
+  EXPECT_EQ(p["identity_coefficients"].size(), 6u);
+  const double after = p["scan_to_fit"]["after"]["mean_mm"].get<double>();
+  const double before = p["scan_to_fit"]["before"]["mean_mm"].get<double>();
+  EXPECT_LT(after, 1.0);
+  EXPECT_LT(after, before);
+  EXPECT_LT(p["landmark_error"]["after"]["mean_mm"].get<double>(), p["landmark_error"]["before"]["mean_mm"].get<double>());
+  EXPECT_LT(p["landmark_error_inner"]["after"]["mean_mm"].get<double>(), 3.5);
+  // The albedo is the scan's skin, not a flat fill: it varies and is mostly sampled.
+  const auto& tt = p["texture_transfer"];
+  EXPECT_GT(tt["projected_texels"].get<double>(), 0.5 * tt["layout_texels"].get<double>());
+  for (const char* f : {"before.png", "after.png", "albedo_on_fit.png", "tension_jawOpen.png", "scan.png"}) {
+    EXPECT_TRUE(fs::exists(out / "previews" / f)) << f;
+  }
+  // furrow synth takes it.
+  write_expression(tmp / "jawOpen.obj", id, "jawOpen");
+  const auto s = test::run_furrow({"synth", "--identity", out.string(), "--expression", (tmp / "jawOpen.obj").string(), "-o",
+                                   (tmp / "frame").string()});
+  ASSERT_EQ(s.exit_code, 0) << s.err;
+  EXPECT_TRUE(fs::exists(tmp / "frame" / "albedo.png"));
+  // Without --force the output is not overwritten.
+  const auto again = test::run_furrow(args_with({"fit", "--model", test::data_path("ict-facekit/FaceXModel").string(), "--scan",
+                                                 test::data_path("james-menpo3d/james.obj").string(), "--landmarks",
+                                                 test::data_path("james-menpo3d/james.ljson").string(), "-o", out.string()},
+                                                kQuick));
+  EXPECT_EQ(again.exit_code, 2);
+  EXPECT_NE(again.err.find("already exists"), std::string::npos) << again.err;
+}
+
+TEST(CliFit, LeePerrySmithWithDetectedLandmarksAndDisplacement) {
+  test::TempDir tmp;
+  const fs::path out = tmp / "lps";
+  const auto r = test::run_furrow(args_with(
+      {"fit", "--model", test::data_path("ict-facekit/FaceXModel").string(), "--scan",
+       test::data_path("lee-perry-smith/derived/LeePerrySmith.obj").string(), "--detect-landmarks", "--texture",
+       test::data_path("lee-perry-smith/Map-COL.jpg").string(), "--displacement",
+       test::data_path("lee-perry-smith/Infinite-Level_02_Disp_NoSmoothUV-4096.jpg").string(), "--displacement-mid-level",
+       "0.5", "--displacement-scale", "0.02", "--flip-texture-v", "-o", out.string()},
+      kQuick));
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const Identity id = load_identity(out);
+  const auto p = nlohmann::json::parse(id.provenance);
+  EXPECT_EQ(p["landmarks"]["kind"], "detected");
+  EXPECT_LT(p["scan_to_fit"]["after"]["mean_mm"].get<double>(), 1.5);
+  EXPECT_LT(p["scan_to_fit"]["after"]["mean_mm"].get<double>(), 0.6 * p["scan_to_fit"]["before"]["mean_mm"].get<double>());
+  EXPECT_EQ(id.displacement_units, "cm");
+  // The displacement carries the scan's detail: not all zero, and small next to the head.
+  float lo = 0, hi = 0;
+  for (float v : id.maps.displacement_neutral.pixels) {
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  }
+  EXPECT_LT(lo, 0.0f);
+  EXPECT_GT(hi, 0.0f);
+  EXPECT_LT(hi - lo, 1.0f);
+}
+
+TEST(CliFit, BadInputWritesNothing) {
+  test::TempDir tmp;
+  const fs::path out = tmp / "out";
+  const std::string model = test::data_path("ict-facekit/FaceXModel").string();
+  const std::string james = test::data_path("james-menpo3d/james.obj").string();
+  const std::string ljson = test::data_path("james-menpo3d/james.ljson").string();
+  test::write_text(tmp / "nofaces.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+  test::write_text(tmp / "twelve.json", "[[0,0,0],[1,0,0],[0,1,0],[0,0,1],[1,1,0],[1,0,1],[0,1,1],[1,1,1],[2,0,0],[0,2,0],[0,0,2],[2,2,2]]");
+  // A model folder whose identity mode has another vertex count than its neutral.
+  const fs::path bad_model = tmp / "badmodel";
+  fs::create_directories(bad_model);
+  write_obj(bad_model / "generic_neutral_mesh.obj", make_grid(4, 4, 1, 1));
+  write_obj(bad_model / "identity000.obj", make_grid(3, 3, 1, 1));
+  test::write_text(bad_model / "vertex_indices.json", R"({"expressions": []})");
+  // A model folder that does not name its landmark vertices.
+  const fs::path no_landmarks = tmp / "nolandmarks";
+  fs::create_directories(no_landmarks);
+  write_obj(no_landmarks / "generic_neutral_mesh.obj", make_grid(4, 4, 1, 1));
+  write_obj(no_landmarks / "identity000.obj", make_grid(4, 4, 1.1f, 1));
+  struct Case {
+    std::vector<std::string> args;
+    int code;
+    std::string message;
+  };
+  for (const Case& c : std::vector<Case>{
+           {{"--model", model, "--scan", (tmp / "nofaces.obj").string(), "--landmarks", ljson}, 1, "nofaces.obj: the file defines no faces"},
+           {{"--model", model, "--scan", james, "--landmarks", (tmp / "twelve.json").string()}, 1,
+            "landmarks: expected 68 points (iBUG order), found 12"},
+           {{"--model", bad_model.string(), "--scan", james, "--landmarks", ljson}, 1,
+            "identity000.obj has 16 vertices; the neutral generic_neutral_mesh.obj has 25"},
+           {{"--model", no_landmarks.string(), "--scan", james, "--landmarks", ljson}, 1, "has no vertex_indices.json"},
+           {{"--model", model, "--scan", james}, 1, "pass exactly one of --landmarks FILE and --detect-landmarks"},
+           {{"--model", model, "--scan", james, "--detect-landmarks"}, 1, "--detect-landmarks renders the scan with its texture"},
+           {{"--model", model, "--scan", james, "--landmarks", ljson, "--stiffness", "5,x"}, 1, "--stiffness '5,x'"},
+           {{"--model", model, "--scan", (tmp / "none.obj").string(), "--landmarks", ljson}, 2, "no such file"},
+       }) {
+    std::vector<std::string> args = {"fit"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    args.push_back("-o");
+    args.push_back(out.string());
+    const auto r = test::run_furrow(args);
+    EXPECT_EQ(r.exit_code, c.code) << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+    EXPECT_FALSE(fs::exists(out));
+  }
+  // Nothing else appeared next to the output (no temporary folder left behind).
+  EXPECT_EQ(tmp.entries(), (std::vector<std::string>{"badmodel", "nofaces.obj", "nolandmarks", "twelve.json"}));
+}
+
+}  // namespace
+}  // namespace furrow

@@ -1,0 +1,89 @@
+// Texture transfer: a mesh transferred onto itself reproduces its texture; holes are filled.
+#include <furrow/fit/texture_transfer.h>
+#include <furrow/geometry/primitives.h>
+
+#include "support/expect.h"
+
+#include <gtest/gtest.h>
+
+namespace furrow {
+namespace {
+
+// A texture whose value is linear in (u, v), so bilinear sampling reproduces it exactly.
+ImageF ramp(Index size) {
+  ImageF t(size, size, 3, ColorSpace::srgb);
+  for (Index y = 0; y < size; ++y) {
+    for (Index x = 0; x < size; ++x) {
+      t.at(y, x, 0) = (x + 0.5f) / size;
+      t.at(y, x, 1) = 1 - (y + 0.5f) / size;
+      t.at(y, x, 2) = 0.25f;
+    }
+  }
+  return t;
+}
+
+TEST(FitTextureTransfer, AMeshOntoItselfReproducesItsTexture) {
+  const Mesh grid = make_grid(6, 6, 2, 2);
+  const ImageF tex = ramp(64);
+  const TexelMap map(grid, 32, 32, {0, {}});
+  const SurfaceQuery q(grid);
+  TextureTransferOptions o;
+  o.reject_boundary = false;  // the mesh is its own scan: its border is a real correspondence
+  const TexelProjection p = project_texels(map, grid, q, o);
+  EXPECT_EQ(p.projected_texels, p.layout_texels);
+  EXPECT_EQ(p.layout_texels, 32 * 32);
+  const TransferredTexture t = transfer_texture(p, q, grid, tex, o);
+  EXPECT_EQ(t.sampled, 32 * 32);
+  float worst = 0;
+  for (Index y = 0; y < 32; ++y) {
+    for (Index x = 0; x < 32; ++x) {
+      float expect[3];
+      sample_bilinear(tex, (x + 0.5f) / 32, 1 - (y + 0.5f) / 32, expect);
+      for (int c = 0; c < 3; ++c) worst = std::max(worst, std::abs(t.image.at(y, x, c) - expect[c]));
+    }
+  }
+  EXPECT_LT(worst, 1e-4f);
+}
+
+TEST(FitTextureTransfer, TexelsOffTheScanAreFilledFromNeighboursThenTheMean) {
+  const Mesh fitted = make_grid(8, 8, 2, 2);
+  // The scan is the left half of the grid only (x <= 0), with the same UVs.
+  Mesh scan = make_grid(4, 8, 1, 2);
+  for (Index v = 0; v < scan.vertex_count(); ++v) scan.positions(v, 0) -= 0.5f;
+  for (Index k = 0; k < scan.uvs.rows(); ++k) scan.uvs(k, 0) *= 0.5f;
+  const TexelMap map(fitted, 64, 64, {0, {}});
+  const SurfaceQuery q(scan);
+  TextureTransferOptions o;
+  o.max_distance = 0.01;
+  o.fill_radius = 4;
+  const TexelProjection p = project_texels(map, fitted, q, o);
+  EXPECT_EQ(p.projected_texels, 64 * 32);  // the 32 columns left of x = 0
+  const TransferredTexture t = transfer_texture(p, q, scan, ramp(64), o);
+  EXPECT_EQ(t.sampled + t.filled + t.mean_filled, 64 * 64);
+  EXPECT_GT(t.filled, 0);
+  EXPECT_GT(t.mean_filled, 0);
+  // A far-right texel has the mean colour (no background, no NaN).
+  for (int c = 0; c < 3; ++c) EXPECT_TRUE(std::isfinite(t.image.at(32, 63, c)));
+  EXPECT_EQ(t.source[32 * 64 + 63], 3);
+  EXPECT_NEAR(t.image.at(32, 63, 2), 0.25f, 1e-6f);
+}
+
+TEST(FitTextureTransfer, BadInputThrows) {
+  const Mesh grid = make_grid(2, 2, 1, 1);
+  const TexelMap map(grid, 8, 8);
+  const SurfaceQuery q(grid);
+  const Mesh far = make_grid(2, 2, 1, 1);
+  const TexelProjection p = project_texels(map, grid, q);
+  Mesh no_uv = grid;
+  no_uv.uvs.resize(0, 2);
+  no_uv.face_uvs.clear();
+  test::expect_invalid([&] { transfer_texture(p, q, no_uv, ramp(8)); }, "the scan has no UVs");
+  TexelProjection none = p;
+  none.projected_texels = 0;
+  test::expect_invalid([&] { transfer_texture(none, q, grid, ramp(8)); }, "no texel of the layout found a point on the scan");
+  const Mesh other = make_grid(3, 3, 1, 1);
+  test::expect_invalid([&] { project_texels(map, other, q); }, "built for 9 vertices; the fitted mesh has 16");
+}
+
+}  // namespace
+}  // namespace furrow
