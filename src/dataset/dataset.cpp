@@ -1,0 +1,611 @@
+// furrow dataset: samples as pure functions of (config, seed, index), rendered in parallel, written
+// atomically with `_meta.json` last as each sample's completion marker (docs/dataset.md).
+#include <furrow/dataset/dataset.h>
+
+#include <furrow/core/atomic_file.h>
+#include <furrow/core/error.h>
+#include <furrow/dataset/outputs.h>
+#include <furrow/io/face_model_io.h>
+#include <furrow/io/identity.h>
+#include <furrow/io/image_io.h>
+#include <furrow/io/vertex_mask.h>
+#include <furrow/render/face_render.h>
+
+#include <nlohmann/json.hpp>
+#include <tbb/info.h>
+#include <tbb/task_arena.h>
+
+#include <atomic>
+#include <chrono>
+#include <cinttypes>
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <fstream>
+#include <future>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+namespace furrow {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+const char* kStudiolights = "/usr/share/blender/datafiles/studiolights/world";
+// Streams of Rng::for_stream(seed, stream, index): one per drawn quantity, so adding one changes no other.
+constexpr std::uint64_t kStreamCamera = 0x63616d65;   // "came"
+constexpr std::uint64_t kStreamLight = 0x6c696768;    // "ligh"
+constexpr std::uint64_t kStreamRender = 0x726e6472;   // "rndr"
+constexpr std::uint64_t kStreamCapture = 0x63617074;  // "capt"
+constexpr std::uint64_t kStreamNeutral = 0x6e657574;  // "neut"
+
+std::string id6(std::int64_t i) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%06" PRId64, i);
+  return b;
+}
+
+fs::path environment_path(const std::string& e) {
+  if (fs::path(e).has_extension() || e.find('/') != std::string::npos) return e;
+  return fs::path(kStudiolights) / (e + ".exr");
+}
+
+bool is_temporary(const std::string& name) { return name.find(".tmp-") != std::string::npos; }
+
+// The sample a file name belongs to (its leading digits), or -1.
+std::int64_t sample_of(const std::string& name) {
+  std::size_t k = 0;
+  while (k < name.size() && name[k] >= '0' && name[k] <= '9') ++k;
+  if (k < 6 || k > 12 || (k < name.size() && name[k] != '.' && name[k] != '_')) return -1;
+  return std::stoll(name.substr(0, k));
+}
+
+std::string read_all(const fs::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  if (!in) throw IoError("cannot read " + p.string());
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+json matrix_json(const Eigen::MatrixXd& m) {
+  json rows = json::array();
+  for (Eigen::Index i = 0; i < m.rows(); ++i) {
+    json r = json::array();
+    for (Eigen::Index j = 0; j < m.cols(); ++j) r.push_back(m(i, j));
+    rows.push_back(r);
+  }
+  return rows;
+}
+
+std::string dataset_json_text(const DatasetConfig& config, bool pairs) {
+  json j;
+  j["furrow_dataset_output"] = 1;
+  j["config"] = json::parse(canonical_json(config));
+  j["variants"] = dataset_variants(pairs);
+  j["layout"] = "Microsoft Face Synthetics ({id:06d}.png, _seg.png, _ldmks.txt) plus furrow's extras";
+  j["sample_files"] = sample_files(0);
+  return j.dump(2) + "\n";
+}
+
+// The face model as the dataset reads it: an ICT-FaceKit folder without identity modes (identities
+// come from the library) and with the config's shapes; anything else through read_face_model.
+FaceModel load_model(const DatasetConfig& c) {
+  const fs::path p(c.model);
+  if (fs::is_directory(p) && fs::exists(p / "generic_neutral_mesh.obj")) {
+    IctModelOptions o;
+    o.identity_modes = 0;
+    o.expressions = c.shapes;
+    return read_ict_face_model(p, o);
+  }
+  require(c.shapes.empty(), "expression.shapes: only for an ICT-FaceKit model folder (" + c.model + ")");
+  return read_face_model(p);
+}
+
+}  // namespace
+
+ShardSpec parse_shard(const std::string& text) {
+  ShardSpec s;
+  const std::size_t slash = text.find('/');
+  auto bad = [&]() -> InvalidInput {
+    return InvalidInput("--shard " + text + ": expected I/N with 0 <= I < N (e.g. 0/4, or $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)");
+  };
+  if (slash == std::string::npos) throw bad();
+  try {
+    std::size_t u1 = 0, u2 = 0;
+    const std::string a = text.substr(0, slash), b = text.substr(slash + 1);
+    if (a.empty() || b.empty() || a[0] == '-' || b[0] == '-' || a[0] == '+' || b[0] == '+') throw bad();
+    s.index = std::stoll(a, &u1);
+    s.count = std::stoll(b, &u2);
+    if (u1 != a.size() || u2 != b.size()) throw bad();
+  } catch (const std::logic_error&) {
+    throw bad();
+  }
+  if (s.count < 1 || s.count > 1'000'000'000 || s.index < 0 || s.index >= s.count) throw bad();
+  return s;
+}
+
+std::pair<std::int64_t, std::int64_t> shard_range(std::int64_t count, const ShardSpec& shard) {
+  // count <= 1e9 and N <= 1e9: the products fit in 64 bits
+  const std::int64_t lo = count * shard.index / shard.count;
+  const std::int64_t hi = count * (shard.index + 1) / shard.count;
+  return {lo, hi};
+}
+
+std::vector<std::string> sample_files(std::int64_t index) {
+  const std::string p = id6(index);
+  return {p + ".png", p + "_seg.png", p + "_ldmks.txt", p + "_normals.png", p + "_normals.exr",
+          p + "_depth.exr", p + "_dense_ldmks.npy", p + "_meta.json"};
+}
+
+std::vector<std::string> dataset_variants(bool ablation_pairs) {
+  if (!ablation_pairs) return {""};
+  return {"full", "none", "displacement", "albedo"};
+}
+
+std::string file_fnv1a64(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw IoError("cannot read " + path.string());
+  std::uint64_t h = 0xcbf29ce484222325ull;
+  char buf[1 << 16];
+  while (in) {
+    in.read(buf, sizeof buf);
+    for (std::streamsize k = 0; k < in.gcount(); ++k) {
+      h ^= static_cast<unsigned char>(buf[k]);
+      h *= 0x100000001b3ull;
+    }
+  }
+  if (in.bad()) throw IoError("cannot read " + path.string());
+  char out[17];
+  std::snprintf(out, sizeof out, "%016" PRIx64, h);
+  return out;
+}
+
+// ---- drawing samples ------------------------------------------------------------------------------
+
+namespace {
+SamplingOptions sampling_options(const DatasetConfig& c) {
+  SamplingOptions o;
+  o.sample_identity = false;
+  o.sample_expression = c.expression_source == DatasetConfig::ExpressionSource::prior;
+  o.sample_pose = true;
+  o.pose.yaw = {c.yaw.sigma_deg, c.yaw.limit_deg};
+  o.pose.pitch = {c.pitch.sigma_deg, c.pitch.limit_deg};
+  o.pose.roll = {c.roll.sigma_deg, c.roll.limit_deg};
+  return o;
+}
+}  // namespace
+
+SampleDrawer::SampleDrawer(const DatasetConfig& config, const std::vector<std::string>& expression_names,
+                           std::vector<MatrixXfR> captures)
+    : config_(config),
+      expression_count_(static_cast<Index>(expression_names.size())),
+      sampler_(expression_names, 0, sampling_options(config)),
+      captures_(std::move(captures)) {
+  if (config_.expression_source == DatasetConfig::ExpressionSource::capture) {
+    require(!captures_.empty(), "expression.captures: no capture given");
+    for (const MatrixXfR& m : captures_) {
+      require(m.rows() > 0, "expression.captures: a capture without frames");
+      require(m.cols() == expression_count_, "expression.captures: a capture mapped to " + std::to_string(m.cols()) +
+                                                 " shapes; the model has " + std::to_string(expression_count_));
+    }
+  }
+}
+
+SampleSpec SampleDrawer::draw(std::int64_t index) const {
+  const DatasetConfig& c = config_;
+  SampleSpec s;
+  s.index = index;
+  s.identity = index / c.samples_per_identity;
+  s.library_entry = static_cast<std::size_t>(s.identity % static_cast<std::int64_t>(c.identities.size()));
+  const FaceSample f = sampler_.sample(c.seed, index);
+  s.pose = f.pose;
+  if (c.expression_source == DatasetConfig::ExpressionSource::prior) {
+    s.expression = f.expression;
+    if (c.neutral_share > 0 && Rng::for_stream(c.seed, kStreamNeutral, static_cast<std::uint64_t>(index)).uniform() < c.neutral_share)
+      s.expression.setZero();
+  } else {
+    Rng rng = Rng::for_stream(c.seed, kStreamCapture, static_cast<std::uint64_t>(index));
+    s.capture = static_cast<std::size_t>(rng.uniform() * static_cast<double>(captures_.size()));
+    const MatrixXfR& m = captures_[s.capture];
+    s.capture_frame = static_cast<std::int64_t>(rng.uniform() * static_cast<double>(m.rows()));
+    s.expression = m.row(s.capture_frame).transpose();
+  }
+  {
+    Rng rng = Rng::for_stream(c.seed, kStreamCamera, static_cast<std::uint64_t>(index));
+    s.fov_deg = c.fov_deg.at(rng.uniform());
+    s.fill = c.fill.at(rng.uniform());
+  }
+  {
+    Rng rng = Rng::for_stream(c.seed, kStreamLight, static_cast<std::uint64_t>(index));
+    s.environment = static_cast<std::size_t>(rng.uniform() * static_cast<double>(c.environments.size()));
+    s.env_rotation_deg = c.env_rotation_deg.at(rng.uniform());
+    s.env_strength = c.env_strength.at(rng.uniform());
+  }
+  s.render_seed = Rng::for_stream(c.seed, kStreamRender, static_cast<std::uint64_t>(index)).next();
+  return s;
+}
+
+// ---- generation -----------------------------------------------------------------------------------
+
+namespace {
+
+struct IdentityRenderer {
+  FaceRenderer renderer;
+  MatrixX3fR neutral;  ///< the identity's rest positions as loaded
+  std::string name;
+};
+
+struct Shared {
+  const DatasetConfig& config;
+  FaceModel model;
+  std::vector<Index> ibug68;
+  std::vector<ImageF> environments;
+  std::vector<std::string> capture_sources;
+  std::unique_ptr<SampleDrawer> drawer;
+
+  // identity renderers, built once per identity and shared by the jobs; a few recent ones are kept
+  std::mutex mutex;
+  std::mutex load_mutex;
+  std::map<std::size_t, std::shared_future<std::shared_ptr<const IdentityRenderer>>> renderers;
+  std::vector<std::size_t> order;
+  std::size_t keep = 4;
+
+  explicit Shared(const DatasetConfig& c) : config(c) {}
+
+  std::shared_ptr<const IdentityRenderer> renderer(std::size_t entry) {
+    std::promise<std::shared_ptr<const IdentityRenderer>> promise;
+    std::shared_future<std::shared_ptr<const IdentityRenderer>> future;
+    bool build = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      auto it = renderers.find(entry);
+      if (it != renderers.end()) {
+        future = it->second;
+      } else {
+        future = promise.get_future().share();
+        renderers[entry] = future;
+        order.push_back(entry);
+        while (order.size() > keep) {
+          renderers.erase(order.front());
+          order.erase(order.begin());
+        }
+        build = true;
+      }
+    }
+    if (build) {
+      try {
+        // One identity is read at a time: the image reader points the process's stderr (fd 2) at a
+        // temporary file while it reads (io/image_io.cpp), and two overlapping reads would leave fd 2
+        // there for good, losing every later message (progress, the error line).
+        Identity id;
+        {
+          std::lock_guard<std::mutex> lock(load_mutex);
+          id = load_identity(config.identities[entry]);
+        }
+        FaceRendererOptions o;
+        o.subdivision_level = config.subdivision;
+        o.max_auto_level = config.max_level;
+        o.uv_materials = id.uv_materials;
+        o.landmark_vertices = ibug68;
+        promise.set_value(std::make_shared<const IdentityRenderer>(
+            IdentityRenderer{FaceRenderer(id.neutral, id.maps, o), id.neutral.positions, id.name}));
+      } catch (...) {
+        promise.set_exception(std::current_exception());
+        std::lock_guard<std::mutex> lock(mutex);
+        renderers.erase(entry);
+      }
+    }
+    return future.get();
+  }
+};
+
+void remove_sample_files(const fs::path& dir, std::int64_t index) {
+  for (const std::string& f : sample_files(index)) fs::remove(dir / f);
+}
+
+// Renders sample `index` into every variant folder; `_meta.json` is written last in each.
+void render_sample(Shared& sh, const fs::path& out, const std::vector<std::string>& variants, std::int64_t index) {
+  const DatasetConfig& c = sh.config;
+  const SampleSpec s = sh.drawer->draw(index);
+  const std::shared_ptr<const IdentityRenderer> identity = sh.renderer(s.library_entry);
+  const FaceRenderer* renderer = &identity->renderer;
+  // the identity's own neutral plus the model's offsets for the expression
+  const VectorXf beta = VectorXf::Zero(sh.model.identity_count());
+  MatrixX3fR positions = sh.model.evaluate(beta, s.expression) - sh.model.mean().positions;
+  require(positions.rows() == identity->neutral.rows(),
+          "model " + c.model + " has " + std::to_string(positions.rows()) + " vertices; identity " +
+              c.identities[s.library_entry] + " has " + std::to_string(identity->neutral.rows()));
+  positions += identity->neutral;
+
+  const Environment env(sh.environments[s.environment], static_cast<float>(s.env_strength), s.env_rotation_deg);
+  RenderOptions ro;
+  ro.min_samples = c.min_spp;
+  ro.max_samples = c.spp;
+  ro.noise_target = c.noise;
+  ro.max_bounces = c.bounces;
+  ro.seed = s.render_seed;
+
+  FaceView view;
+  view.head_rotation = rotation_matrix(s.pose);
+  view.width = view.height = c.size;
+  view.fov_x_deg = s.fov_deg;
+  view.fill = s.fill;
+  // Every variant is seen by the camera that frames the full-wrinkle face: the framing follows the
+  // displaced landmarks, and a controlled comparison must not move the camera (by ~1e-6 units).
+  std::optional<Camera> camera;
+  for (const std::string& variant : variants) {
+    const fs::path dir = variant.empty() ? out : out / variant;
+    view.ablation = variant.empty() ? c.ablation : parse_ablation(variant);
+    if (!camera) {
+      FaceView full = view;
+      full.ablation = Ablation::full;
+      camera = view.ablation == Ablation::full ? std::nullopt : std::optional<Camera>(renderer->prepare(positions, full).camera);
+    }
+    PreparedFace prepared = renderer->prepare(positions, view);
+    if (camera) prepared.camera = *camera;
+    else camera = prepared.camera;
+    const RenderedFace r = renderer->render(prepared, env, ro);
+    const std::vector<std::string> files = sample_files(index);
+
+    write_image(dir / files[0], to_srgb8(r.image.color, false), Overwrite::allow);
+    write_image(dir / files[1], r.image.segmentation, Overwrite::allow);
+    write_file_atomically(dir / files[2], Overwrite::allow, [&](std::ostream& o) {
+      char line[96];
+      for (Index k = 0; k < r.landmarks.pixels.rows(); ++k) {
+        std::snprintf(line, sizeof line, "%.3f %.3f\n", r.landmarks.pixels(k, 0), r.landmarks.pixels(k, 1));
+        o << line;
+      }
+    });
+    write_image(dir / files[3], normals_to_rgb8(r.image.normals, r.image.segmentation), Overwrite::allow);
+    write_image(dir / files[4], r.image.normals, PixelFormat::float32, Overwrite::allow);
+    write_image(dir / files[5], r.image.depth, PixelFormat::float32, Overwrite::allow);
+    {
+      std::vector<float> d(static_cast<std::size_t>(r.dense.pixels.rows()) * 3);
+      for (Index k = 0; k < r.dense.pixels.rows(); ++k) {
+        d[3 * k] = static_cast<float>(r.dense.pixels(k, 0));
+        d[3 * k + 1] = static_cast<float>(r.dense.pixels(k, 1));
+        d[3 * k + 2] = r.dense.visible[k] ? 1.0f : 0.0f;
+      }
+      write_npy(dir / files[6], d, static_cast<std::size_t>(r.dense.pixels.rows()), 3, Overwrite::allow);
+    }
+    json j;
+    j["furrow_dataset_sample"] = 1;
+    j["index"] = index;
+    j["variant"] = variant.empty() ? ablation_name(c.ablation) : variant;
+    j["identity"] = {{"number", s.identity}, {"library_entry", s.library_entry},
+                     {"name", identity->name}, {"dir", c.identities[s.library_entry]}};
+    json expr = {{"source", c.expression_source == DatasetConfig::ExpressionSource::prior ? "prior" : "capture"},
+                 {"coefficients", std::vector<float>(s.expression.data(), s.expression.data() + s.expression.size())},
+                 {"names", sh.model.expression_names()}};
+    if (s.capture_frame >= 0) expr["capture"] = {{"file", c.captures[s.capture]}, {"frame", s.capture_frame}};
+    j["expression"] = expr;
+    j["head_pose"] = {{"yaw_deg", s.pose.yaw_deg}, {"pitch_deg", s.pose.pitch_deg}, {"roll_deg", s.pose.roll_deg},
+                      {"rotation", matrix_json(view.head_rotation)},
+                      {"pivot", {prepared.pivot.x(), prepared.pivot.y(), prepared.pivot.z()}}};
+    j["camera"] = {{"K", matrix_json(prepared.camera.intrinsics())},
+                   {"world_to_camera", matrix_json(prepared.camera.world_to_camera())},
+                   {"resolution", {prepared.camera.width, prepared.camera.height}},
+                   {"fov_x_deg", s.fov_deg}, {"fill", s.fill},
+                   {"convention", "OpenCV: x right, y down, z forward; pixel (i, j) spans [i, i+1) x [j, j+1)"}};
+    j["environment"] = {{"name", c.environments[s.environment]}, {"rotation_deg", s.env_rotation_deg},
+                        {"strength", s.env_strength}};
+    j["render"] = {{"seed", s.render_seed}, {"max_samples", c.spp}, {"min_samples", c.min_spp},
+                   {"noise_target", c.noise}, {"max_bounces", c.bounces}, {"mean_samples", r.image.mean_samples}};
+    j["geometry"] = {{"subdivision_level", prepared.subdivision_level}};
+    json pts = json::array();
+    for (Index k = 0; k < r.landmarks.pixels.rows(); ++k)
+      pts.push_back({{"x", r.landmarks.pixels(k, 0)}, {"y", r.landmarks.pixels(k, 1)}, {"visible", r.landmarks.visible[k] != 0},
+                     {"vertex", k < static_cast<Index>(prepared.sparse_vertices.size()) ? prepared.sparse_vertices[k] : -1}});
+    j["landmarks"] = {{"order", "68 iBUG (0-based), then right and left pupil"}, {"points", pts}};
+    json classes = json::object();
+    for (int k : {0, 1, 3, 4, 9}) classes[std::to_string(k)] = segment_class_name(static_cast<SegmentClass>(k));
+    j["segmentation_classes"] = classes;
+    j["files"] = files;
+    write_file_atomically(dir / files[7], Overwrite::allow, [&](std::ostream& o) {
+      o << j.dump(1, ' ', false, json::error_handler_t::replace) << "\n";
+    });
+  }
+}
+
+std::string shard_marker(const ShardSpec& s) { return std::to_string(s.index) + "-of-" + std::to_string(s.count) + ".done"; }
+
+}  // namespace
+
+GenerateResult generate_dataset(const DatasetConfig& config, const fs::path& out, const GenerateOptions& options) {
+  require(options.jobs >= 1 && options.jobs <= 1024, "--jobs must be 1 to 1024");
+  require(options.shard.count >= 1 && options.shard.index >= 0 && options.shard.index < options.shard.count,
+          "--shard: expected I/N with 0 <= I < N");
+  const std::vector<std::string> variants = dataset_variants(options.ablation_pairs);
+
+  // --- everything the samples need, checked before any is rendered ---
+  for (std::size_t k = 0; k < config.identities.size(); ++k) {
+    const fs::path m = fs::path(config.identities[k]) / "identity.json";
+    if (!fs::exists(m)) throw InvalidInput("identities[" + std::to_string(k) + "]: " + m.string() + " does not exist");
+    parse_identity_manifest(read_all(m), m.string());
+  }
+  for (std::size_t k = 0; k < config.environments.size(); ++k) {
+    const fs::path p = environment_path(config.environments[k]);
+    if (!fs::exists(p))
+      throw InvalidInput("lighting.environments[" + std::to_string(k) + "]: " + p.string() +
+                         " does not exist (a name in " + kStudiolights + " or an .exr/.hdr path)");
+  }
+  if (!fs::exists(config.model)) throw InvalidInput("model: " + config.model + " does not exist");
+  for (std::size_t k = 0; k < config.captures.size(); ++k)
+    if (!fs::exists(config.captures[k]))
+      throw InvalidInput("expression.captures[" + std::to_string(k) + "]: " + config.captures[k] + " does not exist");
+  if (out.has_parent_path() && !out.parent_path().empty() && !fs::is_directory(out.parent_path()))
+    throw IoError("--out " + out.string() + ": the folder " + out.parent_path().string() + " does not exist");
+
+  Shared sh(config);
+  sh.model = load_model(config);
+  {
+    const std::string lm = config.landmarks.empty() ? (fs::path(config.model) / "vertex_indices.json").string() : config.landmarks;
+    if (!fs::exists(lm)) throw InvalidInput("landmarks: " + lm + " does not exist (give \"landmarks\" in the config)");
+    sh.ibug68 = read_vertex_mask(lm, "idx_to_landmark_verts");
+    require(sh.ibug68.size() == 68, "landmarks: " + lm + " has " + std::to_string(sh.ibug68.size()) +
+                                        " idx_to_landmark_verts; expected the 68 iBUG points");
+  }
+  std::vector<MatrixXfR> captures;
+  for (const std::string& cap : config.captures) {
+    const WeightAnimation a = read_weight_animation(cap);
+    const ExpressionMapping m = map_expressions(a.names, sh.model.expression_names());
+    MatrixXfR w(a.weights.rows(), sh.model.expression_count());
+    for (Index f = 0; f < a.weights.rows(); ++f) w.row(f) = m.apply(a.weights.row(f).transpose()).transpose();
+    captures.push_back(std::move(w));
+  }
+  sh.drawer = std::make_unique<SampleDrawer>(config, sh.model.expression_names(), std::move(captures));
+  for (const std::string& e : config.environments) {
+    ImageF map = read_image_float(environment_path(e)).image;
+    map.color_space = ColorSpace::linear;
+    sh.environments.push_back(std::move(map));
+  }
+
+  // --- the folder: new, or this config's ---
+  if (options.force && fs::exists(out)) fs::remove_all(out);
+  if (fs::exists(out) && !fs::is_directory(out)) throw IoError("--out " + out.string() + " exists and is not a folder");
+  if (fs::is_directory(out) && !fs::exists(out / "dataset.json")) {
+    // a folder that is not (yet) a dataset: only another shard's first moments may be in it
+    for (const auto& e : fs::directory_iterator(out))
+      if (e.path().filename().string().rfind("dataset.json.tmp-", 0) != 0)
+        throw IoError("--out " + out.string() + " exists and is not a furrow dataset (no dataset.json); "
+                      "give a new folder, or --force to replace it");
+  }
+  fs::create_directories(out);
+  const std::string dataset_text = dataset_json_text(config, options.ablation_pairs);
+  if (fs::exists(out / "dataset.json")) {
+    if (read_all(out / "dataset.json") != dataset_text)
+      throw InvalidInput("--out " + out.string() + " holds a dataset of another config (its dataset.json differs); "
+                         "give another folder, or --force to start over");
+  } else {
+    write_file_atomically(out / "dataset.json", Overwrite::allow, [&](std::ostream& o) { o << dataset_text; });
+  }
+  for (const std::string& v : variants)
+    if (!v.empty()) fs::create_directories(out / v);
+
+  // --- resume: finished samples stay; partial ones and this shard's temporaries go ---
+  const auto [lo, hi] = shard_range(config.count, options.shard);
+  std::vector<std::int64_t> todo;
+  GenerateResult result;
+  for (const std::string& v : variants) {
+    const fs::path dir = v.empty() ? out : out / v;
+    for (const auto& e : fs::directory_iterator(dir)) {
+      const std::string name = e.path().filename().string();
+      const std::int64_t k = sample_of(name);
+      const bool mine = k >= lo && k < hi;
+      const bool top_level_temporary = k < 0 && is_temporary(name) && options.shard.count == 1;
+      if ((mine && is_temporary(name)) || top_level_temporary) fs::remove(e.path());
+    }
+  }
+  if (fs::is_directory(out / "shards"))
+    for (const auto& e : fs::directory_iterator(out / "shards"))
+      if (is_temporary(e.path().filename().string()) && options.shard.count == 1) fs::remove(e.path());
+  for (std::int64_t i = lo; i < hi; ++i) {
+    bool finished = true;
+    for (const std::string& v : variants) {
+      const fs::path dir = v.empty() ? out : out / v;
+      if (!fs::exists(dir / sample_files(i).back())) finished = false;
+    }
+    if (finished) {
+      ++result.skipped;
+    } else {
+      for (const std::string& v : variants) remove_sample_files(v.empty() ? out : out / v, i);
+      todo.push_back(i);
+    }
+  }
+
+  // --- render: `jobs` samples at once, each in its own arena ---
+  const int cores = std::max(1, tbb::info::default_concurrency());
+  const int jobs = static_cast<int>(std::min<std::int64_t>(options.jobs, std::max<std::size_t>(todo.size(), 1)));
+  sh.keep = static_cast<std::size_t>(2 * jobs + 2);
+  std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
+  std::mutex progress_mutex;
+  DatasetProgress progress;
+  progress.total = static_cast<std::int64_t>(todo.size());
+  progress.skipped = result.skipped;
+  const auto t0 = std::chrono::steady_clock::now();
+  if (options.progress) options.progress(progress);
+  auto worker = [&] {
+    tbb::task_arena arena(std::max(1, cores / jobs));
+    while (!failed) {
+      const std::size_t k = next++;
+      if (k >= todo.size()) return;
+      try {
+        arena.execute([&] { render_sample(sh, out, variants, todo[k]); });
+      } catch (...) {
+        std::lock_guard<std::mutex> lock(progress_mutex);
+        if (!failed.exchange(true)) error = std::current_exception();
+        return;
+      }
+      std::lock_guard<std::mutex> lock(progress_mutex);
+      ++progress.done;
+      progress.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      if (options.progress) options.progress(progress);
+    }
+  };
+  if (jobs == 1) {
+    worker();
+  } else {
+    std::vector<std::thread> threads;
+    for (int j = 0; j < jobs; ++j) threads.emplace_back(worker);
+    for (std::thread& t : threads) t.join();
+  }
+  if (error) std::rethrow_exception(error);
+  result.rendered = progress.done;
+
+  // --- this shard is done; the last one to finish writes the manifest ---
+  if (!fs::exists(out / "manifest.json") || result.rendered > 0) {
+    if (options.shard.count > 1) {
+      fs::create_directories(out / "shards");
+      write_file_atomically(out / "shards" / shard_marker(options.shard), Overwrite::allow,
+                            [&](std::ostream& o) { o << lo << " " << hi << "\n"; });
+    }
+    bool all = true;
+    for (std::int64_t s = 0; s < options.shard.count && options.shard.count > 1; ++s)
+      if (!fs::exists(out / "shards" / shard_marker({s, options.shard.count}))) all = false;
+    if (all) {
+      write_manifest(out);
+      result.manifest_written = true;
+    }
+  }
+  return result;
+}
+
+void write_manifest(const fs::path& dir) {
+  const json d = json::parse(read_all(dir / "dataset.json"));
+  const DatasetConfig c = parse_dataset_config(d.at("config").dump(), (dir / "dataset.json").string());
+  const std::vector<std::string> variants = d.at("variants").get<std::vector<std::string>>();
+  json samples = json::array();
+  for (std::int64_t i = 0; i < c.count; ++i) {
+    json files = json::array();
+    for (const std::string& v : variants) {
+      const fs::path sub = v.empty() ? dir : dir / v;
+      if (!fs::exists(sub / sample_files(i).back()))
+        throw InvalidInput(dir.string() + ": sample " + id6(i) + (v.empty() ? "" : " (" + v + ")") +
+                           " is not finished; run its shard again");
+      for (const std::string& f : sample_files(i)) {
+        const fs::path p = sub / f;
+        files.push_back({{"file", v.empty() ? f : v + "/" + f}, {"bytes", fs::file_size(p)}, {"fnv1a64", file_fnv1a64(p)}});
+      }
+    }
+    samples.push_back({{"id", i}, {"files", files}});
+  }
+  json m;
+  m["furrow_dataset_manifest"] = 1;
+  m["count"] = c.count;
+  m["seed"] = c.seed;
+  m["variants"] = variants;
+  m["dataset_json_fnv1a64"] = file_fnv1a64(dir / "dataset.json");
+  m["samples"] = samples;
+  write_file_atomically(dir / "manifest.json", Overwrite::allow, [&](std::ostream& o) { o << m.dump(1) << "\n"; });
+  std::error_code ec;
+  fs::remove_all(dir / "shards", ec);
+}
+
+}  // namespace furrow

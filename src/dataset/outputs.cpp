@@ -1,0 +1,56 @@
+#include <furrow/dataset/outputs.h>
+
+#include <furrow/core/color.h>
+#include <furrow/core/error.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <sstream>
+
+namespace furrow {
+
+Image8 to_srgb8(const ImageF& color, bool alpha) {
+  Image8 out(color.height, color.width, alpha ? 4 : 3, ColorSpace::srgb);
+  for (Index y = 0; y < color.height; ++y)
+    for (Index x = 0; x < color.width; ++x) {
+      for (Index c = 0; c < 3; ++c) out.at(y, x, c) = linear_to_srgb8(color.at(y, x, c));
+      if (alpha) out.at(y, x, 3) = static_cast<std::uint8_t>(std::lround(std::clamp(color.at(y, x, 3), 0.0f, 1.0f) * 255));
+    }
+  return out;
+}
+
+Image8 normals_to_rgb8(const ImageF& normals, const Image8& segmentation) {
+  Image8 n8(normals.height, normals.width, 3, ColorSpace::data);
+  for (Index y = 0; y < n8.height; ++y)
+    for (Index x = 0; x < n8.width; ++x) {
+      const bool hit = segmentation.at(y, x, 0) != 0;
+      for (int c = 0; c < 3; ++c) {
+        const float v = normals.at(y, x, c);
+        n8.at(y, x, c) = hit ? static_cast<std::uint8_t>(std::lround(std::clamp(0.5f * v + 0.5f, 0.0f, 1.0f) * 255)) : 0;
+      }
+    }
+  return n8;
+}
+
+void write_npy(const std::filesystem::path& path, const std::vector<float>& data, std::size_t rows, std::size_t cols,
+               Overwrite overwrite) {
+  require(data.size() == rows * cols, "write_npy: " + std::to_string(data.size()) + " values for a " +
+                                          std::to_string(rows) + " x " + std::to_string(cols) + " array");
+  std::ostringstream header;
+  header << "{'descr': '<f4', 'fortran_order': False, 'shape': (" << rows << ", " << cols << "), }";
+  std::string h = header.str();
+  const std::size_t total = 10 + h.size() + 1;
+  h.append((64 - total % 64) % 64, ' ');
+  h.push_back('\n');
+  write_file_atomically(path, overwrite, [&](std::ostream& o) {
+    o.write("\x93NUMPY\x01\x00", 8);
+    const auto len = static_cast<std::uint16_t>(h.size());
+    const char le[2] = {static_cast<char>(len & 0xff), static_cast<char>(len >> 8)};
+    o.write(le, 2);
+    o.write(h.data(), static_cast<std::streamsize>(h.size()));
+    o.write(reinterpret_cast<const char*>(data.data()), static_cast<std::streamsize>(data.size() * sizeof(float)));
+  });
+}
+
+}  // namespace furrow

@@ -1,0 +1,250 @@
+// Dataset configs: what is accepted, the defaults, and every rejection naming its key; sample drawing
+// as a pure function of (config, seed, index); shards.
+#include <furrow/core/error.h>
+#include <furrow/dataset/dataset.h>
+#include <furrow/dataset/dataset_config.h>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <set>
+
+namespace furrow {
+namespace {
+using nlohmann::json;
+
+json minimal() {
+  return {{"furrow_dataset", 1}, {"count", 10}, {"identities", {"ids/a", "/abs/b"}}, {"model", "model"}};
+}
+
+DatasetConfig parse(const json& j) { return parse_dataset_config(j.dump(), "cfg.json", "/base"); }
+
+// The config `j` is rejected with a message that contains `key` (and `what`, if given).
+void expect_rejected(const json& j, const std::string& key, const std::string& what = "") {
+  try {
+    parse(j);
+    ADD_FAILURE() << "accepted: " << j.dump();
+  } catch (const InvalidInput& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find(key), std::string::npos) << "message does not name " << key << ": " << m;
+    EXPECT_NE(m.find("cfg.json"), std::string::npos) << m;
+    if (!what.empty()) {
+      EXPECT_NE(m.find(what), std::string::npos) << m;
+    }
+  }
+}
+
+TEST(DatasetConfig, MinimalConfigGetsTheDocumentedDefaults) {
+  const DatasetConfig c = parse(minimal());
+  EXPECT_EQ(c.count, 10);
+  EXPECT_EQ(c.seed, 0u);
+  EXPECT_EQ(c.samples_per_identity, 1);
+  ASSERT_EQ(c.identities.size(), 2u);
+  EXPECT_EQ(c.identities[0], "/base/ids/a");  // relative to the config's folder
+  EXPECT_EQ(c.identities[1], "/abs/b");
+  EXPECT_EQ(c.model, "/base/model");
+  EXPECT_EQ(c.expression_source, DatasetConfig::ExpressionSource::prior);
+  EXPECT_EQ(c.ablation, Ablation::full);
+  EXPECT_EQ(c.subdivision, -1);
+  EXPECT_EQ(c.size, 256);
+  EXPECT_EQ(c.environments, std::vector<std::string>{"studio"});
+  EXPECT_DOUBLE_EQ(c.yaw.sigma_deg, 20);
+  EXPECT_DOUBLE_EQ(c.env_rotation_deg.high, 360);
+}
+
+TEST(DatasetConfig, FullConfigRoundTripsThroughCanonicalJson) {
+  json j = minimal();
+  j["seed"] = 18446744073709551615ull;
+  j["samples_per_identity"] = 5;
+  j["landmarks"] = "lm.json";
+  j["expression"] = {{"source", "prior"}, {"shapes", {"jawOpen", "eyeBlink_L"}}, {"neutral_share", 0.25}};
+  j["wrinkles"] = {{"ablation", "displacement"}, {"subdivision", 1}, {"max_level", 2}};
+  j["pose"] = {{"yaw", {{"sigma_deg", 10}, {"limit_deg", 30}}}};
+  j["camera"] = {{"fov_deg", {20, 40}}, {"fill", 0.5}};
+  j["lighting"] = {{"environments", {"studio", "hdr/room.exr"}}, {"rotation_deg", {-90, 90}}, {"strength", {0.5, 2}}};
+  j["image"] = {{"size", 64}, {"spp", 8}, {"min_spp", 4}, {"noise", 0}, {"bounces", 2}};
+  const DatasetConfig c = parse(j);
+  EXPECT_EQ(c.seed, 18446744073709551615ull);
+  EXPECT_EQ(c.shapes.size(), 2u);
+  EXPECT_EQ(c.ablation, Ablation::displacement);
+  EXPECT_EQ(c.subdivision, 1);
+  EXPECT_DOUBLE_EQ(c.fov_deg.low, 20);
+  EXPECT_DOUBLE_EQ(c.fill.low, 0.5);
+  EXPECT_DOUBLE_EQ(c.fill.high, 0.5);
+  EXPECT_EQ(c.environments[0], "studio");          // a studio-light name stays a name
+  EXPECT_EQ(c.environments[1], "/base/hdr/room.exr");
+  EXPECT_DOUBLE_EQ(c.pitch.sigma_deg, 10);          // not given: default
+  const std::string text = canonical_json(c);
+  const DatasetConfig again = parse_dataset_config(text, "canonical");
+  EXPECT_EQ(canonical_json(again), text);
+}
+
+TEST(DatasetConfig, RejectsNotJsonAndWrongVersions) {
+  EXPECT_THROW(parse_dataset_config("{", "cfg.json"), InvalidInput);
+  EXPECT_THROW(parse_dataset_config("[]", "cfg.json"), InvalidInput);
+  json j = minimal();
+  j["furrow_dataset"] = 2;
+  expect_rejected(j, "furrow_dataset", "version");
+  j.erase("furrow_dataset");
+  expect_rejected(j, "furrow_dataset", "missing");
+}
+
+TEST(DatasetConfig, RejectsUnknownKeysAtEveryLevel) {
+  json j = minimal();
+  j["cout"] = 3;
+  expect_rejected(j, "cout", "unknown key");
+  j = minimal();
+  j["camera"] = {{"fov", 30}};
+  expect_rejected(j, "camera.fov", "unknown key");
+  j = minimal();
+  j["pose"] = {{"yaw", {{"sigma", 3}}}};
+  expect_rejected(j, "pose.yaw.sigma", "unknown key");
+  j = minimal();
+  j["image"] = {{"width", 3}};
+  expect_rejected(j, "image.width", "unknown key");
+}
+
+TEST(DatasetConfig, RejectsWrongTypesNamingTheKey) {
+  struct Case {
+    const char* key;
+    json patch;
+  };
+  const std::vector<Case> cases = {
+      {"count", {{"count", "ten"}}},
+      {"count", {{"count", 2.5}}},
+      {"seed", {{"seed", -1}}},
+      {"seed", {{"seed", "7"}}},
+      {"identities", {{"identities", "ids/a"}}},
+      {"identities[1]", {{"identities", {"a", 3}}}},
+      {"model", {{"model", 5}}},
+      {"expression", {{"expression", "prior"}}},
+      {"expression.shapes[0]", {{"expression", {{"shapes", {1}}}}}},
+      {"wrinkles.subdivision", {{"wrinkles", {{"subdivision", "two"}}}}},
+      {"camera.fov_deg", {{"camera", {{"fov_deg", {10, 20, 30}}}}}},
+      {"camera.fov_deg[0]", {{"camera", {{"fov_deg", {"a", 20}}}}}},
+      {"lighting.environments", {{"lighting", {{"environments", "studio"}}}}},
+      {"image.size", {{"image", {{"size", "big"}}}}},
+      {"image", {{"image", 256}}},
+  };
+  for (const Case& c : cases) {
+    json j = minimal();
+    j.merge_patch(c.patch);
+    SCOPED_TRACE(j.dump());
+    expect_rejected(j, c.key);
+  }
+}
+
+TEST(DatasetConfig, RejectsImpossibleValuesNamingTheKey) {
+  struct Case {
+    const char* key;
+    json patch;
+  };
+  const std::vector<Case> cases = {
+      {"count", {{"count", 0}}},
+      {"count", {{"count", -5}}},
+      {"samples_per_identity", {{"samples_per_identity", 0}}},
+      {"identities", {{"identities", json::array()}}},
+      {"identities[0]", {{"identities", {""}}}},
+      {"expression.source", {{"expression", {{"source", "dreams"}}}}},
+      {"expression.neutral_share", {{"expression", {{"neutral_share", 1.5}}}}},
+      {"expression.captures", {{"expression", {{"source", "capture"}}}}},
+      {"expression.captures", {{"expression", {{"captures", {"a.json"}}}}}},
+      {"wrinkles.ablation", {{"wrinkles", {{"ablation", "some"}}}}},
+      {"wrinkles.subdivision", {{"wrinkles", {{"subdivision", 9}}}}},
+      {"wrinkles.max_level", {{"wrinkles", {{"max_level", -1}}}}},
+      {"pose.roll.limit_deg", {{"pose", {{"roll", {{"limit_deg", 0}}}}}}},
+      {"pose.yaw.sigma_deg", {{"pose", {{"yaw", {{"sigma_deg", -1}}}}}}},
+      {"camera.fov_deg", {{"camera", {{"fov_deg", 120}}}}},
+      {"camera.fov_deg[0]", {{"camera", {{"fov_deg", {0, 20}}}}}},
+      {"camera.fov_deg", {{"camera", {{"fov_deg", {40, 20}}}}}},
+      {"camera.fill", {{"camera", {{"fill", 0}}}}},
+      {"lighting.strength", {{"lighting", {{"strength", -1}}}}},
+      {"lighting.environments", {{"lighting", {{"environments", json::array()}}}}},
+      {"image.size", {{"image", {{"size", 8}}}}},
+      {"image.size", {{"image", {{"size", 100000}}}}},
+      {"image.spp", {{"image", {{"spp", 0}}}}},
+      {"image.min_spp", {{"image", {{"spp", 4}, {"min_spp", 8}}}}},
+      {"image.bounces", {{"image", {{"bounces", 65}}}}},
+      {"image.noise", {{"image", {{"noise", -0.1}}}}},
+  };
+  for (const Case& c : cases) {
+    json j = minimal();
+    j.merge_patch(c.patch);
+    SCOPED_TRACE(j.dump());
+    expect_rejected(j, c.key);
+  }
+}
+
+TEST(DatasetShards, ParseAndCoverEverySampleOnce) {
+  EXPECT_EQ(parse_shard("2/4").index, 2);
+  EXPECT_EQ(parse_shard("2/4").count, 4);
+  for (const char* bad : {"4/4", "-1/4", "1/0", "1", "a/b", "1/2/3", "", "1 /2", "+1/2", "0/1x"})
+    EXPECT_THROW(parse_shard(bad), InvalidInput) << bad;
+  for (std::int64_t count : {1, 7, 10, 100}) {
+    for (std::int64_t n : {1, 2, 3, 4, 7, 13}) {
+      std::int64_t next = 0;
+      for (std::int64_t i = 0; i < n; ++i) {
+        const auto [lo, hi] = shard_range(count, {i, n});
+        EXPECT_EQ(lo, next);
+        EXPECT_LE(lo, hi);
+        next = hi;
+      }
+      EXPECT_EQ(next, count);
+    }
+  }
+}
+
+TEST(SampleDrawer, IsAPureFunctionOfSeedAndIndex) {
+  json j = minimal();
+  j["seed"] = 11;
+  j["samples_per_identity"] = 3;
+  j["camera"] = {{"fov_deg", {20, 40}}};
+  j["lighting"] = {{"environments", {"studio", "forest", "city"}}};
+  const DatasetConfig c = parse(j);
+  const std::vector<std::string> names = {"eyeBlink_L", "eyeBlink_R", "jawOpen", "mouthSmile_L", "mouthSmile_R"};
+  const SampleDrawer a(c, names), b(c, names);
+  std::set<double> fovs;
+  std::set<std::size_t> envs;
+  for (std::int64_t i : {9, 0, 5, 3}) {  // any order
+    const SampleSpec x = a.draw(i), y = b.draw(i);
+    EXPECT_EQ(x.identity, i / 3);
+    EXPECT_EQ(x.library_entry, static_cast<std::size_t>((i / 3) % 2));
+    EXPECT_EQ(x.expression, y.expression);
+    EXPECT_EQ(x.pose.yaw_deg, y.pose.yaw_deg);
+    EXPECT_EQ(x.fov_deg, y.fov_deg);
+    EXPECT_EQ(x.render_seed, y.render_seed);
+    EXPECT_GE(x.fov_deg, 20);
+    EXPECT_LE(x.fov_deg, 40);
+    EXPECT_LE(std::abs(x.pose.yaw_deg), 60);
+    fovs.insert(x.fov_deg);
+  }
+  for (std::int64_t i = 0; i < 60; ++i) envs.insert(a.draw(i).environment);
+  EXPECT_EQ(fovs.size(), 4u) << "neighbouring samples draw different cameras";
+  EXPECT_EQ(envs.size(), 3u) << "every environment is used";
+  j["seed"] = 12;
+  const SampleDrawer other(parse(j), names);
+  EXPECT_NE(other.draw(0).render_seed, a.draw(0).render_seed);
+}
+
+TEST(SampleDrawer, NeutralShareAndCaptures) {
+  json j = minimal();
+  j["expression"] = {{"neutral_share", 1.0}};
+  const std::vector<std::string> names = {"jawOpen", "eyeBlink_L"};
+  const SampleDrawer neutral(parse(j), names);
+  EXPECT_EQ(neutral.draw(3).expression.squaredNorm(), 0.0f);
+  j["expression"] = {{"source", "capture"}, {"captures", {"cap.json"}}};
+  MatrixXfR frames(3, 2);
+  frames << 0.1f, 0.2f, 0.3f, 0.4f, 0.5f, 0.6f;
+  const SampleDrawer cap(parse(j), names, {frames});
+  for (std::int64_t i = 0; i < 10; ++i) {
+    const SampleSpec s = cap.draw(i);
+    ASSERT_GE(s.capture_frame, 0);
+    ASSERT_LT(s.capture_frame, 3);
+    EXPECT_EQ(s.expression, frames.row(s.capture_frame).transpose());
+  }
+  EXPECT_THROW(SampleDrawer(parse(j), names, {}), InvalidInput);
+  EXPECT_THROW(SampleDrawer(parse(j), names, {MatrixXfR(3, 5)}), InvalidInput);
+}
+
+}  // namespace
+}  // namespace furrow
