@@ -249,15 +249,21 @@ void add_model_commands(CLI::App& app) {
       "sample", "Faces drawn from a blendshape model's priors (or a captured animation replayed): OBJ meshes + JSON");
   sub->add_option("--model", cmd->model, "ICT-FaceKit folder, Surrey Face Model (.bin or folder), or glTF with morph targets")
       ->required();
-  sub->add_option("--count", cmd->count, "Number of faces (default 1)");
+  CLI::Option* count = sub->add_option("--count", cmd->count, "Number of faces (default 1)");
   sub->add_option("--seed", cmd->seed, "Seed (default 0): sample i of a seed is the same on every run and machine");
   sub->add_option("--first", cmd->first, "Index of the first sample (default 0), for shards");
   sub->add_option("--identity-scale", cmd->identity_scale, "Standard deviation of identity coefficients (default 1)");
   sub->add_option("--identity-truncation", cmd->identity_truncation, "Truncate identity coefficients at this many sigma (default 3)");
   sub->add_flag("--no-identity", cmd->no_identity, "Keep the mean identity");
   sub->add_flag("--no-expression", cmd->no_expression, "Keep the neutral expression");
-  sub->add_flag("--no-pose", cmd->no_pose, "Keep the head pose at 0");
-  sub->add_option("--replay", cmd->replay, "Captured weights (facecap-style JSON, or a glTF's weight animation) to replay");
+  CLI::Option* no_pose = sub->add_flag("--no-pose", cmd->no_pose, "Keep the head pose at 0");
+  CLI::Option* no_expression = sub->get_option("--no-expression");
+  // A replay writes the captured frames (no count) with the capture's expressions and no sampled pose:
+  // these flags would be silently ignored, so they are refused.
+  sub->add_option("--replay", cmd->replay, "Captured weights (facecap-style JSON, or a glTF's weight animation) to replay")
+      ->excludes(count)
+      ->excludes(no_pose)
+      ->excludes(no_expression);
   sub->add_option("--frames", cmd->frames, "With --replay: frames FIRST:END, END excluded (default all)");
   sub->add_flag("--sample-identity", cmd->sample_identity, "With --replay: use the identity of sample --first of --seed");
   sub->add_flag("--contact-sheet", cmd->contact_sheet, "Also write contact_sheet.png: front views of the first 16 (posed)");

@@ -134,7 +134,11 @@ void run_synth(const SynthCommand& cmd) {
       require(!g.animations.empty(), cmd.expression + " has no morph-weight animation; give --target NAME or --frame K");
       Index first = 0, last = static_cast<Index>(g.animations[0].times.size());
       if (!cmd.frames.empty()) {
-        parse_face_range(cmd.frames, first, last);  // same FIRST:LAST syntax
+        try {
+          parse_face_range(cmd.frames, first, last);  // same FIRST:LAST syntax
+        } catch (const InvalidInput&) {
+          throw InvalidInput("--frames '" + cmd.frames + "' must be FIRST:LAST with 0 <= FIRST < LAST (LAST excluded)");
+        }
         require(last <= static_cast<Index>(g.animations[0].times.size()),
                 "--frames " + cmd.frames + " is past the animation's " + std::to_string(g.animations[0].times.size()) + " frames");
       }

@@ -79,9 +79,10 @@ void validate(const Mesh& mesh, const std::string& what) {
                 std::to_string(mesh.face_count()) + " faces");
     for (Index f = 0; f < mesh.face_count(); ++f) {
       const Index m = mesh.face_materials[f];
-      require(m >= -1 && m < static_cast<Index>(mesh.material_names.size()),
-              what + ": face " + std::to_string(f) + " uses material " + std::to_string(m) + "; there are " +
-                  std::to_string(mesh.material_names.size()));
+      if (m < -1 || m >= static_cast<Index>(mesh.material_names.size())) {  // message built only on failure
+        throw InvalidInput(what + ": face " + std::to_string(f) + " uses material " + std::to_string(m) +
+                           "; there are " + std::to_string(mesh.material_names.size()));
+      }
     }
   }
 }

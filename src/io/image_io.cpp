@@ -13,6 +13,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <mutex>
 #include <memory>
 #include <vector>
 
@@ -64,9 +65,17 @@ std::string one_line(std::string m) {
 // libpng reports a corrupt file on stderr itself ("libpng error: ...") before OpenImageIO returns the
 // same text as an error. While an image is read, stderr goes to a temporary file; what was written
 // there is passed on if the read succeeds (warnings) and dropped if it fails (the exception says it).
+// fd 2 belongs to the whole process: one capture at a time, or two overlapping captures would leave
+// it pointing at one of their temporary files for good (found by `furrow dataset --jobs 3`, which lost
+// its later messages). Reads in parallel threads therefore wait for each other here.
+std::mutex& stderr_capture_mutex() {
+  static std::mutex m;
+  return m;
+}
+
 class StderrCapture {
 public:
-  StderrCapture() {
+  StderrCapture() : lock_(stderr_capture_mutex()) {
     std::fflush(stderr);
     file_ = std::tmpfile();
     if (!file_) return;
@@ -87,6 +96,7 @@ public:
     }
     std::fclose(file_);
     file_ = nullptr;
+    if (lock_.owns_lock()) lock_.unlock();
   }
 
 private:
@@ -97,6 +107,7 @@ private:
       saved_ = -1;
     }
   }
+  std::unique_lock<std::mutex> lock_;
   std::FILE* file_ = nullptr;
   int saved_ = -1;
 };
