@@ -1,6 +1,7 @@
 # libFuzzer targets, one per reader (docs/robustness.md). Configure with clang:
 #   CC=clang CXX=clang++ cmake -S . -B build-fuzz -G Ninja -DFURROW_FUZZ=ON -DFURROW_BUILD_TESTS=OFF \
-#       -DFURROW_BUILD_BENCH=OFF && ninja -C build-fuzz obj_fuzz gltf_fuzz mask_fuzz landmarks_fuzz identity_fuzz expressions_fuzz face_model_fuzz
+#       -DFURROW_BUILD_BENCH=OFF && ninja -C build-fuzz obj_fuzz gltf_fuzz mask_fuzz landmarks_fuzz identity_fuzz expressions_fuzz face_model_fuzz \
+#       dataset_config_fuzz
 #   build-fuzz/fuzz/obj_fuzz -max_total_time=300 fuzz/corpus/obj
 if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   message(FATAL_ERROR "FURROW_FUZZ needs clang (libFuzzer): CC=clang CXX=clang++ (Debian packages clang, libclang-rt-14-dev)")
@@ -21,3 +22,4 @@ furrow_add_fuzzer(landmarks_fuzz landmarks_fuzz.cpp furrow_eval)
 furrow_add_fuzzer(identity_fuzz identity_fuzz.cpp furrow_io)
 furrow_add_fuzzer(expressions_fuzz expressions_fuzz.cpp furrow_io)
 furrow_add_fuzzer(face_model_fuzz face_model_fuzz.cpp furrow_io)
+furrow_add_fuzzer(dataset_config_fuzz dataset_config_fuzz.cpp furrow_dataset_config)

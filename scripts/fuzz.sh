@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 seconds=${1:-300}
 shift || true
 targets=("$@")
-[ ${#targets[@]} -eq 0 ] && targets=(obj gltf mask landmarks identity expressions face_model)
+[ ${#targets[@]} -eq 0 ] && targets=(obj gltf mask landmarks identity expressions face_model dataset_config)
 build_dir=${FURROW_FUZZ_BUILD_DIR:-build-fuzz}
 work=${FURROW_FUZZ_WORK:-/tmp/furrow-fuzz}
 status=0

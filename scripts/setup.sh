@@ -15,6 +15,8 @@ packages=(
   # the Blender add-on's headless test (blender/tests/addon_test.py): Debian's Blender 3.4 on the
   # system Python; about 55 MB to download, 265 MB installed, 40 s here
   blender
+  # the Slurm integration test (tests/cluster/slurm_test.sh): a single-node Slurm on this machine
+  slurmctld slurmd slurm-client munge
 )
 
 if [[ ${FURROW_SKIP_APT:-0} == 1 ]]; then

@@ -21,8 +21,13 @@ if [ "${FURROW_SANITIZER_TESTS:-1}" != 0 ]; then
   # Any finding fails its test: UBSan is built with -fno-sanitize-recover, ASan stops at the first
   # error and checks for leaks at exit.
   # scripts/lsan.supp: one known leak inside OpenImageIO (its comment says which).
+  # Left to the Release pass, to keep CI under 30 minutes on 2 cores: the end-to-end fits of the two
+  # real scans (CliFit.*; the fit library runs under the sanitizers in fit_tests), the timed SIGKILL
+  # rounds (CliDataset.Sigkill*; the resume code runs in the other dataset tests) and the Slurm
+  # integration (a scheduler around the same `furrow dataset`).
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1:detect_stack_use_after_return=0 \
   LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0" \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir "$asan_dir" --output-on-failure --parallel "$(nproc)"
+    ctest --test-dir "$asan_dir" --output-on-failure --parallel "$(nproc)" \
+      -E '^(CliFit\.|CliDataset\.Sigkill|slurm_dataset_array$)'
 fi

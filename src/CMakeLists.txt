@@ -8,14 +8,18 @@ target_include_directories(furrow_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(furrow_core PUBLIC Eigen3::Eigen)
 furrow_target_defaults(furrow_core)
 
-# geometry: topology, tension, welding, primitives
+# geometry: topology, tension, welding, primitives, subdivision, displacement
 add_library(furrow_geometry
   geometry/topology.cpp
   geometry/tension.cpp
   geometry/weld.cpp
   geometry/primitives.cpp
-  geometry/strain.cpp)
+  geometry/strain.cpp
+  geometry/subdivision.cpp
+  geometry/displacement.cpp)
 target_link_libraries(furrow_geometry PUBLIC furrow_core PRIVATE TBB::tbb)
+# subdivision: Catmull-Clark with face-varying UVs (OpenSubdiv's Far layer, private to geometry)
+target_link_libraries(furrow_geometry PRIVATE OpenSubdiv::osdCPU)
 furrow_target_defaults(furrow_geometry)
 # sqrt without errno, and comparisons that may not trap, let the compiler issue packed sqrtpd and
 # branch-free blends; the results are the same IEEE values (furrow never reads FP exception flags).
@@ -36,11 +40,16 @@ target_link_libraries(furrow_texture PRIVATE opencv_core opencv_imgproc opencv_v
 furrow_target_defaults(furrow_texture)
 set_source_files_properties(texture/wrinkle_synthesis.cpp texture/wrinkle_map_builder.cpp texture/furrows.cpp PROPERTIES COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
 
-# render: preview rasteriser for pictures of per-vertex fields
+# render: preview rasteriser for pictures of per-vertex fields; the Embree path tracer of training images
 add_library(furrow_render
   render/preview.cpp
-  render/contact_sheet.cpp)
-target_link_libraries(furrow_render PUBLIC furrow_core PRIVATE TBB::tbb)
+  render/contact_sheet.cpp
+  render/camera.cpp
+  render/environment.cpp
+  render/path_tracer.cpp
+  render/face_scene.cpp
+  render/face_render.cpp)
+target_link_libraries(furrow_render PUBLIC furrow_core furrow_geometry furrow_texture PRIVATE TBB::tbb embree)
 furrow_target_defaults(furrow_render)
 
 # model: blendshape face models, priors and sampling (core only; file loading is in io)
@@ -85,3 +94,29 @@ target_link_libraries(furrow_detect PUBLIC furrow_core PRIVATE dlib::dlib)
 target_compile_definitions(furrow_detect PRIVATE
   FURROW_DLIB_SHAPE_PREDICTOR="${FURROW_DLIB_SHAPE_PREDICTOR}")
 furrow_target_defaults(furrow_detect)
+
+# fit: scan fitting into a model's topology (landmark similarity, identity fit, non-rigid ICP,
+# texture transfer); Embree for closest points and ray casts, dlib (through detect) for landmarks
+add_library(furrow_fit
+  fit/surface_query.cpp
+  fit/rigid_alignment.cpp
+  fit/nonrigid_icp.cpp
+  fit/texture_transfer.cpp
+  fit/scan_landmarks.cpp
+  fit/fit_scan.cpp)
+target_link_libraries(furrow_fit PUBLIC furrow_core furrow_geometry furrow_texture furrow_model
+  PRIVATE embree TBB::tbb furrow_detect nlohmann_json::nlohmann_json)
+furrow_target_defaults(furrow_fit)
+
+# dataset: configs, sample drawing, sharded resumable generation, checks (docs/dataset.md)
+# (the config reader alone, core only, for the fuzzer)
+add_library(furrow_dataset_config dataset/dataset_config.cpp)
+target_link_libraries(furrow_dataset_config PUBLIC furrow_core PRIVATE nlohmann_json::nlohmann_json)
+furrow_target_defaults(furrow_dataset_config)
+add_library(furrow_dataset
+  dataset/dataset.cpp
+  dataset/check.cpp
+  dataset/outputs.cpp)
+target_link_libraries(furrow_dataset PUBLIC furrow_dataset_config furrow_core furrow_model furrow_texture
+  PRIVATE furrow_render furrow_io furrow_geometry nlohmann_json::nlohmann_json TBB::tbb)
+furrow_target_defaults(furrow_dataset)

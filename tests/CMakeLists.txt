@@ -19,10 +19,12 @@ endfunction()
 
 furrow_add_test(core_tests core/mesh_test.cpp core/atomic_file_test.cpp core/color_test.cpp)
 furrow_add_test(geometry_tests geometry/topology_test.cpp geometry/tension_test.cpp geometry/weld_test.cpp
-                geometry/primitives_test.cpp geometry/strain_test.cpp)
+                geometry/primitives_test.cpp geometry/strain_test.cpp
+                geometry/subdivision_test.cpp geometry/displacement_test.cpp)
 furrow_add_test(io_tests io/obj_test.cpp io/gltf_test.cpp io/ply_test.cpp io/vertex_mask_test.cpp
                 io/tension_csv_test.cpp io/image_io_test.cpp io/identity_test.cpp)
-furrow_add_test(render_tests render/preview_test.cpp)
+furrow_add_test(render_tests render/preview_test.cpp render/camera_test.cpp render/environment_test.cpp
+                render/path_tracer_test.cpp render/face_scene_test.cpp)
 furrow_add_test(texture_tests texture/texel_map_test.cpp texture/wrinkle_synthesis_test.cpp texture/ict_synthesis_test.cpp
                 texture/wrinkle_map_builder_test.cpp texture/graft_test.cpp texture/clean_test.cpp
                 texture/furrows_test.cpp texture/ict_furrows_test.cpp)
@@ -53,3 +55,31 @@ add_dependencies(cli_bad_inputs_tests furrow)
 furrow_add_test(cli_model_tests apps/cli_model_test.cpp)
 target_link_libraries(cli_model_tests PRIVATE furrow_model)
 add_dependencies(cli_model_tests furrow)
+# subdivision and displacement through `furrow subdivide`
+furrow_add_test(cli_subdivide_tests apps/cli_subdivide_test.cpp)
+add_dependencies(cli_subdivide_tests furrow)
+# fit: scan fitting (similarity, non-rigid ICP, texture transfer, scan landmarks) and `furrow fit`
+furrow_add_test(fit_tests fit/rigid_alignment_test.cpp fit/surface_query_test.cpp fit/nonrigid_icp_test.cpp
+                fit/texture_transfer_test.cpp fit/scan_landmarks_test.cpp fit/fit_scan_test.cpp)
+target_link_libraries(fit_tests PRIVATE furrow_fit furrow_model furrow_texture)
+furrow_add_test(cli_fit_tests apps/cli_fit_test.cpp)
+target_link_libraries(cli_fit_tests PRIVATE furrow_fit furrow_model furrow_texture)
+add_dependencies(cli_fit_tests furrow)
+furrow_add_test(cli_render_tests apps/cli_render_test.cpp)
+add_dependencies(cli_render_tests furrow)
+if(FURROW_SANITIZE)
+  # the Cycles comparison runs Blender (not instrumented) for most of its time: the Release pass has it
+  target_compile_definitions(cli_render_tests PRIVATE FURROW_SANITIZED_BUILD=1)
+endif()
+# dataset: configs, sample drawing, shards; `furrow dataset`, `check`, `viz dataset` (docs/dataset.md)
+furrow_add_test(dataset_tests dataset/dataset_config_test.cpp)
+target_link_libraries(dataset_tests PRIVATE furrow_dataset)
+furrow_add_test(cli_dataset_tests apps/cli_dataset_test.cpp)
+target_link_libraries(cli_dataset_tests PRIVATE furrow_eval)
+target_compile_definitions(cli_dataset_tests PRIVATE FURROW_CLI="$<TARGET_FILE:furrow>")
+add_dependencies(cli_dataset_tests furrow)
+# Slurm: a single-node Slurm on this machine runs a 4-task array of `furrow dataset` (docs/cluster.md);
+# skipped (exit 77, with its reason) only when the Slurm packages are missing and cannot be installed
+add_test(NAME slurm_dataset_array
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cluster/slurm_test.sh $<TARGET_FILE:furrow> ${PROJECT_SOURCE_DIR} ${FURROW_SHARED_DIR}/data)
+set_tests_properties(slurm_dataset_array PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)

@@ -12,6 +12,13 @@ void add_model_commands(CLI::App& app);
 void add_clean_command(CLI::App& app);
 void add_maps_commands(CLI::App& app);
 void add_procedural_command(CLI::App& app);
+void add_subdivide_command(CLI::App& app);
+void add_fit_command(CLI::App& app);
+void add_render_command(CLI::App& app);
+/// `furrow dataset` and `furrow check`.
+void add_dataset_commands(CLI::App& app);
+/// `furrow viz dataset`, added to the `viz` command.
+void add_viz_dataset_command(CLI::App& viz);
 /// `furrow viz maps`, added to the `viz` command.
 void add_viz_maps_command(CLI::App& viz);
 }  // namespace furrow::cli

@@ -20,6 +20,10 @@ int main(int argc, char** argv) {
   furrow::cli::add_clean_command(app);
   furrow::cli::add_maps_commands(app);
   furrow::cli::add_procedural_command(app);
+  furrow::cli::add_subdivide_command(app);
+  furrow::cli::add_fit_command(app);
+  furrow::cli::add_render_command(app);
+  furrow::cli::add_dataset_commands(app);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

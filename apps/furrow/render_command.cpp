@@ -6,6 +6,7 @@
 
 #include <furrow/core/color.h>
 #include <furrow/core/error.h>
+#include <furrow/dataset/outputs.h>
 #include <furrow/geometry/displacement.h>
 #include <furrow/geometry/subdivision.h>
 #include <furrow/io/face_model_io.h>
@@ -121,34 +122,6 @@ void read_coefficients(const std::string& path, std::int64_t index, const FaceMo
   read_vec("expression", model.expression_count(), psi);
   read_vec("identity", model.identity_count(), beta);
   record = {{"file", path}, {"index", index}};
-}
-
-// .npy (version 1.0) of a float32 C-order array.
-void write_npy(const fs::path& path, const std::vector<float>& data, std::size_t rows, std::size_t cols) {
-  std::ostringstream header;
-  header << "{'descr': '<f4', 'fortran_order': False, 'shape': (" << rows << ", " << cols << "), }";
-  std::string h = header.str();
-  const std::size_t total = 10 + h.size() + 1;
-  h.append((64 - total % 64) % 64, ' ');
-  h.push_back('\n');
-  write_file_atomically(path, Overwrite::forbid, [&](std::ostream& o) {
-    o.write("\x93NUMPY\x01\x00", 8);
-    const auto len = static_cast<std::uint16_t>(h.size());
-    const char le[2] = {static_cast<char>(len & 0xff), static_cast<char>(len >> 8)};
-    o.write(le, 2);
-    o.write(h.data(), static_cast<std::streamsize>(h.size()));
-    o.write(reinterpret_cast<const char*>(data.data()), static_cast<std::streamsize>(data.size() * sizeof(float)));
-  });
-}
-
-Image8 to_srgb8(const ImageF& color, bool alpha) {
-  Image8 out(color.height, color.width, alpha ? 4 : 3, ColorSpace::srgb);
-  for (Index y = 0; y < color.height; ++y)
-    for (Index x = 0; x < color.width; ++x) {
-      for (Index c = 0; c < 3; ++c) out.at(y, x, c) = linear_to_srgb8(color.at(y, x, c));
-      if (alpha) out.at(y, x, 3) = static_cast<std::uint8_t>(std::lround(std::clamp(color.at(y, x, 3), 0.0f, 1.0f) * 255));
-    }
-  return out;
 }
 
 // OBJ with per-vertex normals (v, vt, vn, usemtl, f v/vt/vn): Blender's importer turns vn into
@@ -382,18 +355,7 @@ void run_render(const RenderCommand& cmd) {
   write_image(dir / "image.png", to_srgb8(r.color, cmd.transparent));
   if (cmd.exr) write_image(dir / "image.exr", r.color, PixelFormat::float32);
   write_image(dir / "normals.exr", r.normals, PixelFormat::float32);
-  {
-    Image8 n8(r.normals.height, r.normals.width, 3, ColorSpace::data);
-    for (std::size_t i = 0; i < r.normals.pixels.size(); ++i) {
-      const float v = r.normals.pixels[i];
-      n8.pixels[i] = static_cast<std::uint8_t>(std::lround(std::clamp(0.5f * v + 0.5f, 0.0f, 1.0f) * 255));
-    }
-    for (Index y = 0; y < n8.height; ++y)
-      for (Index x = 0; x < n8.width; ++x)
-        if (r.segmentation.at(y, x, 0) == 0)
-          for (int c = 0; c < 3; ++c) n8.at(y, x, c) = 0;
-    write_image(dir / "normals.png", n8);
-  }
+  write_image(dir / "normals.png", normals_to_rgb8(r.normals, r.segmentation));
   write_image(dir / "depth.exr", r.depth, PixelFormat::float32);
   write_image(dir / "seg.png", r.segmentation);
   if (!sparse.empty()) {

@@ -58,6 +58,7 @@ void add_viz_command(CLI::App& app) {
   sub->add_flag("--force", cmd->force, "Overwrite the output if it exists");
   sub->callback([cmd] { run(*cmd); });
   add_viz_maps_command(*viz);
+  add_viz_dataset_command(*viz);
 }
 
 }  // namespace furrow::cli

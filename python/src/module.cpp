@@ -12,6 +12,7 @@ void bind_texel_map(py::module_& m);
 void bind_wrinkle_synthesis(py::module_& m);
 void bind_io(py::module_& m);
 void bind_model(py::module_& m);
+void bind_render(py::module_& m);
 }  // namespace furrow::python
 
 PYBIND11_MODULE(furrow, m) {
@@ -34,4 +35,5 @@ PYBIND11_MODULE(furrow, m) {
   furrow::python::bind_wrinkle_synthesis(m);
   furrow::python::bind_io(m);
   furrow::python::bind_model(m);
+  furrow::python::bind_render(m);
 }

@@ -20,12 +20,6 @@ namespace fs = std::filesystem;
 fs::path ict(const std::string& name) { return test::data_path("ict-facekit/FaceXModel/" + name); }
 void expect_ok(const test::RunResult& r) { ASSERT_EQ(r.exit_code, 0) << r.err << r.out; }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 class CliRender : public ::testing::Test {
 protected:
@@ -76,14 +70,14 @@ TEST_F(CliRender, WritesTheImageAndItsGroundTruth) {
     EXPECT_NE(seg.at(static_cast<Index>(y), static_cast<Index>(x), 0), 0) << "landmark " << n - 1;
   }
   EXPECT_EQ(n, 70);
-  const nlohmann::json j = nlohmann::json::parse(slurp(a / "metadata.json"));
+  const nlohmann::json j = nlohmann::json::parse(test::read_text(a / "metadata.json"));
   EXPECT_EQ(j["camera"]["resolution"][0], 96);
   EXPECT_EQ(j["landmarks"]["points"].size(), 70u);
   EXPECT_EQ(j["geometry"]["subdivision_level"], 1);
   // the right pupil (68) is on the image's left, the left pupil (69) on its right
   EXPECT_LT(j["landmarks"]["points"][68]["x"].get<double>(), j["landmarks"]["points"][69]["x"].get<double>());
   // the dense landmarks: one row (u, v, visible) per model vertex
-  const std::string npy = slurp(a / "dense_landmarks.npy");
+  const std::string npy = test::read_text(a / "dense_landmarks.npy");
   EXPECT_EQ(npy.substr(1, 5), "NUMPY");
   EXPECT_NE(npy.find("'shape': (26719, 3)"), std::string::npos);
 }
@@ -92,8 +86,8 @@ TEST_F(CliRender, SameSeedSameBytesAndWrinklesChangeThePicture) {
   expect_ok(render("b1", {"--seed", "3"}));
   expect_ok(render("b2", {"--seed", "3"}));
   expect_ok(render("b3", {"--seed", "3", "--ablation", "none"}));
-  EXPECT_EQ(slurp(*tmp_ / "b1" / "image.png"), slurp(*tmp_ / "b2" / "image.png"));
-  EXPECT_EQ(slurp(*tmp_ / "b1" / "metadata.json"), slurp(*tmp_ / "b2" / "metadata.json"));
+  EXPECT_EQ(test::read_text(*tmp_ / "b1" / "image.png"), test::read_text(*tmp_ / "b2" / "image.png"));
+  EXPECT_EQ(test::read_text(*tmp_ / "b1" / "metadata.json"), test::read_text(*tmp_ / "b2" / "metadata.json"));
   const Image8 with = read_image8(*tmp_ / "b1" / "image.png"), without = read_image8(*tmp_ / "b3" / "image.png");
   int changed = 0;
   for (std::size_t i = 0; i < with.pixels.size(); ++i) changed += with.pixels[i] != without.pixels[i];
@@ -116,7 +110,7 @@ TEST_F(CliRender, CoefficientsOfAFaceModelAndARandomPose) {
     return a;
   };
   expect_ok(test::run_furrow(args({"--index", "1", "--random-pose", "--seed", "9", "-o", (*tmp_ / "c1").string()})));
-  const nlohmann::json j = nlohmann::json::parse(slurp(*tmp_ / "c1" / "metadata.json"));
+  const nlohmann::json j = nlohmann::json::parse(test::read_text(*tmp_ / "c1" / "metadata.json"));
   EXPECT_EQ(j["frame"]["coefficients"]["index"], 1);
   EXPECT_EQ(j["frame"]["expression_coefficients"].size(), 53u);
   EXPECT_TRUE(j["head_pose"]["sampled"].get<bool>());
@@ -124,7 +118,7 @@ TEST_F(CliRender, CoefficientsOfAFaceModelAndARandomPose) {
   EXPECT_EQ(j["landmarks"]["points"].size(), 70u) << "the model folder's vertex_indices.json gives the landmarks";
   // the same seed draws the same pose
   expect_ok(test::run_furrow(args({"--index", "1", "--random-pose", "--seed", "9", "-o", (*tmp_ / "c2").string()})));
-  EXPECT_EQ(slurp(*tmp_ / "c1" / "image.png"), slurp(*tmp_ / "c2" / "image.png"));
+  EXPECT_EQ(test::read_text(*tmp_ / "c1" / "image.png"), test::read_text(*tmp_ / "c2" / "image.png"));
   const test::RunResult bad = test::run_furrow(args({"--index", "5", "-o", (*tmp_ / "c3").string()}));
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find("--index 5 is outside its 2 samples"), std::string::npos) << bad.err;
@@ -161,7 +155,7 @@ TEST_F(CliRender, ExportBlenderWritesTheSceneAndItsFiles) {
                               (*tmp_ / "ex").string()}));
   for (const char* f : {"scene.py", "mesh.obj", "albedo.exr", "displacement.exr"})
     EXPECT_TRUE(fs::exists(*tmp_ / "ex" / f)) << f;
-  const std::string script = slurp(*tmp_ / "ex" / "scene.py");
+  const std::string script = test::read_text(*tmp_ / "ex" / "scene.py");
   EXPECT_EQ(script.find("FURROW_CONFIG_JSON"), std::string::npos) << "the configuration is filled in";
   EXPECT_NE(script.find("furrow_blender_scene"), std::string::npos);
   EXPECT_NE(script.find("\\\"mode\\\": \\\"modifiers\\\""), std::string::npos) << "Subdivision Surface + Displace by default";
@@ -169,7 +163,7 @@ TEST_F(CliRender, ExportBlenderWritesTheSceneAndItsFiles) {
   expect_ok(test::run_furrow({"export-blender", "--identity", (*tmp_ / "id").string(), "--expression",
                               ict("browInnerUp_L.obj").string(), "--size", "64", "--subdivision", "1", "--quiet", "-o",
                               (*tmp_ / "ex2").string()}));
-  EXPECT_EQ(slurp(*tmp_ / "ex" / "mesh.obj"), slurp(*tmp_ / "ex2" / "mesh.obj"));
+  EXPECT_EQ(test::read_text(*tmp_ / "ex" / "mesh.obj"), test::read_text(*tmp_ / "ex2" / "mesh.obj"));
 }
 
 // Cycles on the exported scene sees what furrow renders: the baked geometry gives the same picture up

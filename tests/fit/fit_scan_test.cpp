@@ -24,12 +24,6 @@ namespace furrow {
 namespace {
 namespace fs = std::filesystem;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // Lee Perry-Smith's textures are stored upside down relative to its UVs (made for three.js's flipY).
 ImageF flipped(ImageF img) {
@@ -53,7 +47,7 @@ const Ict& ict() {
     IctModelOptions o;
     o.expressions = {"jawOpen"};
     r.model = read_ict_face_model(dir, o);
-    const auto j = nlohmann::json::parse(slurp(dir / "vertex_indices.json"));
+    const auto j = nlohmann::json::parse(test::read_text(dir / "vertex_indices.json"));
     for (const auto& v : j["idx_to_landmark_verts"]) r.landmarks.push_back(v.get<Index>());
     return r;
   }();
@@ -108,7 +102,7 @@ TEST(FitScan, RecoversASyntheticScanOfTheModel) {
 TEST(FitScanRealData, James) {
   const Ict& m = ict();
   const Mesh scan = read_obj(test::data_path("james-menpo3d/james.obj"));
-  const MatrixX3dR lm = parse_scan_landmarks(slurp(test::data_path("james-menpo3d/james.ljson")));
+  const MatrixX3dR lm = parse_scan_landmarks(test::read_text(test::data_path("james-menpo3d/james.ljson")));
   ASSERT_EQ(lm.rows(), 68);
   const auto t0 = std::chrono::steady_clock::now();
   const FitResult r = fit_scan(m.model, m.landmarks, scan, lm, quick());
