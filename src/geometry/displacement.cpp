@@ -1,6 +1,8 @@
 #include <furrow/core/error.h>
 #include <furrow/geometry/displacement.h>
 
+#include <furrow/core/detail/bilinear.h>
+
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
@@ -45,18 +47,10 @@ void validate(const DisplacementOptions& options) {
 }
 
 float sample_height(const ImageF& map, float u, float v) {
-  // Texel centres: x = u W - 0.5, y = (1 - v) H - 0.5 (row 0 is the top, v = 1); the same arithmetic
-  // as sample_bilinear (texture/texel_map.h), which the texture layer owns.
-  const double fx = double(u) * map.width - 0.5;
-  const double fy = (1.0 - double(v)) * map.height - 0.5;
-  const double x0f = std::floor(fx), y0f = std::floor(fy);
-  const double tx = fx - x0f, ty = fy - y0f;
-  auto clampi = [](double a, Index hi) { return static_cast<Index>(std::clamp(a, 0.0, double(hi - 1))); };
-  const Index x0 = clampi(x0f, map.width), x1 = clampi(x0f + 1, map.width);
-  const Index y0 = clampi(y0f, map.height), y1 = clampi(y0f + 1, map.height);
-  const double a = map.at(y0, x0, 0), b = map.at(y0, x1, 0);
-  const double c = map.at(y1, x0, 0), d = map.at(y1, x1, 0);
-  return static_cast<float>((a * (1 - tx) + b * tx) * (1 - ty) + (c * (1 - tx) + d * tx) * ty);
+  const detail::BilinearFootprint f = detail::bilinear_footprint(map.width, map.height, u, v);
+  const double a = map.at(f.y0, f.x0, 0), b = map.at(f.y0, f.x1, 0);
+  const double c = map.at(f.y1, f.x0, 0), d = map.at(f.y1, f.x1, 0);
+  return static_cast<float>((a * (1 - f.tx) + b * f.tx) * (1 - f.ty) + (c * (1 - f.tx) + d * f.tx) * f.ty);
 }
 
 void validate_height_map(const ImageF& map, const std::string& what) {

@@ -1,6 +1,8 @@
 #include <furrow/core/error.h>
 #include <furrow/texture/texel_map.h>
 
+#include <furrow/core/detail/bilinear.h>
+
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 
@@ -234,17 +236,11 @@ std::size_t TexelMap::memory_bytes() const {
 
 void sample_bilinear(const ImageF& image, float u, float v, float* out) {
   require(!image.empty(), "cannot sample an empty image");
-  const double fx = double(u) * image.width - 0.5;
-  const double fy = (1.0 - double(v)) * image.height - 0.5;
-  const double x0f = std::floor(fx), y0f = std::floor(fy);
-  const double tx = fx - x0f, ty = fy - y0f;
-  auto clampi = [](double a, Index hi) { return static_cast<Index>(std::clamp(a, 0.0, double(hi - 1))); };
-  const Index x0 = clampi(x0f, image.width), x1 = clampi(x0f + 1, image.width);
-  const Index y0 = clampi(y0f, image.height), y1 = clampi(y0f + 1, image.height);
+  const detail::BilinearFootprint f = detail::bilinear_footprint(image.width, image.height, u, v);
   for (Index c = 0; c < image.channels; ++c) {
-    const double a = image.at(y0, x0, c), b = image.at(y0, x1, c);
-    const double cc = image.at(y1, x0, c), d = image.at(y1, x1, c);
-    out[c] = static_cast<float>((a * (1 - tx) + b * tx) * (1 - ty) + (cc * (1 - tx) + d * tx) * ty);
+    const double a = image.at(f.y0, f.x0, c), b = image.at(f.y0, f.x1, c);
+    const double cc = image.at(f.y1, f.x0, c), d = image.at(f.y1, f.x1, c);
+    out[c] = static_cast<float>((a * (1 - f.tx) + b * f.tx) * (1 - f.ty) + (cc * (1 - f.tx) + d * f.tx) * f.ty);
   }
 }
 

@@ -246,15 +246,7 @@ TEST(CliClean, BadInputWritesNothing) {
              "--uv-mesh", raw, "--expressions", smile},
             2, "nope.json"},
        }) {
-    std::vector<std::string> args = {"clean"};
-    args.insert(args.end(), c.args.begin(), c.args.end());
-    args.push_back("-o");
-    args.push_back(out.string());
-    const auto r = test::run_furrow(args);
-    EXPECT_EQ(r.exit_code, c.code) << r.err;
-    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_FALSE(fs::exists(out)) << c.message;
+    test::expect_rejected("clean", c.args, out, c.code, c.message);
   }
   // Nothing half-written beside the output either.
   for (const auto& e : test::TempDir::entries_of(f.tmp.path())) EXPECT_EQ(e.find(".tmp-"), std::string::npos) << e;

@@ -149,15 +149,7 @@ TEST(CliFit, BadInputWritesNothing) {
            {{"--model", model, "--scan", james, "--landmarks", ljson, "--stiffness", "5,x"}, 1, "--stiffness '5,x'"},
            {{"--model", model, "--scan", (tmp / "none.obj").string(), "--landmarks", ljson}, 2, "no such file"},
        }) {
-    std::vector<std::string> args = {"fit"};
-    args.insert(args.end(), c.args.begin(), c.args.end());
-    args.push_back("-o");
-    args.push_back(out.string());
-    const auto r = test::run_furrow(args);
-    EXPECT_EQ(r.exit_code, c.code) << r.err;
-    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_FALSE(fs::exists(out));
+    test::expect_rejected("fit", c.args, out, c.code, c.message);
   }
   // Nothing else appeared next to the output (no temporary folder left behind).
   EXPECT_EQ(tmp.entries(), (std::vector<std::string>{"badmodel", "nofaces.obj", "nolandmarks", "twelve.json"}));

@@ -110,15 +110,7 @@ TEST(CliSample, BadInputWritesNothing) {
            {{"--model", model, "--frames", "0:3"}, 1, "--frames needs --replay"},
            {{"--model", model, "--replay", (g.tmp / "none.json").string()}, 2, "does not exist"},
        }) {
-    std::vector<std::string> args = {"sample"};
-    args.insert(args.end(), c.args.begin(), c.args.end());
-    args.push_back("-o");
-    args.push_back(out.string());
-    const auto r = test::run_furrow(args);
-    EXPECT_EQ(r.exit_code, c.code) << r.err;
-    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
-    EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
-    EXPECT_FALSE(fs::exists(out));
+    test::expect_rejected("sample", c.args, out, c.code, c.message);
   }
   // A capture whose rows do not match its names; a capture with no name the model has.
   test::write_text(g.tmp / "short.json", R"({"target_names": ["jawOpen", "eyeBlink_L"], "weights": [[0.5, 0.1], [0.2]]})");

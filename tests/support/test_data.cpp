@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
@@ -172,6 +174,19 @@ RunResult run_furrow(const std::vector<std::string>& args, const RunLimits& limi
 void write_text(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
+}
+
+void expect_rejected(const std::string& command, const std::vector<std::string>& args, const fs::path& out, int code,
+                     const std::string& message) {
+  std::vector<std::string> all = {command};
+  all.insert(all.end(), args.begin(), args.end());
+  all.push_back("-o");
+  all.push_back(out.string());
+  const RunResult r = run_furrow(all);
+  EXPECT_EQ(r.exit_code, code) << r.err;
+  EXPECT_NE(r.err.find(message), std::string::npos) << r.err;
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_FALSE(fs::exists(out)) << message;
 }
 
 std::string read_text(const fs::path& path) {

@@ -58,6 +58,11 @@ struct RunLimits {
 /// run_furrow under `limits`. exit_code 125 means the limits could not be applied in the child.
 RunResult run_furrow(const std::vector<std::string>& args, const RunLimits& limits);
 
+/// Runs `furrow COMMAND ARGS... -o OUT` and checks the bad-input contract: exit code `code`, exactly one
+/// line on stderr containing `message`, and no `out`.
+void expect_rejected(const std::string& command, const std::vector<std::string>& args,
+                     const std::filesystem::path& out, int code, const std::string& message);
+
 /// Writes `text` to `path` (test fixtures).
 void write_text(const std::filesystem::path& path, const std::string& text);
 std::string read_text(const std::filesystem::path& path);
