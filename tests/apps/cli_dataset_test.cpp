@@ -197,10 +197,19 @@ TEST_F(CliDataset, SigkillAtRandomPointsThenResumeEqualsAnUninterruptedRun) {
   };
   const double whole = seconds([&] { expect_ok(run({"--out", (*tmp_ / "timing").string()})); });
   const double startup = seconds([&] { expect_ok(run({"--out", (*tmp_ / "timing").string()})); });
-  const double per_sample = std::max(0.02, (whole - startup) / kCount);
+  double per_sample = std::max(0.02, (whole - startup) / kCount);
   int kills = 0, mid_run = 0, finished = 0;
   std::string trace;
-  for (int attempt = 0; attempt < 10 && kills < 5 && finished < kCount; ++attempt) {
+  for (int attempt = 0; attempt < 20 && kills < 5; ++attempt) {
+    if (finished == kCount) {
+      if (kills >= 3 && mid_run >= 1) break;
+      // A run outlived its kill (the timing runs above can be slower than this one, on a loaded
+      // machine): start again from nothing, with earlier kills.
+      fs::remove_all(d);
+      finished = 0;
+      per_sample *= 0.5;
+      trace += " |";
+    }
     const pid_t pid = spawn_furrow({"dataset", "--config", (*tmp_ / "cfg.json").string(), "--out", d.string(),
                                     "--quiet", "--jobs", attempt % 2 ? "2" : "1"});
     ASSERT_GT(pid, 0);
