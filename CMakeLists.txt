@@ -8,6 +8,15 @@ option(FURROW_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FURROW_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(FURROW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FURROW_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
+# Unity builds: each target compiles its sources in batches of 8 per translation unit. Most of furrow's
+# compile time is the same inline code (CLI11, nlohmann-json, Eigen, GoogleTest) compiled again in
+# every file; batching cuts a clean build by about a quarter here (docs/robustness.md#ci-time).
+# Sources keep their own includes, and a build with this OFF checks that each file stands alone.
+option(FURROW_UNITY_BUILD "Compile each target's sources in batches (faster clean builds)" ON)
+if(FURROW_UNITY_BUILD AND NOT DEFINED CMAKE_UNITY_BUILD)
+  set(CMAKE_UNITY_BUILD ON)
+  set(CMAKE_UNITY_BUILD_BATCH_SIZE 8)
+endif()
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)

@@ -17,15 +17,6 @@
 namespace furrow::python {
 namespace {
 
-// A (rows, 3) float32 array that owns `positions` (moved to the heap, freed with the array).
-py::array owned_positions(MatrixX3fR positions) {
-  auto owned = std::make_unique<MatrixX3fR>(std::move(positions));
-  float* data = owned->data();
-  const py::ssize_t rows = owned->rows();
-  py::capsule owner(owned.release(), [](void* p) { delete static_cast<MatrixX3fR*>(p); });
-  return view(data, {rows, 3}, owner, true);
-}
-
 py::array index_array(const std::vector<Index>& v) {
   py::array_t<Index> a(static_cast<py::ssize_t>(v.size()));
   std::copy(v.begin(), v.end(), a.mutable_data());

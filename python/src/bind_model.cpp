@@ -40,14 +40,6 @@ py::array owned_vector(VectorXf v) {
   return view(data, {n}, owner, false);
 }
 
-py::array owned_positions(MatrixX3fR p) {
-  auto owned = std::make_unique<MatrixX3fR>(std::move(p));
-  float* data = owned->data();
-  const py::ssize_t rows = owned->rows();
-  py::capsule owner(owned.release(), [](void* q) { delete static_cast<MatrixX3fR*>(q); });
-  return view(data, {rows, 3}, owner, true);
-}
-
 }  // namespace
 
 void bind_model(py::module_& m) {

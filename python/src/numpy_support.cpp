@@ -1,6 +1,7 @@
 #include "numpy_support.h"
 
 #include <limits>
+#include <memory>
 #include <sstream>
 
 namespace furrow::python {
@@ -153,6 +154,14 @@ std::uintptr_t positions_data_pointer(py::handle obj) {
   const Eigen::Map<const MatrixX3fR> map = positions_view(obj, "positions");
   const PositionsRef ref(map);  // what every binding hands to the library
   return reinterpret_cast<std::uintptr_t>(ref.data());
+}
+
+py::array owned_positions(MatrixX3fR positions) {
+  auto owned = std::make_unique<MatrixX3fR>(std::move(positions));
+  float* data = owned->data();
+  const py::ssize_t rows = owned->rows();
+  py::capsule owner(owned.release(), [](void* p) { delete static_cast<MatrixX3fR*>(p); });
+  return view(data, {rows, 3}, owner, true);
 }
 
 }  // namespace furrow::python

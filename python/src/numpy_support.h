@@ -72,4 +72,7 @@ Image<T> image_from_array(py::handle obj, ColorSpace space, const std::string& w
 /// The data pointer the C++ side sees for positions passed to furrow (testing the zero-copy path).
 std::uintptr_t positions_data_pointer(py::handle obj);
 
+/// A writable (rows, 3) float32 array that owns `positions` (moved to the heap, freed with the array).
+py::array owned_positions(MatrixX3fR positions);
+
 }  // namespace furrow::python

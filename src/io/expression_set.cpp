@@ -15,15 +15,6 @@ namespace furrow {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-namespace {
-
-fs::path resolve(const fs::path& base, const std::string& p) {
-  const fs::path path(p);
-  return path.is_absolute() || base.empty() ? path : base / path;
-}
-
-}  // namespace
-
 ExpressionSet parse_expression_set(std::string_view text, const fs::path& base, const std::string& source) {
   json j;
   try {
@@ -73,10 +64,10 @@ ExpressionSet parse_expression_set(std::string_view text, const fs::path& base, 
     s.name = detail::json_string(e, "name", where);
     if (!names.insert(s.name).second) throw InvalidInput(where + ": the name '" + s.name + "' is listed twice");
     const std::string named = where + " (" + s.name + ")";
-    s.mesh = resolve(base, detail::json_string(e, "mesh", named));
+    s.mesh = detail::resolve_path(base, detail::json_string(e, "mesh", named));
     if (e.contains("target")) s.target = detail::json_string(e, "target", named);
-    if (e.contains("albedo")) s.albedo = resolve(base, detail::json_string(e, "albedo", named));
-    if (e.contains("displacement")) s.displacement = resolve(base, detail::json_string(e, "displacement", named));
+    if (e.contains("albedo")) s.albedo = detail::resolve_path(base, detail::json_string(e, "albedo", named));
+    if (e.contains("displacement")) s.displacement = detail::resolve_path(base, detail::json_string(e, "displacement", named));
     set.expressions.push_back(std::move(s));
   }
   return set;

@@ -18,11 +18,6 @@ using nlohmann::json;
 
 namespace {
 
-fs::path resolve(const fs::path& dir, const std::string& p) {
-  const fs::path path(p);
-  return path.is_absolute() ? path : dir / path;
-}
-
 Mesh read_any_mesh(const fs::path& path) {
   std::string ext = path.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -35,7 +30,7 @@ Mesh read_any_mesh(const fs::path& path) {
 
 ImageF read_map(const fs::path& dir, const std::string& file, ColorSpace space, const std::string& where,
                 const std::string& which, PixelFormat* format) {
-  const fs::path p = resolve(dir, file);
+  const fs::path p = detail::resolve_path(dir, file);
   std::error_code ec;
   if (!fs::exists(p, ec)) throw IoError(where + " '" + which + "' map " + p.string() + " does not exist");
   if (fs::is_directory(p, ec)) throw IoError(where + " '" + which + "' map " + p.string() + " is a directory, not an image");
@@ -142,10 +137,10 @@ Identity load_identity(const fs::path& dir) {
   id.fixture = m.fixture;
   id.uv_materials = m.uv_materials;
 
-  const fs::path neutral_path = resolve(dir, m.neutral_mesh);
+  const fs::path neutral_path = detail::resolve_path(dir, m.neutral_mesh);
   id.neutral = read_any_mesh(neutral_path);
   if (!m.uv_mesh.empty()) {
-    const fs::path uv_path = resolve(dir, m.uv_mesh);
+    const fs::path uv_path = detail::resolve_path(dir, m.uv_mesh);
     if (fs::weakly_canonical(uv_path, ec) != fs::weakly_canonical(neutral_path, ec)) {
       const Mesh uv = read_any_mesh(uv_path);
       if (uv.vertex_count() != id.neutral.vertex_count()) {

@@ -1,4 +1,5 @@
 #include <furrow/core/color.h>
+#include <furrow/core/detail/constants.h>
 #include <furrow/core/error.h>
 #include <furrow/geometry/strain.h>
 #include <furrow/texture/furrows.h>
@@ -18,7 +19,7 @@
 namespace furrow {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
+using detail::kPi;
 // exp(-pi a^2 r^2) = 0.01 at r = sqrt(ln 100 / pi) / a: the window's radius.
 const double kWindowAtRadius = std::sqrt(std::log(100.0) / kPi);
 

@@ -33,10 +33,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 
-fs::path ict(const std::string& name) { return test::data_path("ict-facekit/FaceXModel/" + name); }
-void expect_ok(const test::RunResult& r) { ASSERT_EQ(r.exit_code, 0) << r.err << r.out; }
-
-
 // Every regular file under `dir` (relative path -> bytes).
 std::map<std::string, std::string> tree(const fs::path& dir) {
   std::map<std::string, std::string> t;
@@ -73,7 +69,7 @@ protected:
   static void SetUpTestSuite() {
     tmp_ = new test::TempDir;
     for (const char* seed : {"5", "6"}) {
-      expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", ict("generic_neutral_mesh.obj").string(),
+      test::expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", test::ict_path("generic_neutral_mesh.obj").string(),
                                   "--materials", "M_Face", "--size", "64", "--seed", seed, "-o",
                                   (*tmp_ / (std::string("id") + seed)).string()}));
     }
@@ -82,7 +78,7 @@ protected:
               {"count", kCount},
               {"samples_per_identity", 2},
               {"identities", {"id5", "id6"}},
-              {"model", ict("").string()},
+              {"model", test::ict_path("").string()},
               {"expression", {{"shapes", {"eyeBlink_L", "eyeBlink_R", "jawOpen", "mouthSmile_L", "mouthSmile_R", "browInnerUp_L"}}}},
               {"wrinkles", {{"subdivision", 0}}},
               {"camera", {{"fov_deg", {25, 35}}, {"fill", {0.55, 0.65}}}},
@@ -90,7 +86,7 @@ protected:
               {"image", {{"size", 32}, {"spp", 4}, {"min_spp", 2}, {"bounces", 1}}}};
     test::write_text(*tmp_ / "cfg.json", c.dump(1));
     // the reference: one uninterrupted single-process run
-    expect_ok(run({"--out", ref().string()}));
+    test::expect_ok(run({"--out", ref().string()}));
   }
   static void TearDownTestSuite() { delete tmp_; }
   static fs::path ref() { return *tmp_ / "ref"; }
@@ -131,14 +127,14 @@ TEST_F(CliDataset, WritesTheFaceSyntheticsLayoutWithFurrowsExtras) {
   EXPECT_EQ(man["samples"][0]["files"].size(), 8u);
   // the samples differ (pose, expression, lighting)
   EXPECT_NE(test::read_text(d / "000000.png"), test::read_text(d / "000001.png"));
-  expect_ok(test::run_furrow({"check", d.string()}));
+  test::expect_ok(test::run_furrow({"check", d.string()}));
 }
 
 TEST_F(CliDataset, TwoRunsAndParallelJobsGiveTheSameBytes) {
   // not a terminal: plain progress lines with rate and ETA
   const test::RunResult first = test::run_furrow({"dataset", "--config", (*tmp_ / "cfg.json").string(), "--out",
                                                   (*tmp_ / "again").string(), "--jobs", "3"});
-  expect_ok(first);
+  test::expect_ok(first);
   EXPECT_NE(first.err.find("dataset: 6 samples to render, 0 already finished\n"), std::string::npos) << first.err;
   EXPECT_TRUE(std::regex_search(first.err, std::regex("dataset: 6/6 samples, [0-9.]+/s, ETA 0s \\(100.0%\\)\n")))
       << first.err;
@@ -147,20 +143,20 @@ TEST_F(CliDataset, TwoRunsAndParallelJobsGiveTheSameBytes) {
   // resuming a finished dataset renders nothing and changes nothing
   const test::RunResult r = test::run_furrow({"dataset", "--config", (*tmp_ / "cfg.json").string(), "--out",
                                               (*tmp_ / "again").string()});
-  expect_ok(r);
+  test::expect_ok(r);
   EXPECT_NE(r.out.find("rendered 0, skipped 6"), std::string::npos) << r.out;
   expect_same_tree(ref(), *tmp_ / "again");
 }
 
 TEST_F(CliDataset, ThreeShardsMergedEqualOneRun) {
   const fs::path d = *tmp_ / "sharded";
-  for (const char* s : {"2/3", "0/3"}) expect_ok(run({"--out", d.string(), "--shard", s}));
+  for (const char* s : {"2/3", "0/3"}) test::expect_ok(run({"--out", d.string(), "--shard", s}));
   EXPECT_FALSE(fs::exists(d / "manifest.json")) << "written only when every shard is done";
   const test::RunResult partial = test::run_furrow({"check", d.string()});
   EXPECT_EQ(partial.exit_code, 1);
   EXPECT_NE(partial.out.find("000002.png: missing"), std::string::npos) << partial.out;  // shard 1 holds 2, 3
   EXPECT_NE(partial.out.find("manifest.json: missing (2 shard(s) done"), std::string::npos) << partial.out;
-  expect_ok(run({"--out", d.string(), "--shard", "1/3", "--jobs", "2"}));
+  test::expect_ok(run({"--out", d.string(), "--shard", "1/3", "--jobs", "2"}));
   expect_same_tree(ref(), d);
 }
 
@@ -195,8 +191,8 @@ TEST_F(CliDataset, SigkillAtRandomPointsThenResumeEqualsAnUninterruptedRun) {
     f();
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   };
-  const double whole = seconds([&] { expect_ok(run({"--out", (*tmp_ / "timing").string()})); });
-  const double startup = seconds([&] { expect_ok(run({"--out", (*tmp_ / "timing").string()})); });
+  const double whole = seconds([&] { test::expect_ok(run({"--out", (*tmp_ / "timing").string()})); });
+  const double startup = seconds([&] { test::expect_ok(run({"--out", (*tmp_ / "timing").string()})); });
   double per_sample = std::max(0.02, (whole - startup) / kCount);
   int kills = 0, mid_run = 0, finished = 0;
   std::string trace;
@@ -241,11 +237,11 @@ TEST_F(CliDataset, SigkillAtRandomPointsThenResumeEqualsAnUninterruptedRun) {
   SCOPED_TRACE(trace);
   EXPECT_GE(kills, 3) << "most attempts were killed";
   EXPECT_GE(mid_run, 1) << "kills fell after some samples of a run had finished and before the last";
-  expect_ok(run({"--out", d.string()}));
+  test::expect_ok(run({"--out", d.string()}));
   for (const auto& e : fs::recursive_directory_iterator(d))
     EXPECT_EQ(e.path().filename().string().find(".tmp-"), std::string::npos) << e.path();
   expect_same_tree(ref(), d);
-  expect_ok(test::run_furrow({"check", d.string()}));
+  test::expect_ok(test::run_furrow({"check", d.string()}));
 }
 
 TEST_F(CliDataset, ProgressIsABarWithRateAndEtaOnATerminal) {
@@ -293,7 +289,7 @@ TEST_F(CliDataset, ResumeRedoesPartialSamplesAndRemovesTemporaries) {
   test::write_text(d / "000005_seg.png.tmp-999-0.png", "partial");  // a killed run's temporary
   fs::remove(d / "000005_meta.json");
   const test::RunResult r = test::run_furrow({"dataset", "--config", (*tmp_ / "cfg.json").string(), "--out", d.string()});
-  expect_ok(r);
+  test::expect_ok(r);
   EXPECT_NE(r.out.find("rendered 2, skipped 4"), std::string::npos) << r.out;
   expect_same_tree(ref(), d);
 }
@@ -345,7 +341,7 @@ TEST_F(CliDataset, AblationPairsRenderTheSameSamplesWithEachVariant) {
   c["count"] = 2;
   test::write_text(*tmp_ / "pairs.json", c.dump());
   const fs::path d = *tmp_ / "pairs";
-  expect_ok(run({"--out", d.string(), "--ablation-pairs"}, "pairs.json"));
+  test::expect_ok(run({"--out", d.string(), "--ablation-pairs"}, "pairs.json"));
   for (const char* v : {"full", "none", "displacement", "albedo"}) {
     EXPECT_TRUE(fs::exists(d / v / "000001_meta.json")) << v;
     const json m = json::parse(test::read_text(d / v / "000001_meta.json"));
@@ -356,8 +352,8 @@ TEST_F(CliDataset, AblationPairsRenderTheSameSamplesWithEachVariant) {
   EXPECT_EQ(full["camera"], none["camera"]);
   EXPECT_EQ(full["environment"], none["environment"]);
   EXPECT_EQ(test::read_text(d / "full/000000.png"), test::read_text(ref() / "000000.png"));
-  expect_ok(test::run_furrow({"check", d.string()}));
-  expect_ok(test::run_furrow({"viz", "dataset", d.string(), "--variant", "none", "-o", (*tmp_ / "pairs.png").string()}));
+  test::expect_ok(test::run_furrow({"check", d.string()}));
+  test::expect_ok(test::run_furrow({"viz", "dataset", d.string(), "--variant", "none", "-o", (*tmp_ / "pairs.png").string()}));
 }
 
 TEST_F(CliDataset, ReplaysCapturedExpressions) {
@@ -366,7 +362,7 @@ TEST_F(CliDataset, ReplaysCapturedExpressions) {
   c["expression"] = {{"source", "capture"}, {"captures", {test::data_path("facecap/derived/facecap_animation.json").string()}}};
   test::write_text(*tmp_ / "capture.json", c.dump());
   const fs::path d = *tmp_ / "capture";
-  expect_ok(run({"--out", d.string()}, "capture.json"));
+  test::expect_ok(run({"--out", d.string()}, "capture.json"));
   float total = 0;
   for (const char* f : {"000000_meta.json", "000001_meta.json"}) {
     const json m = json::parse(test::read_text(d / f));
@@ -376,12 +372,12 @@ TEST_F(CliDataset, ReplaysCapturedExpressions) {
     for (const json& w : m["expression"]["coefficients"]) total += w.get<float>();
   }
   EXPECT_GT(total, 0.0f) << "the captured frames drive the model";
-  expect_ok(test::run_furrow({"check", d.string()}));
+  test::expect_ok(test::run_furrow({"check", d.string()}));
 }
 
 TEST_F(CliDataset, VizDatasetDrawsAContactSheetWithLandmarks) {
   const fs::path out = *tmp_ / "sheet.png";
-  expect_ok(test::run_furrow({"viz", "dataset", ref().string(), "-o", out.string(), "--tile", "64", "--columns", "3"}));
+  test::expect_ok(test::run_furrow({"viz", "dataset", ref().string(), "-o", out.string(), "--tile", "64", "--columns", "3"}));
   const Image8 sheet = read_image8(out);
   EXPECT_GE(sheet.width, 3 * 64);
   EXPECT_GE(sheet.height, 2 * 64);

@@ -22,7 +22,7 @@ using nlohmann::json;
 
 constexpr const char* kSize = "256";
 
-fs::path ict(const std::string& name) { return test::data_path("ict-facekit/FaceXModel/" + name + ".obj"); }
+fs::path ict_obj(const std::string& name) { return test::ict_path(name + ".obj"); }
 
 // The expressions the maps are built from: brows, eyes, nose, mouth and jaw, both sides of some.
 const std::vector<std::string> kBuild{"browDown_L",   "browDown_R", "browInnerUp_L", "browInnerUp_R",
@@ -34,8 +34,6 @@ std::vector<std::string> ict_expressions() {
   const json j = json::parse(in);
   return j["expressions"].get<std::vector<std::string>>();
 }
-
-void expect_ok(const test::RunResult& r) { ASSERT_EQ(r.exit_code, 0) << r.err << r.out; }
 
 double distance(const ImageF& a, const ImageF& b, std::size_t texel) {
   double d = 0;
@@ -52,18 +50,18 @@ class MapsChain : public ::testing::Test {
 protected:
   static void SetUpTestSuite() {
     tmp_ = new test::TempDir();
-    const fs::path neutral = ict("generic_neutral_mesh");
-    expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", neutral.string(), "--materials", "M_Face", "--size",
+    const fs::path neutral = ict_obj("generic_neutral_mesh");
+    test::expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", neutral.string(), "--materials", "M_Face", "--size",
                                 kSize, "--seed", "3", "--neutral-only", "-o", dir("source_neutral").string()}));
     std::vector<std::string> args{"make-fixture-expressions", "--identity", dir("source_neutral").string(), "-o",
                                   dir("expressions").string(), "--meshes"};
-    for (const auto& e : kBuild) args.push_back(ict(e).string());
-    expect_ok(test::run_furrow(args));
-    expect_ok(test::run_furrow({"build-maps", "--neutral", dir("source_neutral").string(), "--expressions",
+    for (const auto& e : kBuild) args.push_back(ict_obj(e).string());
+    test::expect_ok(test::run_furrow(args));
+    test::expect_ok(test::run_furrow({"build-maps", "--neutral", dir("source_neutral").string(), "--expressions",
                                 (dir("expressions") / "expressions.json").string(), "-o", dir("source").string()}));
-    expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", ict("identity001").string(), "--materials", "M_Face",
+    test::expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", ict_obj("identity001").string(), "--materials", "M_Face",
                                 "--size", kSize, "--seed", "11", "--neutral-only", "-o", dir("target").string()}));
-    expect_ok(test::run_furrow({"graft", "--sources", dir("source").string(), "--target", dir("target").string(), "-o",
+    test::expect_ok(test::run_furrow({"graft", "--sources", dir("source").string(), "--target", dir("target").string(), "-o",
                                 dir("grafted").string()}));
   }
   static void TearDownTestSuite() {
@@ -148,8 +146,8 @@ TEST_F(MapsChain, GraftRecordsTheSourceAndTheGraftedIdentitySynthesisesIctExpres
   {  // the grafted identity synthesises 29 ICT expressions
     // 29 ICT expressions (the list's order, without the eye-gaze shapes, which move no skin), each on the
     // target's own shape: target neutral + (expression - generic neutral).
-    const Mesh generic = read_obj(ict("generic_neutral_mesh"));
-    const Mesh target = read_obj(ict("identity001"));
+    const Mesh generic = read_obj(ict_obj("generic_neutral_mesh"));
+    const Mesh target = read_obj(ict_obj("identity001"));
     std::vector<std::string> names;
     for (const auto& e : ict_expressions()) {
       if (e.rfind("eyeLook", 0) != 0 && names.size() < 29) names.push_back(e);
@@ -160,7 +158,7 @@ TEST_F(MapsChain, GraftRecordsTheSourceAndTheGraftedIdentitySynthesisesIctExpres
     int with_wrinkles = 0;
     for (const auto& name : names) {
       Mesh m = target;
-      m.positions += read_obj(ict(name)).positions - generic.positions;
+      m.positions += read_obj(ict_obj(name)).positions - generic.positions;
       const fs::path mesh = tmp_->path() / ("target_" + name + ".obj");
       write_obj(mesh, m);
       const fs::path out = tmp_->path() / ("frame_" + name);

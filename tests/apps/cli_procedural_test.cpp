@@ -17,16 +17,12 @@ namespace furrow {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path ict(const std::string& name) { return test::data_path("ict-facekit/FaceXModel/" + name); }
-
-void expect_ok(const test::RunResult& r) { ASSERT_EQ(r.exit_code, 0) << r.err << r.out; }
-
 TEST(CliProcedural, FurrowTexturesBuildMapsThatSynthesise) {
   test::TempDir tmp;
-  expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", ict("generic_neutral_mesh.obj").string(), "--materials",
+  test::expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", test::ict_path("generic_neutral_mesh.obj").string(), "--materials",
                               "M_Face", "--size", "256", "--neutral-only", "-o", (tmp / "id").string()}));
-  expect_ok(test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model",
-                              ict("").string(), "--expressions", "browInnerUp_L+browInnerUp_R", "browDown_L+browDown_R",
+  test::expect_ok(test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model",
+                              test::ict_path("").string(), "--expressions", "browInnerUp_L+browInnerUp_R", "browDown_L+browDown_R",
                               "jawOpen", "--quiet", "-o", (tmp / "expr").string()}));
   const ExpressionSet set = load_expression_set(tmp / "expr" / "expressions.json");
   ASSERT_EQ(set.expressions.size(), 3u);
@@ -37,7 +33,7 @@ TEST(CliProcedural, FurrowTexturesBuildMapsThatSynthesise) {
   double peak = 0;
   for (float v : d.pixels) peak = std::max(peak, std::abs(double(v) - 0.0));
   EXPECT_GT(peak, 0.005) << "furrows deeper than 0.05 mm";
-  expect_ok(test::run_furrow({"build-maps", "--neutral", (tmp / "id").string(), "--expressions",
+  test::expect_ok(test::run_furrow({"build-maps", "--neutral", (tmp / "id").string(), "--expressions",
                               (tmp / "expr" / "expressions.json").string(), "--quiet", "-o", (tmp / "maps").string()}));
   const Identity maps = load_identity(tmp / "maps");
   EXPECT_TRUE(maps.has_wrinkle_maps);
@@ -46,11 +42,11 @@ TEST(CliProcedural, FurrowTexturesBuildMapsThatSynthesise) {
     furrowed += maps.maps.displacement_compressed.pixels[i] != maps.maps.displacement_neutral.pixels[i];
   }
   EXPECT_GT(furrowed, 1000u) << "the compressed displacement carries the furrows";
-  expect_ok(test::run_furrow({"synth", "--identity", (tmp / "maps").string(), "--expression",
-                              ict("browInnerUp_L.obj").string(), "-o", (tmp / "frame").string()}));
+  test::expect_ok(test::run_furrow({"synth", "--identity", (tmp / "maps").string(), "--expression",
+                              test::ict_path("browInnerUp_L.obj").string(), "-o", (tmp / "frame").string()}));
   // Same seed, same bytes.
-  expect_ok(test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model",
-                              ict("").string(), "--expressions", "browInnerUp_L+browInnerUp_R", "browDown_L+browDown_R",
+  test::expect_ok(test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model",
+                              test::ict_path("").string(), "--expressions", "browInnerUp_L+browInnerUp_R", "browDown_L+browDown_R",
                               "jawOpen", "--quiet", "-o", (tmp / "expr2").string()}));
   for (const char* f : {"browDown_L_and_browDown_R.displacement.exr", "browDown_L_and_browDown_R.albedo.png"}) {
     EXPECT_TRUE(test::read_text(tmp / "expr" / f) == test::read_text(tmp / "expr2" / f)) << f << " differs between runs";
@@ -68,9 +64,9 @@ TEST(CliProcedural, BadInputWritesNothing) {
   write_obj(tmp / "m" / "identity000.obj", moved);
   write_obj(tmp / "m" / "jawOpen.obj", moved);
   write_obj(tmp / "other.obj", make_grid(3, 3, 2.0f, 2.0f));
-  expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", (tmp / "m" / "generic_neutral_mesh.obj").string(),
+  test::expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", (tmp / "m" / "generic_neutral_mesh.obj").string(),
                               "--size", "32", "--neutral-only", "-o", (tmp / "id").string()}));
-  expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", (tmp / "other.obj").string(), "--size", "32",
+  test::expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", (tmp / "other.obj").string(), "--size", "32",
                               "--neutral-only", "-o", (tmp / "other_id").string()}));
   const auto refused = [&](const std::string& id, const std::vector<std::string>& extra, int code,
                            const std::string& fragment) {
@@ -88,7 +84,7 @@ TEST(CliProcedural, BadInputWritesNothing) {
   refused("id", {"--model", model, "--expressions", "jawOpen", "--deep-wavelength", "0"}, 1, "deep furrow wavelength");
   refused("id", {"--model", (tmp / "nowhere").string(), "--expressions", "jawOpen"}, 2, "nowhere");
   refused("other_id", {"--model", model, "--expressions", "jawOpen"}, 1, "fit it first");
-  expect_ok(test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model", model,
+  test::expect_ok(test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model", model,
                               "--expressions", "jawOpen", "--quiet", "-o", (tmp / "out").string()}));
   const auto again = test::run_furrow({"make-expression-maps", "--identity", (tmp / "id").string(), "--model", model,
                                        "--expressions", "jawOpen", "--quiet", "-o", (tmp / "out").string()});

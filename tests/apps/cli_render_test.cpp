@@ -17,21 +17,17 @@ namespace furrow {
 namespace {
 namespace fs = std::filesystem;
 
-fs::path ict(const std::string& name) { return test::data_path("ict-facekit/FaceXModel/" + name); }
-void expect_ok(const test::RunResult& r) { ASSERT_EQ(r.exit_code, 0) << r.err << r.out; }
-
-
 class CliRender : public ::testing::Test {
 protected:
   static void SetUpTestSuite() {
     tmp_ = new test::TempDir;
-    expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", ict("generic_neutral_mesh.obj").string(), "--materials",
+    test::expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", test::ict_path("generic_neutral_mesh.obj").string(), "--materials",
                                 "M_Face", "--size", "256", "--seed", "5", "-o", (*tmp_ / "id").string()}));
   }
   static void TearDownTestSuite() { delete tmp_; }
   static test::RunResult render(const std::string& out, std::vector<std::string> extra = {}) {
     std::vector<std::string> args = {"render", "--identity", (*tmp_ / "id").string(), "--expression",
-                                     ict("browInnerUp_L.obj").string(), "--landmarks", ict("vertex_indices.json").string(),
+                                     test::ict_path("browInnerUp_L.obj").string(), "--landmarks", test::ict_path("vertex_indices.json").string(),
                                      "--size", "96", "--spp", "8", "--min-spp", "4", "--subdivision", "1", "--quiet",
                                      "-o", (*tmp_ / out).string()};
     args.insert(args.end(), extra.begin(), extra.end());
@@ -42,7 +38,7 @@ protected:
 test::TempDir* CliRender::tmp_ = nullptr;
 
 TEST_F(CliRender, WritesTheImageAndItsGroundTruth) {
-  expect_ok(render("a"));
+  test::expect_ok(render("a"));
   const fs::path a = *tmp_ / "a";
   for (const char* f : {"image.png", "normals.exr", "normals.png", "depth.exr", "seg.png", "ldmks.txt",
                         "dense_landmarks.npy", "metadata.json"})
@@ -83,9 +79,9 @@ TEST_F(CliRender, WritesTheImageAndItsGroundTruth) {
 }
 
 TEST_F(CliRender, SameSeedSameBytesAndWrinklesChangeThePicture) {
-  expect_ok(render("b1", {"--seed", "3"}));
-  expect_ok(render("b2", {"--seed", "3"}));
-  expect_ok(render("b3", {"--seed", "3", "--ablation", "none"}));
+  test::expect_ok(render("b1", {"--seed", "3"}));
+  test::expect_ok(render("b2", {"--seed", "3"}));
+  test::expect_ok(render("b3", {"--seed", "3", "--ablation", "none"}));
   EXPECT_EQ(test::read_text(*tmp_ / "b1" / "image.png"), test::read_text(*tmp_ / "b2" / "image.png"));
   EXPECT_EQ(test::read_text(*tmp_ / "b1" / "metadata.json"), test::read_text(*tmp_ / "b2" / "metadata.json"));
   const Image8 with = read_image8(*tmp_ / "b1" / "image.png"), without = read_image8(*tmp_ / "b3" / "image.png");
@@ -96,20 +92,19 @@ TEST_F(CliRender, SameSeedSameBytesAndWrinklesChangeThePicture) {
   EXPECT_EQ(read_image8(*tmp_ / "b1" / "seg.png").pixels.size(), read_image8(*tmp_ / "b3" / "seg.png").pixels.size());
 }
 
-
 TEST_F(CliRender, CoefficientsOfAFaceModelAndARandomPose) {
-  expect_ok(test::run_furrow({"sample", "--model", ict("").string(), "--count", "2", "--seed", "4", "--quiet", "-o",
+  test::expect_ok(test::run_furrow({"sample", "--model", test::ict_path("").string(), "--count", "2", "--seed", "4", "--quiet", "-o",
                               (*tmp_ / "samples").string()}));
   const std::string samples = (*tmp_ / "samples" / "samples.json").string();
   const std::vector<std::string> base = {"render", "--identity", (*tmp_ / "id").string(), "--coeffs", samples,
-                                         "--model", ict("").string(), "--size", "48", "--spp", "4", "--min-spp", "4",
+                                         "--model", test::ict_path("").string(), "--size", "48", "--spp", "4", "--min-spp", "4",
                                          "--subdivision", "0", "--quiet"};
   auto args = [&](std::vector<std::string> extra) {
     std::vector<std::string> a = base;
     a.insert(a.end(), extra.begin(), extra.end());
     return a;
   };
-  expect_ok(test::run_furrow(args({"--index", "1", "--random-pose", "--seed", "9", "-o", (*tmp_ / "c1").string()})));
+  test::expect_ok(test::run_furrow(args({"--index", "1", "--random-pose", "--seed", "9", "-o", (*tmp_ / "c1").string()})));
   const nlohmann::json j = nlohmann::json::parse(test::read_text(*tmp_ / "c1" / "metadata.json"));
   EXPECT_EQ(j["frame"]["coefficients"]["index"], 1);
   EXPECT_EQ(j["frame"]["expression_coefficients"].size(), 53u);
@@ -117,7 +112,7 @@ TEST_F(CliRender, CoefficientsOfAFaceModelAndARandomPose) {
   EXPECT_NE(j["head_pose"]["yaw_deg"].get<double>(), 0.0);
   EXPECT_EQ(j["landmarks"]["points"].size(), 70u) << "the model folder's vertex_indices.json gives the landmarks";
   // the same seed draws the same pose
-  expect_ok(test::run_furrow(args({"--index", "1", "--random-pose", "--seed", "9", "-o", (*tmp_ / "c2").string()})));
+  test::expect_ok(test::run_furrow(args({"--index", "1", "--random-pose", "--seed", "9", "-o", (*tmp_ / "c2").string()})));
   EXPECT_EQ(test::read_text(*tmp_ / "c1" / "image.png"), test::read_text(*tmp_ / "c2" / "image.png"));
   const test::RunResult bad = test::run_furrow(args({"--index", "5", "-o", (*tmp_ / "c3").string()}));
   EXPECT_EQ(bad.exit_code, 1);
@@ -150,8 +145,8 @@ double psnr_srgb(const fs::path& a, const fs::path& b, Eigen::Vector3d& mean_a, 
 }
 
 TEST_F(CliRender, ExportBlenderWritesTheSceneAndItsFiles) {
-  expect_ok(test::run_furrow({"export-blender", "--identity", (*tmp_ / "id").string(), "--expression",
-                              ict("browInnerUp_L.obj").string(), "--size", "64", "--subdivision", "1", "--quiet", "-o",
+  test::expect_ok(test::run_furrow({"export-blender", "--identity", (*tmp_ / "id").string(), "--expression",
+                              test::ict_path("browInnerUp_L.obj").string(), "--size", "64", "--subdivision", "1", "--quiet", "-o",
                               (*tmp_ / "ex").string()}));
   for (const char* f : {"scene.py", "mesh.obj", "albedo.exr", "displacement.exr"})
     EXPECT_TRUE(fs::exists(*tmp_ / "ex" / f)) << f;
@@ -160,8 +155,8 @@ TEST_F(CliRender, ExportBlenderWritesTheSceneAndItsFiles) {
   EXPECT_NE(script.find("furrow_blender_scene"), std::string::npos);
   EXPECT_NE(script.find("\\\"mode\\\": \\\"modifiers\\\""), std::string::npos) << "Subdivision Surface + Displace by default";
   // the same scene twice: the same bytes
-  expect_ok(test::run_furrow({"export-blender", "--identity", (*tmp_ / "id").string(), "--expression",
-                              ict("browInnerUp_L.obj").string(), "--size", "64", "--subdivision", "1", "--quiet", "-o",
+  test::expect_ok(test::run_furrow({"export-blender", "--identity", (*tmp_ / "id").string(), "--expression",
+                              test::ict_path("browInnerUp_L.obj").string(), "--size", "64", "--subdivision", "1", "--quiet", "-o",
                               (*tmp_ / "ex2").string()}));
   EXPECT_EQ(test::read_text(*tmp_ / "ex" / "mesh.obj"), test::read_text(*tmp_ / "ex2" / "mesh.obj"));
 }
@@ -174,17 +169,17 @@ TEST_F(CliRender, CyclesRendersTheExportedSceneAsFurrowDoes) {
 #endif
   if (!have_blender()) GTEST_SKIP() << "blender is not installed (scripts/setup.sh installs it)";
   const std::vector<std::string> scene = {"--identity", (*tmp_ / "id").string(), "--expression",
-                                          ict("browInnerUp_L.obj").string(), "--landmarks",
-                                          ict("vertex_indices.json").string(), "--size", "48", "--spp", "128",
+                                          test::ict_path("browInnerUp_L.obj").string(), "--landmarks",
+                                          test::ict_path("vertex_indices.json").string(), "--size", "48", "--spp", "128",
                                           "--subdivision", "2", "--quiet"};
   auto with = [&](std::vector<std::string> head, std::vector<std::string> tail) {
     head.insert(head.end(), scene.begin(), scene.end());
     head.insert(head.end(), tail.begin(), tail.end());
     return head;
   };
-  expect_ok(test::run_furrow(with({"render"}, {"--min-spp", "128", "--noise", "0", "--exr", "-o", (*tmp_ / "fr").string()})));
-  expect_ok(test::run_furrow(with({"export-blender"}, {"--baked", "-o", (*tmp_ / "bk").string()})));
-  expect_ok(test::run_furrow(with({"export-blender"}, {"-o", (*tmp_ / "md").string()})));
+  test::expect_ok(test::run_furrow(with({"render"}, {"--min-spp", "128", "--noise", "0", "--exr", "-o", (*tmp_ / "fr").string()})));
+  test::expect_ok(test::run_furrow(with({"export-blender"}, {"--baked", "-o", (*tmp_ / "bk").string()})));
+  test::expect_ok(test::run_furrow(with({"export-blender"}, {"-o", (*tmp_ / "md").string()})));
   for (const char* mode : {"bk", "md"}) {
     const fs::path out = *tmp_ / (std::string(mode) + "_cycles.exr");
     const std::string cmd = "blender -b --factory-startup -P '" + (*tmp_ / mode / "scene.py").string() +

@@ -14,8 +14,6 @@ namespace furrow {
 namespace {
 namespace fs = std::filesystem;
 
-void expect_ok(const test::RunResult& r) { ASSERT_EQ(r.exit_code, 0) << r.err << r.out; }
-
 struct Grid {
   test::TempDir tmp;
   fs::path mesh = tmp / "grid.obj", map = tmp / "step.exr";
@@ -32,7 +30,7 @@ struct Grid {
 
 TEST(CliSubdivide, SubdividesAndDisplaces) {
   Grid g;
-  expect_ok(test::run_furrow({"subdivide", "--mesh", g.mesh.string(), "--level", "1", "-o", (g.tmp / "l1.obj").string()}));
+  test::expect_ok(test::run_furrow({"subdivide", "--mesh", g.mesh.string(), "--level", "1", "-o", (g.tmp / "l1.obj").string()}));
   const Mesh l1 = read_obj(g.tmp / "l1.obj");
   EXPECT_EQ(l1.face_count(), 256);
   EXPECT_EQ(l1.vertex_count(), 17 * 17);
@@ -42,7 +40,7 @@ TEST(CliSubdivide, SubdividesAndDisplaces) {
                                    "0.5", "--scale", "0.2", "--level", "2", "--boundary", "edges-and-corners", "-o",
                                    (g.tmp / "d.obj").string(), "--preview", (g.tmp / "d.png").string(), "--view",
                                    "three-quarter", "--size", "64"});
-  expect_ok(r);
+  test::expect_ok(r);
   EXPECT_NE(r.out.find("level 2"), std::string::npos) << r.out;
   const Mesh d = read_obj(g.tmp / "d.obj");
   EXPECT_EQ(d.face_count(), 1024);
@@ -66,7 +64,7 @@ TEST(CliSubdivide, SubdividesAndDisplaces) {
   const auto again = test::run_furrow({"subdivide", "--mesh", g.mesh.string(), "--level", "1", "-o", (g.tmp / "l1.obj").string()});
   EXPECT_EQ(again.exit_code, 2);
   EXPECT_NE(again.err.find("l1.obj"), std::string::npos) << again.err;
-  expect_ok(test::run_furrow({"subdivide", "--mesh", g.mesh.string(), "--level", "1", "-o", (g.tmp / "l1.obj").string(), "--force"}));
+  test::expect_ok(test::run_furrow({"subdivide", "--mesh", g.mesh.string(), "--level", "1", "-o", (g.tmp / "l1.obj").string(), "--force"}));
 }
 
 TEST(CliSubdivide, AutoLevelAndIdentity) {
@@ -74,14 +72,14 @@ TEST(CliSubdivide, AutoLevelAndIdentity) {
   // 8 x 8 grid edges span 4 texels of the 32 x 32 map: one level gives 2 texels.
   auto r = test::run_furrow({"subdivide", "--mesh", g.mesh.string(), "--displacement", g.map.string(), "--mid-level", "0.5",
                              "--scale", "0.2", "--auto-level", "-o", (g.tmp / "auto.obj").string()});
-  expect_ok(r);
+  test::expect_ok(r);
   EXPECT_NE(r.out.find("level 1 (auto: median face side 4 texels"), std::string::npos) << r.out;
   EXPECT_EQ(read_obj(g.tmp / "auto.obj").face_count(), 256);
   // An identity: its neutral mesh and its neutral displacement (heights).
-  expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", g.mesh.string(), "--size", "64", "--neutral-only", "-o",
+  test::expect_ok(test::run_furrow({"make-fixture-identity", "--mesh", g.mesh.string(), "--size", "64", "--neutral-only", "-o",
                               (g.tmp / "id").string()}));
   r = test::run_furrow({"subdivide", "--identity", (g.tmp / "id").string(), "--level", "1", "-o", (g.tmp / "id.obj").string()});
-  expect_ok(r);
+  test::expect_ok(r);
   EXPECT_NE(r.out.find("displaced by heights"), std::string::npos) << r.out;
   EXPECT_EQ(read_obj(g.tmp / "id.obj").face_count(), 256);
 }

@@ -2,6 +2,7 @@
 // height offsets a sphere, a step edge changes the silhouette, mid-level and scale round-trip, the
 // seam rules, the sampler matches the texture layer's, normals of the displaced surface, bad input.
 #include "support/expect.h"
+#include "support/mesh_builders.h"
 #include "support/test_data.h"
 
 #include <furrow/geometry/displacement.h>
@@ -22,10 +23,7 @@
 namespace furrow {
 namespace {
 
-void add_face(Mesh& m, std::initializer_list<Index> corners) {
-  for (Index c : corners) m.face_vertices.push_back(c);
-  m.face_offsets.push_back(static_cast<Index>(m.face_vertices.size()));
-}
+using test::add_face;
 
 // make_uv_sphere's vertices and faces with spherical UVs per corner: u = theta / 2 pi, v = 1 - phi / pi.
 // A face across theta = 0 keeps its corners on one side (u near 1, so the seam has u = 0 on one side
@@ -69,14 +67,14 @@ Mesh sphere_with_uvs(Index segments, Index rings) {
 
 ImageF constant_map(Index w, Index h, float value) { return ImageF(h, w, 1, ColorSpace::data, value); }
 
-SubdivisionOptions level(int l) {
+SubdivisionOptions at_level(int l) {
   SubdivisionOptions o;
   o.level = l;
   return o;
 }
 
 TEST(Displacement, ConstantHeightOffsetsTheSphereAlongItsNormals) {
-  const SubdividedMesh s = subdivide(sphere_with_uvs(24, 12), level(2));
+  const SubdividedMesh s = subdivide(sphere_with_uvs(24, 12), at_level(2));
   DisplacementOptions o;
   o.mid_level = 0.5;
   o.scale = 0.2;
@@ -101,7 +99,7 @@ TEST(Displacement, ConstantHeightOffsetsTheSphereAlongItsNormals) {
 }
 
 TEST(Displacement, ZeroMapLeavesTheLimitSurfaceUnchanged) {
-  const SubdividedMesh s = subdivide(sphere_with_uvs(16, 8), level(1));
+  const SubdividedMesh s = subdivide(sphere_with_uvs(16, 8), at_level(1));
   const DisplacedMesh d = displace(s, constant_map(8, 8, 0.0f));
   EXPECT_EQ(d.mesh.positions, s.mesh.positions);
   EXPECT_EQ(d.mesh.face_vertices, s.mesh.face_vertices);
@@ -112,7 +110,7 @@ TEST(Displacement, ZeroMapLeavesTheLimitSurfaceUnchanged) {
 // A height step across u = 1/2 raises half of the sphere: seen from above (+z, orthographic), the
 // outline grows by h on the raised side (y < 0, theta in (pi, 2 pi)) and stays on the other.
 TEST(Displacement, StepEdgeChangesTheSilhouette) {
-  const SubdividedMesh s = subdivide(sphere_with_uvs(32, 16), level(2));
+  const SubdividedMesh s = subdivide(sphere_with_uvs(32, 16), at_level(2));
   ImageF step = constant_map(256, 4, 0.0f);
   for (Index y = 0; y < step.height; ++y) {
     for (Index x = step.width / 2; x < step.width; ++x) step.at(y, x, 0) = 1.0f;
@@ -147,7 +145,7 @@ TEST(Displacement, StepEdgeChangesTheSilhouette) {
 TEST(Displacement, MidLevelAndScaleRoundTrip) {
   // A file holds mid_level + height / scale (docs/texture.md); reading it with the same mid-level
   // and scale returns the heights of the raw map.
-  const SubdividedMesh s = subdivide(make_grid(6, 6, 2.0f, 2.0f), level(1));
+  const SubdividedMesh s = subdivide(make_grid(6, 6, 2.0f, 2.0f), at_level(1));
   std::mt19937 rng(7);
   std::uniform_real_distribution<float> u(-0.3f, 0.3f);
   ImageF raw = constant_map(32, 24, 0.0f);
@@ -181,7 +179,7 @@ TEST(Displacement, SamplerIsTheTextureLayersBilinear) {
 }
 
 // The grid of subdivision_test's seam case: two UV islands, the middle column is a seam.
-Mesh seam_grid() {
+Mesh two_island_strip() {
   Mesh m = make_grid(2, 1, 2.0f, 1.0f);  // vertices 0 1 2 / 3 4 5; faces {0,1,4,3}, {1,2,5,4}
   m.uvs.resize(8, 2);
   m.uvs << 0.0f, 0.0f, 0.4f, 0.0f, 0.4f, 1.0f, 0.0f, 1.0f,  // left island
@@ -191,7 +189,7 @@ Mesh seam_grid() {
 }
 
 TEST(Displacement, SeamRules) {
-  const Mesh m = seam_grid();
+  const Mesh m = two_island_strip();
   ImageF map = constant_map(100, 10, 1.0f);
   for (Index y = 0; y < 10; ++y) {
     for (Index x = 50; x < 100; ++x) map.at(y, x, 0) = 3.0f;
@@ -222,7 +220,7 @@ TEST(Displacement, SeamRules) {
 }
 
 TEST(Displacement, MaterialsSelectTheFacesThatOwnTheMap) {
-  Mesh m = seam_grid();
+  Mesh m = two_island_strip();
   m.material_names = {"skin", "eye"};
   m.face_materials = {0, 1};
   const ImageF map = constant_map(10, 10, 2.0f);
@@ -264,7 +262,7 @@ TEST(Displacement, VertexNormalsAreAngleWeighted) {
 }
 
 TEST(Displacement, BadInputIsRefused) {
-  const SubdividedMesh s = subdivide(make_grid(2, 2, 1.0f, 1.0f), level(1));
+  const SubdividedMesh s = subdivide(make_grid(2, 2, 1.0f, 1.0f), at_level(1));
   const ImageF ok = constant_map(4, 4, 0.0f);
   test::expect_invalid([&] { displace(s, ImageF{}); }, "displacement map is empty");
   test::expect_invalid([&] { displace(s, ImageF(4, 4, 3, ColorSpace::data, 0.0f)); }, "3 channels");
@@ -293,7 +291,7 @@ TEST(Displacement, BadInputIsRefused) {
 
 TEST(DisplacementIct, NeutralAtLevelTwoDisplacedByAPattern) {
   const Mesh base = read_obj(test::data_path("ict-facekit/FaceXModel/generic_neutral_mesh.obj"));
-  const SubdividedMesh s = subdivide(base, level(2));
+  const SubdividedMesh s = subdivide(base, at_level(2));
   ImageF stripes = constant_map(512, 512, 0.0f);
   for (Index y = 0; y < 512; ++y) {
     for (Index x = 0; x < 512; ++x) stripes.at(y, x, 0) = float(std::sin(y * 2 * std::numbers::pi / 16));

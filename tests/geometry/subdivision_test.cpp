@@ -2,6 +2,7 @@
 // of a cube, boundary rules on a grid, UV seams, materials, vertex and face order, degenerate
 // input, the automatic level, and ICT-FaceKit's neutral.
 #include "support/expect.h"
+#include "support/mesh_builders.h"
 #include "support/test_data.h"
 
 #include <furrow/geometry/displacement.h>
@@ -23,10 +24,7 @@
 namespace furrow {
 namespace {
 
-void add_face(Mesh& m, std::initializer_list<Index> corners) {
-  for (Index c : corners) m.face_vertices.push_back(c);
-  m.face_offsets.push_back(static_cast<Index>(m.face_vertices.size()));
-}
+using test::add_face;
 
 // The cube [-1, 1]^3, faces counter-clockwise seen from outside.
 Mesh make_cube() {

@@ -45,6 +45,8 @@ fs::path require_path(const fs::path& p, const char* kind) {
 
 fs::path data_path(const std::string& relative) { return require_path(shared_dir() / "data" / relative, "test data"); }
 
+fs::path ict_path(const std::string& name) { return data_path("ict-facekit/FaceXModel/" + name); }
+
 fs::path reference_path(const std::string& relative) {
   return require_path(shared_dir() / "reference" / relative, "reference output");
 }
@@ -175,6 +177,8 @@ void write_text(const fs::path& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
 }
+
+void expect_ok(const RunResult& r) { ASSERT_EQ(r.exit_code, 0) << r.err << r.out; }
 
 void expect_rejected(const std::string& command, const std::vector<std::string>& args, const fs::path& out, int code,
                      const std::string& message) {

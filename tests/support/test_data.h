@@ -15,6 +15,9 @@ std::filesystem::path shared_dir();
 /// shared/data/<relative>. \throws std::runtime_error (a test failure) if it does not exist.
 std::filesystem::path data_path(const std::string& relative);
 
+/// shared/data/ict-facekit/FaceXModel/<name>: ICT-FaceKit's model folder (or a file in it).
+std::filesystem::path ict_path(const std::string& name);
+
 /// shared/reference/<relative>. \throws std::runtime_error if it does not exist.
 std::filesystem::path reference_path(const std::string& relative);
 
@@ -57,6 +60,9 @@ struct RunLimits {
 
 /// run_furrow under `limits`. exit_code 125 means the limits could not be applied in the child.
 RunResult run_furrow(const std::vector<std::string>& args, const RunLimits& limits);
+
+/// Checks that a CLI run exited 0, printing its stderr and stdout if it did not.
+void expect_ok(const RunResult& r);
 
 /// Runs `furrow COMMAND ARGS... -o OUT` and checks the bad-input contract: exit code `code`, exactly one
 /// line on stderr containing `message`, and no `out`.

@@ -20,7 +20,7 @@
 namespace furrow {
 namespace {
 
-constexpr Index kSize = 256;
+constexpr Index kTileSize = 256;
 
 // FURROW_TEST_PICTURES=DIR: write a height map there as a grey PNG (mid grey = 0).
 void picture(const ImageF& h, const char* name) {
@@ -37,8 +37,8 @@ void picture(const ImageF& h, const char* name) {
 // from the x axis in [0, 180), and its coherence in [0, 1].
 std::pair<double, double> dominant_gradient(const ImageF& h) {
   double jxx = 0, jyy = 0, jxy = 0;
-  for (Index y = kSize / 4; y < 3 * kSize / 4; ++y) {
-    for (Index x = kSize / 4; x < 3 * kSize / 4; ++x) {
+  for (Index y = kTileSize / 4; y < 3 * kTileSize / 4; ++y) {
+    for (Index x = kTileSize / 4; x < 3 * kTileSize / 4; ++x) {
       const double gx = 0.5 * (h.at(y, x + 1, 0) - h.at(y, x - 1, 0)), gy = 0.5 * (h.at(y + 1, x, 0) - h.at(y - 1, x, 0));
       jxx += gx * gx;
       jyy += gy * gy;
@@ -55,8 +55,8 @@ std::pair<double, double> dominant_gradient(const ImageF& h) {
 // is 200 mm wide) a wavelength of 8 mm is 0.08 units = 10.24 texels.
 struct Scene {
   Mesh rest = make_grid(32, 32, 2.0f, 2.0f);
-  ImageF albedo{kSize, kSize, 3, ColorSpace::srgb, 0.6f};
-  ImageF displacement{kSize, kSize, 1, ColorSpace::data, 0.0f};
+  ImageF albedo{kTileSize, kTileSize, 3, ColorSpace::srgb, 0.6f};
+  ImageF displacement{kTileSize, kTileSize, 1, ColorSpace::data, 0.0f};
   FurrowOptions options() const {
     FurrowOptions o;
     o.units_per_mm = 0.01;
@@ -76,7 +76,7 @@ struct Scene {
 
 // Mean power spectrum along x (rows) and along y (columns) of the central half of `h`.
 std::vector<double> spectrum(const ImageF& h, bool along_x) {
-  const Index n = kSize / 2, o = kSize / 4;
+  const Index n = kTileSize / 2, o = kTileSize / 4;
   std::vector<double> power(static_cast<std::size_t>(n / 2), 0.0);
   for (Index line = o; line < o + n; ++line) {
     for (Index k = 1; k < n / 2; ++k) {
@@ -102,7 +102,7 @@ double peak_wavelength(const std::vector<double>& p) {
     const double a = p[k - 1], b = p[k], c = p[k + 1];
     shift = 0.5 * (a - c) / (a - 2 * b + c);
   }
-  return double(kSize / 2) / (double(k) + shift);
+  return double(kTileSize / 2) / (double(k) + shift);
 }
 
 TEST(Furrows, UniaxialCompressionGivesPerpendicularFurrowsAtTheWavelength) {
@@ -116,14 +116,14 @@ TEST(Furrows, UniaxialCompressionGivesPerpendicularFurrowsAtTheWavelength) {
   std::printf("[furrows] gradient direction %.2f deg from x, coherence %.3f\n", angle, coherence);
   EXPECT_LT(std::min(angle, 180.0 - angle), 3.0);
   EXPECT_GT(coherence, 0.8);
-  const double expected = 8.0 * 0.01 * kSize / 2.0;  // 10.24 texels
+  const double expected = 8.0 * 0.01 * kTileSize / 2.0;  // 10.24 texels
   const double measured = peak_wavelength(px);
   std::printf("[furrows] wavelength: configured %.2f texels, measured %.2f (%.1f %%)\n", expected, measured,
               100.0 * (measured - expected) / expected);
   EXPECT_NEAR(measured, expected, 0.1 * expected);
   // The orientation field says the same: furrows along y.
-  EXPECT_NEAR(std::abs(f.orientation.at(kSize / 2, kSize / 2, 1)), 1.0f, 1e-4f);
-  EXPECT_NEAR(f.strain.at(kSize / 2, kSize / 2, 0), 0.2f, 1e-4f);
+  EXPECT_NEAR(std::abs(f.orientation.at(kTileSize / 2, kTileSize / 2, 1)), 1.0f, 1e-4f);
+  EXPECT_NEAR(f.strain.at(kTileSize / 2, kTileSize / 2, 0), 0.2f, 1e-4f);
   // The amplitude: (lambda / pi) sqrt(eps - onset) = 8 mm / pi * sqrt(0.18) = 1.08 mm = 0.0108 units RMS.
   double sum2 = 0;
   for (float v : f.height.pixels) sum2 += double(v) * v;
@@ -183,8 +183,8 @@ TEST(Furrows, AlbedoDarkensInTheValleysOnly) {
 
 TEST(Furrows, NeutralDetailModulatesTheAmplitude) {
   Scene s;
-  for (Index y = 0; y < kSize; ++y) {
-    for (Index x = 0; x < kSize; ++x) s.displacement.at(y, x, 0) = (x < kSize / 2) ? 0.0f : ((x + y) % 2 ? 1e-3f : -1e-3f);
+  for (Index y = 0; y < kTileSize; ++y) {
+    for (Index x = 0; x < kTileSize; ++x) s.displacement.at(y, x, 0) = (x < kTileSize / 2) ? 0.0f : ((x + y) % 2 ? 1e-3f : -1e-3f);
   }
   FurrowOptions o = s.options();
   o.neutral_modulation = 0.5;

@@ -11,11 +11,11 @@ namespace furrow {
 namespace {
 using test::expect_invalid;
 
-constexpr Index kSize = 48;
+constexpr Index kGraftSize = 48;
 
 // A fixture identity whose neutral albedo is scaled by `tone` (darker or lighter skin).
 WrinkleMaps identity(std::uint64_t seed, float tone) {
-  WrinkleMaps m = make_fixture_maps(kSize, kSize, seed);
+  WrinkleMaps m = make_fixture_maps(kGraftSize, kGraftSize, seed);
   for (ImageF* a : {&m.albedo_neutral, &m.albedo_compressed, &m.albedo_expanded}) {
     for (float& v : a->pixels) v = std::clamp(v * tone, 0.0f, 1.0f);
   }
@@ -33,12 +33,12 @@ TEST(Graft, ChoosesTheSourceWithTheClosestNeutralAlbedo) {
   EXPECT_LT(c.mse_per_source[1], c.mse_per_source[0]);
   EXPECT_LT(c.mse_per_source[1], c.mse_per_source[2]);
   EXPECT_EQ(c.mse, c.mse_per_source[1]);
-  EXPECT_EQ(c.region_texels, kSize * kSize);
+  EXPECT_EQ(c.region_texels, kGraftSize * kGraftSize);
   // Over a region the choice follows the region: paint the target like "light" in the left half only.
   WrinkleMaps half = target;
-  ImageF region(kSize, kSize, 1, ColorSpace::data, 0.0f);
-  for (Index y = 0; y < kSize; ++y) {
-    for (Index x = 0; x < kSize / 2; ++x) {
+  ImageF region(kGraftSize, kGraftSize, 1, ColorSpace::data, 0.0f);
+  for (Index y = 0; y < kGraftSize; ++y) {
+    for (Index x = 0; x < kGraftSize / 2; ++x) {
       region.at(y, x, 0) = 1.0f;
       for (Index ch = 0; ch < 3; ++ch) half.albedo_neutral.at(y, x, ch) = light.albedo_neutral.at(y, x, ch);
     }
@@ -48,7 +48,7 @@ TEST(Graft, ChoosesTheSourceWithTheClosestNeutralAlbedo) {
   const GraftChoice r = choose_graft_source(half.albedo_neutral, sources, o);
   EXPECT_EQ(r.name, "light");
   EXPECT_EQ(r.mse, 0.0);
-  EXPECT_EQ(r.region_texels, kSize * kSize / 2);
+  EXPECT_EQ(r.region_texels, kGraftSize * kGraftSize / 2);
 }
 
 TEST(Graft, DeltasTransferExactlyAndAlbedoStaysInRange) {
@@ -106,7 +106,7 @@ TEST(Graft, BadInputIsRefused) {
   expect_invalid([&] { choose_graft_source(other.albedo_neutral, {{"s", &src}}); },
                  "source s's neutral albedo is 48 x 48 x 3; the target's is 32 x 32 x 3");
   GraftOptions o;
-  o.region = ImageF(kSize, kSize, 1, ColorSpace::data, 0.0f);
+  o.region = ImageF(kGraftSize, kGraftSize, 1, ColorSpace::data, 0.0f);
   expect_invalid([&] { choose_graft_source(src.albedo_neutral, {{"s", &src}}, o); }, "region is empty");
   o.region = ImageF(8, 8, 1, ColorSpace::data, 1.0f);
   expect_invalid([&] { choose_graft_source(src.albedo_neutral, {{"s", &src}}, o); }, "graft region is 8 x 8 x 1");

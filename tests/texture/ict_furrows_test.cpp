@@ -24,15 +24,13 @@ namespace furrow {
 namespace {
 namespace fs = std::filesystem;
 
-constexpr Index kSize = 1024;
+constexpr Index kIctSize = 1024;
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-fs::path ict(const std::string& name) { return test::data_path("ict-facekit/FaceXModel/" + name); }
-
-struct Ict {
-  Mesh neutral = read_obj(ict("generic_neutral_mesh.obj"));
-  std::vector<Index> landmarks = read_vertex_mask(ict("vertex_indices.json"), "idx_to_landmark_verts");
-  TexelMap texels{neutral, kSize, kSize, [] {
+struct IctFurrowScene {
+  Mesh neutral = read_obj(test::ict_path("generic_neutral_mesh.obj"));
+  std::vector<Index> landmarks = read_vertex_mask(test::ict_path("vertex_indices.json"), "idx_to_landmark_verts");
+  TexelMap texels{neutral, kIctSize, kIctSize, [] {
                     TexelMapOptions o;
                     o.materials = {"M_Face"};
                     o.gutter = 0;
@@ -49,13 +47,13 @@ struct Ict {
   }
   MatrixX3fR both(const std::string& shape) const {
     MatrixX3fR p = neutral.positions;
-    for (const char* side : {"_L", "_R"}) p += read_obj(ict(shape + side + ".obj")).positions - neutral.positions;
+    for (const char* side : {"_L", "_R"}) p += read_obj(test::ict_path(shape + side + ".obj")).positions - neutral.positions;
     return p;
   }
 };
 
-const Ict& scene() {
-  static const Ict s;
+const IctFurrowScene& scene() {
+  static const IctFurrowScene s;
   return s;
 }
 
@@ -66,8 +64,8 @@ FurrowOptions ict_options() {
 }
 
 const FurrowGenerator& generator() {
-  static const FurrowGenerator g(scene().neutral, ImageF(kSize, kSize, 3, ColorSpace::srgb, 0.6f),
-                                 ImageF(kSize, kSize, 1, ColorSpace::data, 0.0f), ict_options());
+  static const FurrowGenerator g(scene().neutral, ImageF(kIctSize, kIctSize, 3, ColorSpace::srgb, 0.6f),
+                                 ImageF(kIctSize, kIctSize, 1, ColorSpace::data, 0.0f), ict_options());
   return g;
 }
 
@@ -77,15 +75,15 @@ const FurrowGenerator& generator() {
 // through the rest surface's texel Jacobian (central differences of the texels' positions).
 double furrow_angle_to_horizontal(const FurrowMaps& f, const std::function<bool(const Eigen::Vector3f&)>& in,
                                   std::size_t* count) {
-  const Ict& s = scene();
+  const IctFurrowScene& s = scene();
   Eigen::Matrix2d st = Eigen::Matrix2d::Zero();
   Eigen::Vector3d jx = Eigen::Vector3d::Zero(), jy = Eigen::Vector3d::Zero();
   *count = 0;
-  for (Index y = 1; y + 1 < kSize; ++y) {
-    for (Index x = 1; x + 1 < kSize; ++x) {
-      const std::size_t i = static_cast<std::size_t>(y) * kSize + x;
+  for (Index y = 1; y + 1 < kIctSize; ++y) {
+    for (Index x = 1; x + 1 < kIctSize; ++x) {
+      const std::size_t i = static_cast<std::size_t>(y) * kIctSize + x;
       if (s.texels.triangle(i) < 0 || f.strain.pixels[i] <= 0 || !in(s.position(i))) continue;
-      const std::size_t l = i - 1, r = i + 1, u = i - kSize, d = i + kSize;
+      const std::size_t l = i - 1, r = i + 1, u = i - kIctSize, d = i + kIctSize;
       if (s.texels.triangle(l) < 0 || s.texels.triangle(r) < 0 || s.texels.triangle(u) < 0 || s.texels.triangle(d) < 0) continue;
       const double gx = 0.5 * (f.height.pixels[r] - f.height.pixels[l]), gy = 0.5 * (f.height.pixels[d] - f.height.pixels[u]);
       st(0, 0) += gx * gx;
@@ -106,7 +104,7 @@ double furrow_angle_to_horizontal(const FurrowMaps& f, const std::function<bool(
 }
 
 TEST(IctFurrows, AnatomyForeheadGlabellaAndNose) {
-  const Ict& s = scene();
+  const IctFurrowScene& s = scene();
   float brow_y = 0, brow_z = 0;
   for (int i = 17; i <= 26; ++i) {
     brow_y += s.landmark(i).y() / 10;
@@ -152,24 +150,24 @@ TEST(IctFurrows, FurrowsRunPerpendicularToTheCompressionEverywhere) {
   // In 16 x 16 texel blocks with furrows: the generated height's dominant furrow direction (structure
   // tensor) against the mean direction perpendicular to the compression (the orientation field),
   // weighted by the block's gradient energy; over every shape applied on both sides.
-  const Ict& s = scene();
+  const IctFurrowScene& s = scene();
   double weighted = 0, weight = 0;
   std::vector<double> deviations;
   const std::vector<std::string> shapes = {"browInnerUp", "browDown", "eyeSquint", "noseSneer", "mouthSmile", "cheekSquint"};
   for (std::size_t k = 0; k < shapes.size(); ++k) {
     const FurrowMaps f = generator().generate(s.both(shapes[k]), 10 + k);
     constexpr Index B = 16;
-    for (Index by = 0; by + B <= kSize; by += B) {
-      for (Index bx = 0; bx + B <= kSize; bx += B) {
+    for (Index by = 0; by + B <= kIctSize; by += B) {
+      for (Index bx = 0; bx + B <= kIctSize; bx += B) {
         Eigen::Matrix2d st = Eigen::Matrix2d::Zero(), ot = Eigen::Matrix2d::Zero();
         int n = 0;
-        for (Index y = std::max<Index>(by, 1); y < std::min<Index>(by + B, kSize - 1); ++y) {
-          for (Index x = std::max<Index>(bx, 1); x < std::min<Index>(bx + B, kSize - 1); ++x) {
-            const std::size_t i = static_cast<std::size_t>(y) * kSize + x;
+        for (Index y = std::max<Index>(by, 1); y < std::min<Index>(by + B, kIctSize - 1); ++y) {
+          for (Index x = std::max<Index>(bx, 1); x < std::min<Index>(bx + B, kIctSize - 1); ++x) {
+            const std::size_t i = static_cast<std::size_t>(y) * kIctSize + x;
             const double ox = f.orientation.pixels[2 * i], oy = f.orientation.pixels[2 * i + 1];
             if (ox == 0 && oy == 0) continue;
             const double gx = 0.5 * (f.height.pixels[i + 1] - f.height.pixels[i - 1]);
-            const double gy = 0.5 * (f.height.pixels[i + kSize] - f.height.pixels[i - kSize]);
+            const double gy = 0.5 * (f.height.pixels[i + kIctSize] - f.height.pixels[i - kIctSize]);
             st(0, 0) += gx * gx;
             st(1, 1) += gy * gy;
             st(0, 1) += gx * gy;

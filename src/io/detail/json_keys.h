@@ -8,10 +8,18 @@
 #include <nlohmann/json.hpp>
 
 #include <cmath>
+#include <filesystem>
 #include <set>
 #include <string>
 
 namespace furrow::detail {
+
+/// A file named in a JSON file: absolute as written, otherwise relative to `base` (the JSON file's
+/// folder; an empty base leaves it relative to the working directory).
+inline std::filesystem::path resolve_path(const std::filesystem::path& base, const std::string& p) {
+  const std::filesystem::path path(p);
+  return path.is_absolute() ? path : base / path;
+}
 
 /// The value of `k`. \throws InvalidInput if it is missing.
 inline const nlohmann::json& json_key(const nlohmann::json& j, const std::string& k, const std::string& where) {
