@@ -1,4 +1,5 @@
 #include <furrow/render/environment.h>
+#include <furrow/core/detail/constants.h>
 
 #include <furrow/core/error.h>
 
@@ -9,13 +10,14 @@
 
 namespace furrow {
 namespace {
-constexpr double kPi = std::numbers::pi;
+using detail::kPi;
 
 float luminance(const Eigen::Vector3f& c) { return 0.2126f * c.x() + 0.7152f * c.y() + 0.0722f * c.z(); }
 
 // Index of the interval [cdf[i], cdf[i+1]) holding x, for a cdf of n+1 entries from 0 to 1.
-Index find_interval(const double* cdf, Index n, double x) {
-  const double* it = std::upper_bound(cdf, cdf + n + 1, x);
+template <typename T>
+Index find_interval(const T* cdf, Index n, double x) {
+  const T* it = std::upper_bound(cdf, cdf + n + 1, x, [](double a, T b) { return a < static_cast<double>(b); });
   Index i = static_cast<Index>(it - cdf) - 1;
   return std::clamp<Index>(i, 0, n - 1);
 }
@@ -56,53 +58,60 @@ Environment::Environment(const ImageF& map, float strength, double rotation_deg)
         rgb_[(static_cast<std::size_t>(y) * w + x) * 3 + c] = std::max(v, 0.0f) * strength;
       }
 
-  // Pixel weights: luminance x sin(theta) of the pixel's row centre, floored at a small fraction of the
-  // mean so that every direction keeps a non-zero density (bilinear lookups spill into dark pixels).
-  std::vector<double> weight(static_cast<std::size_t>(w) * h);
+  // Cell weights: the luminance of the bilinear lookup at each half-pixel cell's centre (the cell lies
+  // in one bilinear patch, so that is its mean) x sin(theta) of the cell row's centre, floored at a
+  // small fraction of the mean so that every direction keeps a non-zero density.
+  std::vector<double> lum(static_cast<std::size_t>(w) * h);
+  for (Index y = 0; y < h; ++y)
+    for (Index x = 0; x < w; ++x) lum[static_cast<std::size_t>(y) * w + x] = luminance(texel(y, x));
+  cells_x_ = 2 * w;
+  cells_y_ = 2 * h;
+  const Index cw = cells_x_, ch = cells_y_;
+  // A cell's centre is a quarter pixel from its pixel's centre, towards the neighbour `side`.
+  const auto lum_at = [&](Index y, Index x) { return lum[static_cast<std::size_t>(y) * w + x]; };
+  std::vector<double> weight(static_cast<std::size_t>(cw) * ch);
   double total = 0;
-  for (Index y = 0; y < h; ++y) {
-    const double sin_theta = std::sin(kPi * (y + 0.5) / h);
-    for (Index x = 0; x < w; ++x) {
-      const double l = luminance(texel(y, x));
-      weight[static_cast<std::size_t>(y) * w + x] = l * sin_theta;
+  for (Index cy = 0; cy < ch; ++cy) {
+    const Index y = cy / 2, yn = std::clamp<Index>(cy % 2 ? y + 1 : y - 1, 0, h - 1);
+    const double sin_theta = std::sin(kPi * (cy + 0.5) / ch);
+    for (Index cx = 0; cx < cw; ++cx) {
+      const Index x = cx / 2, xn = ((cx % 2 ? x + 1 : x - 1) + w) % w;
+      const double l = 0.5625 * lum_at(y, x) + 0.1875 * (lum_at(y, xn) + lum_at(yn, x)) + 0.0625 * lum_at(yn, xn);
+      weight[static_cast<std::size_t>(cy) * cw + cx] = l * sin_theta;
       total += l * sin_theta;
     }
   }
-  const double floor_w = total > 0 ? 1e-3 * total / (static_cast<double>(w) * h) : 1.0;
-  for (Index y = 0; y < h; ++y) {
-    const double sin_theta = std::sin(kPi * (y + 0.5) / h);
-    for (Index x = 0; x < w; ++x) {
-      double& v = weight[static_cast<std::size_t>(y) * w + x];
+  const double floor_w = total > 0 ? 1e-3 * total / (static_cast<double>(cw) * ch) : 1.0;
+  for (Index cy = 0; cy < ch; ++cy) {
+    const double sin_theta = std::sin(kPi * (cy + 0.5) / ch);
+    for (Index cx = 0; cx < cw; ++cx) {
+      double& v = weight[static_cast<std::size_t>(cy) * cw + cx];
       v = std::max(v, floor_w * sin_theta);
     }
   }
-  row_cdf_.assign(h + 1, 0.0);
-  col_cdf_.assign(static_cast<std::size_t>(h) * (w + 1), 0.0);
-  pixel_prob_.assign(static_cast<std::size_t>(w) * h, 0.0);
+  row_cdf_.assign(ch + 1, 0.0);
+  col_cdf_.assign(static_cast<std::size_t>(ch) * (cw + 1), 0.0f);
+  cell_density_.assign(static_cast<std::size_t>(cw) * ch, 0.0f);
+  std::vector<double> cdf(cw + 1);
   double sum = 0;
-  for (Index y = 0; y < h; ++y) {
+  for (Index cy = 0; cy < ch; ++cy) {
     double row = 0;
-    double* cc = &col_cdf_[static_cast<std::size_t>(y) * (w + 1)];
-    cc[0] = 0;
-    for (Index x = 0; x < w; ++x) {
-      row += weight[static_cast<std::size_t>(y) * w + x];
-      cc[x + 1] = row;
+    cdf[0] = 0;
+    for (Index cx = 0; cx < cw; ++cx) {
+      row += weight[static_cast<std::size_t>(cy) * cw + cx];
+      cdf[cx + 1] = row;
     }
-    for (Index x = 1; x <= w; ++x) cc[x] /= row;
-    cc[w] = 1.0;
+    float* cc = &col_cdf_[static_cast<std::size_t>(cy) * (cw + 1)];
+    for (Index cx = 0; cx < cw; ++cx) cc[cx] = static_cast<float>(cdf[cx] / row);
+    cc[cw] = 1.0f;
     sum += row;
-    row_cdf_[y + 1] = sum;
+    row_cdf_[cy + 1] = sum;
   }
-  for (Index y = 0; y < h; ++y) {
-    for (Index x = 0; x < w; ++x) pixel_prob_[static_cast<std::size_t>(y) * w + x] = weight[static_cast<std::size_t>(y) * w + x] / sum;
-  }
-  for (Index y = 1; y <= h; ++y) row_cdf_[y] /= sum;
-  row_cdf_[h] = 1.0;
-}
-
-Eigen::Vector3f Environment::texel(Index y, Index x) const {
-  const float* p = &rgb_[(static_cast<std::size_t>(y) * width_ + x) * 3];
-  return {p[0], p[1], p[2]};
+  // density over (u, v) in [0,1]^2 is probability x cells, and dω = 2 pi^2 cos(lat) du dv
+  const double to_density = static_cast<double>(cw) * ch / (2 * kPi * kPi * sum);
+  for (std::size_t k = 0; k < weight.size(); ++k) cell_density_[k] = static_cast<float>(weight[k] * to_density);
+  for (Index cy = 1; cy <= ch; ++cy) row_cdf_[cy] /= sum;
+  row_cdf_[ch] = 1.0;
 }
 
 Eigen::Vector2d Environment::map_coordinates(const Eigen::Vector3d& d_world) const {
@@ -123,9 +132,7 @@ Eigen::Vector3d Environment::direction(double u, double v) const {
   return {cos_rot_ * d.x() - sin_rot_ * d.z(), d.y(), sin_rot_ * d.x() + cos_rot_ * d.z()};
 }
 
-Eigen::Vector3f Environment::eval(const Eigen::Vector3d& d) const {
-  if (is_constant()) return constant_;
-  const Eigen::Vector2d uv = map_coordinates(d);
+Eigen::Vector3f Environment::lookup(const Eigen::Vector2d& uv) const {
   // pixel centres at (x + 0.5) / W, (H - y - 0.5) / H
   const double fx = uv.x() * width_ - 0.5;
   const double fy = (1.0 - uv.y()) * height_ - 0.5;
@@ -140,16 +147,32 @@ Eigen::Vector3f Environment::eval(const Eigen::Vector3d& d) const {
   return (1 - ty) * ((1 - tx) * texel(y0, x0) + tx * texel(y0, x1)) + ty * ((1 - tx) * texel(y1, x0) + tx * texel(y1, x1));
 }
 
+double Environment::density(const Eigen::Vector2d& uv) const {
+  const Index x = std::clamp<Index>(static_cast<Index>(uv.x() * cells_x_), 0, cells_x_ - 1);
+  const Index y = std::clamp<Index>(static_cast<Index>((1.0 - uv.y()) * cells_y_), 0, cells_y_ - 1);
+  const double cos_lat = std::cos((uv.y() - 0.5) * kPi);
+  if (cos_lat <= 1e-12) return 0.0;
+  return cell_density_[static_cast<std::size_t>(y) * cells_x_ + x] / cos_lat;
+}
+
+Eigen::Vector3f Environment::eval(const Eigen::Vector3d& d) const {
+  if (is_constant()) return constant_;
+  return lookup(map_coordinates(d));
+}
+
 double Environment::pdf(const Eigen::Vector3d& d) const {
   if (is_constant()) return 1.0 / (4 * kPi);
+  return density(map_coordinates(d));
+}
+
+Eigen::Vector3f Environment::eval_with_pdf(const Eigen::Vector3d& d, double& pdf) const {
+  if (is_constant()) {
+    pdf = 1.0 / (4 * kPi);
+    return constant_;
+  }
   const Eigen::Vector2d uv = map_coordinates(d);
-  const Index x = std::clamp<Index>(static_cast<Index>(uv.x() * width_), 0, width_ - 1);
-  const Index y = std::clamp<Index>(static_cast<Index>((1.0 - uv.y()) * height_), 0, height_ - 1);
-  const double lat = (uv.y() - 0.5) * kPi;
-  const double cos_lat = std::cos(lat);
-  if (cos_lat <= 1e-12) return 0.0;
-  // density over (u, v) in [0,1]^2 is prob * W * H; dω = 2 pi^2 cos(lat) du dv
-  return pixel_prob_[static_cast<std::size_t>(y) * width_ + x] * width_ * height_ / (2 * kPi * kPi * cos_lat);
+  pdf = density(uv);
+  return lookup(uv);
 }
 
 EnvironmentSample Environment::sample(double u1, double u2) const {
@@ -163,19 +186,17 @@ EnvironmentSample Environment::sample(double u1, double u2) const {
     s.pdf = 1.0 / (4 * kPi);
     return s;
   }
-  const Index y = find_interval(row_cdf_.data(), height_, u1);
+  const Index y = find_interval(row_cdf_.data(), cells_y_, u1);
   const double ry = (u1 - row_cdf_[y]) / std::max(row_cdf_[y + 1] - row_cdf_[y], 1e-300);
-  const double* cc = &col_cdf_[static_cast<std::size_t>(y) * (width_ + 1)];
-  const Index x = find_interval(cc, width_, u2);
-  const double rx = (u2 - cc[x]) / std::max(cc[x + 1] - cc[x], 1e-300);
-  const double u = (x + std::clamp(rx, 0.0, 1.0 - 1e-9)) / width_;
-  const double v = 1.0 - (y + std::clamp(ry, 0.0, 1.0 - 1e-9)) / height_;
+  const float* cc = &col_cdf_[static_cast<std::size_t>(y) * (cells_x_ + 1)];
+  const Index x = find_interval(cc, cells_x_, u2);
+  const double rx = (u2 - cc[x]) / std::max(static_cast<double>(cc[x + 1]) - cc[x], 1e-300);
+  const double u = (x + std::clamp(rx, 0.0, 1.0 - 1e-9)) / cells_x_;
+  const double v = 1.0 - (y + std::clamp(ry, 0.0, 1.0 - 1e-9)) / cells_y_;
   s.direction = direction(u, v);
-  s.radiance = eval(s.direction);
+  s.radiance = lookup({u, v});
   const double cos_lat = std::cos((v - 0.5) * kPi);
-  s.pdf = cos_lat > 1e-12 ? pixel_prob_[static_cast<std::size_t>(y) * width_ + x] * width_ * height_ /
-                                (2 * kPi * kPi * cos_lat)
-                          : 0.0;
+  s.pdf = cos_lat > 1e-12 ? cell_density_[static_cast<std::size_t>(y) * cells_x_ + x] / cos_lat : 0.0;
   return s;
 }
 

@@ -1,4 +1,5 @@
 #include <furrow/render/path_tracer.h>
+#include <furrow/core/detail/constants.h>
 
 #include <furrow/core/error.h>
 #include <furrow/geometry/displacement.h>
@@ -17,7 +18,7 @@
 
 namespace furrow {
 namespace {
-constexpr double kPi = std::numbers::pi;
+using detail::kPi;
 using Vec3 = Eigen::Vector3d;
 
 // ---- random numbers: PCG32 (O'Neill), seeded per pixel by SplitMix64 --------------------------------
@@ -48,7 +49,6 @@ private:
   std::uint64_t state_ = 0;
   std::uint64_t inc_;
 };
-
 
 // ---- quasi-random samples: Owen-scrambled Sobol (0,2)-sequence pairs, decorrelated per dimension
 // pair by shuffling the sample index (Burley 2020, "Practical Hash-based Owen Scrambling") --------
@@ -84,7 +84,8 @@ class Sampler {
 public:
   Sampler(std::uint64_t pixel_seed, std::uint32_t index)
       : seed_(pixel_seed), index_(index), rng_(splitmix64(pixel_seed ^ (0xA5A5A5A5ull + index)), index) {}
-  /// The pair `dim` (0 = pixel, then 4 per bounce for the first kStratifiedBounces bounces).
+  /// The pair `dim`: 0 = the pixel, then per bounce (for the first kStratifiedBounces) the light sample
+  /// and the BSDF sample.
   void pair(int dim, double& a, double& b) {
     if (dim >= kPairs) {
       a = rng_.uniform();
@@ -97,7 +98,7 @@ public:
   }
   double uniform() { return rng_.uniform(); }
   static constexpr int kStratifiedBounces = 3;
-  static constexpr int kPairs = 1 + 3 * kStratifiedBounces;
+  static constexpr int kPairs = 1 + 2 * kStratifiedBounces;
 
 private:
   std::uint64_t seed_;
@@ -139,7 +140,8 @@ double ggx_g1(double cos_v, double a2) {
 }
 
 struct Shading {
-  Vec3 p, ng, ns;     // point, geometric and shading normals (both facing the incoming ray's origin)
+  Vec3 p, ng, ns;     // point, geometric and BSDF normals (both facing the incoming ray's origin)
+  Vec3 n_truth;       // the interpolated normal facing the viewer: the ground-truth normal
   Vec3 albedo;
   double alpha2 = 0;  // GGX alpha^2
   double spec_weight = 0;  // w = specular x F(n.wo)
@@ -158,22 +160,38 @@ void eval_bsdf(const Shading& s, const Vec3& wo, const Vec3& wi, Vec3& f, double
     const Vec3 h = (wo + wi).normalized();
     const double cos_h = std::max(0.0, s.ns.dot(h));
     const double d = ggx_d(cos_h, s.alpha2);
-    const double g = ggx_g1(cos_o, s.alpha2) * ggx_g1(cos_i, s.alpha2);
-    f += Vec3::Constant(s.spec_weight * d * g / (4 * cos_o * cos_i));
-    pdf_spec = d * cos_h / (4 * std::max(wo.dot(h), 1e-300));
+    const double g1_o = ggx_g1(cos_o, s.alpha2);
+    f += Vec3::Constant(s.spec_weight * d * g1_o * ggx_g1(cos_i, s.alpha2) / (4 * cos_o * cos_i));
+    // visible normals (sample_bsdf): pdf(h) = G1(wo) max(0, wo.h) D(h) / cos_o, and dwi = 4 wo.h dh
+    pdf_spec = g1_o * d / (4 * cos_o);
   }
   pdf = s.spec_prob * pdf_spec + (1 - s.spec_prob) * cos_i / kPi;
 }
 
-bool sample_bsdf(const Shading& s, const Vec3& wo, double u0, double u1, double u2, Vec3& wi, Vec3& f, double& pdf) {
+// Samples wi from one stratified pair (u1, u2): u1 picks the lobe and is stretched back over [0, 1)
+// within it (as Cycles picks closures), so each lobe's directions keep the pair's stratification.
+bool sample_bsdf(const Shading& s, const Vec3& wo, double u1, double u2, Vec3& wi, Vec3& f, double& pdf) {
   Vec3 t, b;
   basis(s.ns, t, b);
-  if (u0 < s.spec_prob) {
-    const double tan2 = s.alpha2 * u1 / std::max(1 - u1, 1e-300);
-    const double cos_h = 1.0 / std::sqrt(1 + tan2);
-    const double sin_h = std::sqrt(std::max(0.0, 1 - cos_h * cos_h));
-    const double phi = 2 * kPi * u2;
-    const Vec3 h = (sin_h * std::cos(phi)) * t + (sin_h * std::sin(phi)) * b + cos_h * s.ns;
+  const bool glossy = u1 < s.spec_prob;
+  u1 = glossy ? u1 / s.spec_prob : (u1 - s.spec_prob) / (1 - s.spec_prob);
+  u1 = std::clamp(u1, 0.0, 1.0 - 1e-12);
+  if (glossy) {
+    // GGX's distribution of visible normals (Heitz 2018), as Cycles samples it: f cos / pdf of the lobe
+    // is then F G1(wi) <= F, where sampling D(h) cos(h) alone has G / cos_o, large at grazing views.
+    const double alpha = std::sqrt(s.alpha2);
+    const Vec3 vl(wo.dot(t), wo.dot(b), wo.dot(s.ns));
+    const Vec3 vh = Vec3(alpha * vl.x(), alpha * vl.y(), vl.z()).normalized();
+    const double lensq = vh.x() * vh.x() + vh.y() * vh.y();
+    const Vec3 t1 = lensq > 0 ? Vec3(Vec3(-vh.y(), vh.x(), 0) / std::sqrt(lensq)) : Vec3(1, 0, 0);
+    const Vec3 t2 = vh.cross(t1);
+    const double r = std::sqrt(u1), phi = 2 * kPi * u2;
+    const double p1 = r * std::cos(phi);
+    const double sh = 0.5 * (1 + vh.z());
+    const double p2 = (1 - sh) * std::sqrt(std::max(0.0, 1 - p1 * p1)) + sh * r * std::sin(phi);
+    const Vec3 nh = p1 * t1 + p2 * t2 + std::sqrt(std::max(0.0, 1 - p1 * p1 - p2 * p2)) * vh;
+    const Vec3 hl = Vec3(alpha * nh.x(), alpha * nh.y(), std::max(0.0, nh.z())).normalized();
+    const Vec3 h = hl.x() * t + hl.y() * b + hl.z() * s.ns;
     wi = 2 * wo.dot(h) * h - wo;
   } else {
     const double r = std::sqrt(u1), phi = 2 * kPi * u2;
@@ -181,6 +199,50 @@ bool sample_bsdf(const Shading& s, const Vec3& wo, double u0, double u1, double 
   }
   eval_bsdf(s, wo, wi, f, pdf);
   return pdf > 0;
+}
+
+// The shading normal the BSDF uses: `ns` bent towards `ng`, within their plane, just enough that the
+// mirror reflection of `wo` leaves the surface at least min(0.9 ng.wo, 0.01) above it. This is Cycles'
+// rule (ensure_valid_reflection, applied to every closure's normal): an interpolated normal at a
+// grazing view would otherwise reflect into the surface and lose the rim's highlight.
+Vec3 valid_reflection_normal(const Vec3& ng, const Vec3& wo, const Vec3& ns) {
+  const double threshold = std::min(0.9 * ng.dot(wo), 0.01);
+  if ((2 * ns.dot(wo) * ns - wo).dot(ng) >= threshold) return ns;
+  // In the frame (x, z) with z = ng and ns in the x-z plane, a unit normal (sqrt(1 - nz^2), nz) whose
+  // reflection of wo = (ix, iz) has height `threshold` satisfies a quadratic in nz^2.
+  const Vec3 tangent = ns - ns.dot(ng) * ng;
+  const double tlen = tangent.norm();
+  if (tlen < 1e-12) return ng;
+  const Vec3 x = tangent / tlen;
+  const double ix = wo.dot(x), iz = wo.dot(ng);
+  const double a = ix * ix + iz * iz;
+  if (a <= 0) return ng;
+  const double b = std::sqrt(std::max(0.0, ix * ix * (a - threshold * threshold)));
+  const double c = iz * threshold + a;
+  const double roots[2] = {0.5 * (c + b) / a, 0.5 * (c - b) / a};
+  double best_nz2 = -1, best_height = 0;
+  for (const double nz2 : roots) {
+    if (!(nz2 > 1e-5 && nz2 <= 1 + 1e-5)) continue;
+    const double nx = std::sqrt(std::max(0.0, 1 - nz2)), nz = std::sqrt(std::min(nz2, 1.0));
+    const double height = 2 * (nx * ix + nz * iz) * nz - iz;  // the reflection's z
+    if (height < 1e-5) continue;
+    // of two valid normals, the shallower reflection is the one nearer the original normal
+    if (best_nz2 < 0 || height < best_height) {
+      best_nz2 = nz2;
+      best_height = height;
+    }
+  }
+  if (best_nz2 < 0) {
+    // neither reflection points up: keep a root that is a unit normal, as Cycles does, else ng
+    for (const double nz2 : roots)
+      if (nz2 > 1e-5 && nz2 <= 1 + 1e-5) {
+        best_nz2 = nz2;
+        break;
+      }
+    if (best_nz2 < 0) return ng;
+  }
+  const double nx = std::sqrt(std::max(0.0, 1 - best_nz2)), nz = std::sqrt(std::min(best_nz2, 1.0));
+  return (nx * x + nz * ng).normalized();
 }
 
 Vec3 sample_texture(const ImageF& img, double u, double v) {
@@ -410,9 +472,11 @@ Shading shade(const RenderScene::Impl& s, const RenderScene::Hit& h, const Vec3&
   ns = nlen > 0 ? Vec3(ns / nlen) : ng;
   if (ng.dot(wo) < 0) ng = -ng;
   if (ns.dot(ng) < 0) ns = -ns;
-  if (ns.dot(wo) <= 0) ns = ng;  // shading normal turned away from the viewer: fall back
+  const Vec3 ns_fresnel = ns;    // Cycles' Fresnel node reads the interpolated normal as it is
+  sh.ns = valid_reflection_normal(ng, wo, ns);
+  if (ns.dot(wo) <= 0) ns = ng;  // ground truth: a shading normal turned away from the viewer falls back
   sh.ng = ng;
-  sh.ns = ns;
+  sh.n_truth = ns;
   const SurfaceMaterial& m = s.materials[s.tri_material[h.triangle]];
   if (m.albedo_map) {
     const auto& tc = s.tri_corners[h.triangle];
@@ -425,7 +489,7 @@ Shading shade(const RenderScene::Impl& s, const RenderScene::Hit& h, const Vec3&
   }
   const double alpha = std::max(static_cast<double>(m.roughness) * m.roughness, 1e-3);
   sh.alpha2 = alpha * alpha;
-  sh.spec_weight = m.specular * fresnel_dielectric(ns.dot(wo), m.ior);
+  sh.spec_weight = m.specular * fresnel_dielectric(ns_fresnel.dot(wo), m.ior);
   if (sh.spec_weight > 0) {
     const double diffuse = (1 - sh.spec_weight) * luminance(sh.albedo);
     sh.spec_prob = std::clamp(sh.spec_weight / (sh.spec_weight + diffuse), 0.1, 0.9);
@@ -451,8 +515,9 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
       if (bounce == 0) {
         if (!opt.transparent_background) out.radiance += env.eval(d).cast<double>();
       } else {
-        const double w = power_heuristic(bsdf_pdf, env.pdf(d));
-        out.radiance += throughput.cwiseProduct(env.eval(d).cast<double>()) * w;
+        double env_pdf = 0;
+        const Eigen::Vector3f radiance = env.eval_with_pdf(d, env_pdf);
+        out.radiance += throughput.cwiseProduct(radiance.cast<double>()) * power_heuristic(bsdf_pdf, env_pdf);
       }
       break;
     }
@@ -464,7 +529,7 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
     // next-event estimation of the environment
     {
       double u1, u2;
-      rng.pair(1 + 3 * bounce, u1, u2);
+      rng.pair(1 + 2 * bounce, u1, u2);
       const EnvironmentSample es = env.sample(u1, u2);
       if (es.pdf > 0 && es.direction.dot(sh.ng) > 0 && es.radiance.maxCoeff() > 0) {
         Vec3 f;
@@ -480,10 +545,9 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
     // continue by sampling the BSDF
     Vec3 wi, f;
     double pdf;
-    double u0, unused, u1, u2;
-    rng.pair(2 + 3 * bounce, u1, u2);
-    rng.pair(3 + 3 * bounce, u0, unused);
-    if (!sample_bsdf(sh, wo, u0, u1, u2, wi, f, pdf)) break;
+    double u1, u2;
+    rng.pair(2 + 2 * bounce, u1, u2);
+    if (!sample_bsdf(sh, wo, u1, u2, wi, f, pdf)) break;
     if (wi.dot(sh.ng) <= 0) break;
     throughput = throughput.cwiseProduct(f) * (sh.ns.dot(wi) / pdf);
     if (bounce >= 3) {
@@ -531,7 +595,7 @@ RenderResult render(const RenderScene& scene, const Camera& camera, const Enviro
           const RenderScene::Hit hit = scene.intersect(eye, d, 0.0, std::numeric_limits<double>::infinity());
           if (hit.hit) {
             const Shading sh = shade(s, hit, -d);
-            const Vec3 n_cam = camera.rotation * sh.ns;
+            const Vec3 n_cam = camera.rotation * sh.n_truth;
             const Vec3 p_cam = camera.to_camera(sh.p);
             for (int c = 0; c < 3; ++c) r.normals.at(y, x, c) = static_cast<float>(n_cam[c]);
             r.depth.at(y, x, 0) = static_cast<float>(p_cam.z());

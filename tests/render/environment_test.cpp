@@ -90,6 +90,32 @@ TEST(Environment, DensityIntegratesToOneAndSamplesFollowIt) {
   EXPECT_GT(near_sun, 700);
 }
 
+// A lamp of one bright pixel on a dark map: the samples' L / pdf stays within a small factor of the
+// map's integral everywhere, including the dark pixels that the bilinear lookup lights with up to half
+// the lamp. A density of whole pixels gives those pixels their own low probability, and their rare
+// samples weigh hundreds of times the integral: the fireflies of a studio lamp.
+TEST(Environment, SamplesFollowTheBilinearLookupAroundALamp) {
+  ImageF map(32, 64, 3, ColorSpace::linear, 0.01f);
+  for (Index c = 0; c < 3; ++c) map.at(12, 20, c) = 200.0f;
+  const Environment e(map);
+  std::mt19937_64 g(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  const int n = 200000;
+  double integral = 0, worst = 0;
+  for (int i = 0; i < n; ++i) {
+    const EnvironmentSample s = e.sample(u(g), u(g));
+    const double l = s.radiance.cast<double>().mean() / s.pdf;
+    integral += l;
+    worst = std::max(worst, l);
+  }
+  integral /= n;
+  EXPECT_LT(worst, 8 * integral) << "integral " << integral;
+  // and the lamp's neighbours are sampled: directions a quarter pixel outside the lamp pixel
+  const Eigen::Vector3d beside = e.direction((20 - 0.25) / 64.0, 1 - (12 + 0.5) / 32.0);
+  EXPECT_GT(e.eval(beside).x(), 40.0f);
+  EXPECT_GT(e.pdf(beside), 0.1 * e.pdf(e.direction((20 + 0.5) / 64.0, 1 - (12 + 0.5) / 32.0)));
+}
+
 TEST(Environment, ConstantAndBadMaps) {
   const Environment c = Environment::constant({0.5f, 0.5f, 0.5f});
   EXPECT_NEAR(c.pdf({0, 1, 0}), 1 / (4 * M_PI), 1e-15);

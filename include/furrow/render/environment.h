@@ -12,8 +12,11 @@
 /// evaluated at d = R_y(rotation_deg) d_world, where R_y is the right-handed rotation about +Y: the same
 /// as a Blender Mapping node (type Point) with rotation Z = rotation_deg in front of the Environment
 /// Texture. Lookups are bilinear with wrap-around in u (Cycles' "Linear").
-/// Sampling is piecewise constant over pixels with probability proportional to luminance x sin(theta),
-/// a marginal distribution over rows and a conditional one within each row.
+/// Sampling is piecewise constant over half-pixel cells (2W x 2H), with probability proportional to
+/// the luminance of the bilinear lookup at the cell's centre (which is its mean over the cell) times
+/// sin(theta): a marginal distribution over rows and a conditional one within each row. Cells of whole
+/// pixels would not follow the lookup: next to a bright lamp pixel a dark pixel reads up to half the
+/// lamp's radiance while keeping its own low probability, and its rare samples are fireflies.
 
 #include <furrow/core/image.h>
 #include <furrow/core/types.h>
@@ -45,6 +48,8 @@ public:
   Eigen::Vector3f eval(const Eigen::Vector3d& d) const;
   /// Probability density (per solid angle) with which sample() returns direction `d`.
   double pdf(const Eigen::Vector3d& d) const;
+  /// eval(d) and pdf(d) together (one mapping of `d`): what a path tracer needs when a ray escapes.
+  Eigen::Vector3f eval_with_pdf(const Eigen::Vector3d& d, double& pdf) const;
   /// Draws a direction from two uniform numbers in [0, 1).
   EnvironmentSample sample(double u1, double u2) const;
 
@@ -60,16 +65,22 @@ public:
 
 private:
   Environment() = default;
-  Eigen::Vector3f texel(Index y, Index x) const;
+  Eigen::Vector3f texel(Index y, Index x) const {
+    const float* p = &rgb_[(static_cast<std::size_t>(y) * width_ + x) * 3];
+    return {p[0], p[1], p[2]};
+  }
+  Eigen::Vector3f lookup(const Eigen::Vector2d& uv) const;  // bilinear at map coordinates
+  double density(const Eigen::Vector2d& uv) const;           // pdf per solid angle at map coordinates
 
   Index width_ = 0, height_ = 0;
   std::vector<float> rgb_;              // H x W x 3, strength applied
   float strength_ = 1.0f;
   double rotation_deg_ = 0.0, cos_rot_ = 1.0, sin_rot_ = 0.0;
   Eigen::Vector3f constant_ = Eigen::Vector3f::Zero();
-  std::vector<double> row_cdf_;         // H + 1
-  std::vector<double> col_cdf_;         // H x (W + 1)
-  std::vector<double> pixel_prob_;      // H x W, probability of each pixel
+  Index cells_x_ = 0, cells_y_ = 0;     // the sampling grid: 2W x 2H half-pixel cells
+  std::vector<double> row_cdf_;         // cells_y + 1
+  std::vector<float> col_cdf_;          // cells_y x (cells_x + 1); float halves the cache misses
+  std::vector<float> cell_density_;     // cells_y x cells_x: probability x cells / (2 pi^2)
 };
 
 }  // namespace furrow
