@@ -23,20 +23,23 @@ if [ "${FURROW_SANITIZER_TESTS:-1}" != 0 ]; then
   # scripts/lsan.supp: one known leak inside OpenImageIO (its comment says which).
   # Left to the Release pass, to keep CI under 30 minutes on 2 cores (docs/robustness.md#ci-time),
   # runs that repeat code the sanitizers already see in smaller tests:
-  # - the end-to-end fits of the two real scans (CliFit.*), and the Lee Perry-Smith fit with dlib
-  #   landmarks (FitScanRealData.LeePerry*); fit_tests' synthetic and James fits stay;
+  # - the end-to-end fits of the two real scans (CliFit.*) and the library's fits of them
+  #   (FitScanRealData.*); fit_tests' synthetic fit stays;
   # - dlib's detector on the large LFPW and Einstein photos (20x slower instrumented: dlib's own
   #   templates), and the CLI's detect-then-eval on real photos; the small detector tests stay;
   # - the graft chain end to end (MapsChain.Graft*; graft_test covers grafting);
   # - the timed SIGKILL rounds, and the dataset runs that generate again what another test generates
-  #   (shards, jobs, the progress bar's terminal, ablation pairs, replayed captures); the other
-  #   dataset tests run the same code once;
-  # - the render of model coefficients with a random pose (CliRender.Coefficients*; the other
-  #   render tests run the same renderer);
+  #   (shards, jobs, the progress bar's terminal, ablation pairs, replayed captures) or read it back
+  #   (viz, the Face Synthetics parser, check); the layout, resume and config tests stay;
+  # - the renders of model coefficients with a random pose and of the same seed twice
+  #   (CliRender.Coefficients*, SameSeed*; render_tests run the renderer, CliRender.Export* the CLI);
+  # - the procedural maps chain through the CLI (CliProcedural.FurrowTextures*; furrows_test and
+  #   ict_furrows_test cover it), and two of the three loads of the whole ICT-FaceKit model
+  #   (IctFaceModel.HasTheFolder*, MixedCoefficients*);
   # - the Slurm integration (a scheduler around the same `furrow dataset`).
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1:detect_stack_use_after_return=0 \
   LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0" \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir "$asan_dir" --output-on-failure --parallel "$(nproc)" \
-      -E '^(CliFit\.|FitScanRealData\.LeePerry|DlibDetector\.(FrontalLfpw|Einstein)|CliDetect\.RealPhotos|MapsChain\.Graft|CliDataset\.(Sigkill|ThreeShards|TwoRuns|ProgressIsABar|AblationPairs|ReplaysCaptured)|CliRender\.CoefficientsOfAFaceModel|slurm_dataset_array$)'
+      -E '^(CliFit\.|FitScanRealData\.|DlibDetector\.(FrontalLfpw|Einstein)|CliDetect\.RealPhotos|MapsChain\.Graft|CliDataset\.(Sigkill|ThreeShards|TwoRuns|ProgressIsABar|AblationPairs|ReplaysCaptured|VizDataset|ParsesLike|CheckReports)|CliRender\.(CoefficientsOfAFaceModel|SameSeed)|CliProcedural\.FurrowTextures|IctFaceModel\.(HasTheFolder|MixedCoefficients)|slurm_dataset_array$)'
 fi
