@@ -67,7 +67,8 @@ Environment::Environment(const ImageF& map, float strength, double rotation_deg)
   cells_x_ = 2 * w;
   cells_y_ = 2 * h;
   const Index cw = cells_x_, ch = cells_y_;
-  // A cell's centre is a quarter pixel from its pixel's centre, towards the neighbour `side`.
+  // A cell's centre is a quarter pixel from its pixel's centre, towards the neighbour (xn, yn) on its
+  // side: the bilinear weights there are 9/16, 3/16, 3/16 and 1/16.
   const auto lum_at = [&](Index y, Index x) { return lum[static_cast<std::size_t>(y) * w + x]; };
   std::vector<double> weight(static_cast<std::size_t>(cw) * ch);
   double total = 0;

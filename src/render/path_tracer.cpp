@@ -220,27 +220,22 @@ Vec3 valid_reflection_normal(const Vec3& ng, const Vec3& wo, const Vec3& ns) {
   const double b = std::sqrt(std::max(0.0, ix * ix * (a - threshold * threshold)));
   const double c = iz * threshold + a;
   const double roots[2] = {0.5 * (c + b) / a, 0.5 * (c - b) / a};
-  double best_nz2 = -1, best_height = 0;
+  // Of the roots that are unit normals, the one whose reflection points up (the shallower if both do:
+  // it is nearer the original normal); if neither reflection points up, the first unit root, as
+  // Cycles keeps; if no root is a unit normal, ng.
+  double best_nz2 = -1, best_height = 0, first_unit = -1;
   for (const double nz2 : roots) {
     if (!(nz2 > 1e-5 && nz2 <= 1 + 1e-5)) continue;
+    if (first_unit < 0) first_unit = nz2;
     const double nx = std::sqrt(std::max(0.0, 1 - nz2)), nz = std::sqrt(std::min(nz2, 1.0));
     const double height = 2 * (nx * ix + nz * iz) * nz - iz;  // the reflection's z
-    if (height < 1e-5) continue;
-    // of two valid normals, the shallower reflection is the one nearer the original normal
-    if (best_nz2 < 0 || height < best_height) {
+    if (height >= 1e-5 && (best_nz2 < 0 || height < best_height)) {
       best_nz2 = nz2;
       best_height = height;
     }
   }
-  if (best_nz2 < 0) {
-    // neither reflection points up: keep a root that is a unit normal, as Cycles does, else ng
-    for (const double nz2 : roots)
-      if (nz2 > 1e-5 && nz2 <= 1 + 1e-5) {
-        best_nz2 = nz2;
-        break;
-      }
-    if (best_nz2 < 0) return ng;
-  }
+  if (best_nz2 < 0) best_nz2 = first_unit;
+  if (best_nz2 < 0) return ng;
   const double nx = std::sqrt(std::max(0.0, 1 - best_nz2)), nz = std::sqrt(std::min(best_nz2, 1.0));
   return (nx * x + nz * ng).normalized();
 }

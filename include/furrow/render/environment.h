@@ -79,7 +79,7 @@ private:
   Eigen::Vector3f constant_ = Eigen::Vector3f::Zero();
   Index cells_x_ = 0, cells_y_ = 0;     // the sampling grid: 2W x 2H half-pixel cells
   std::vector<double> row_cdf_;         // cells_y + 1
-  std::vector<float> col_cdf_;          // cells_y x (cells_x + 1); float halves the cache misses
+  std::vector<float> col_cdf_;          // cells_y x (cells_x + 1); float: 8 MB, not 16, for 1024 x 512
   std::vector<float> cell_density_;     // cells_y x cells_x: probability x cells / (2 pi^2)
 };
 
