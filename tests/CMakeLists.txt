@@ -67,6 +67,8 @@ target_link_libraries(cli_fit_tests PRIVATE furrow_fit furrow_model furrow_textu
 add_dependencies(cli_fit_tests furrow)
 furrow_add_test(cli_render_tests apps/cli_render_test.cpp)
 add_dependencies(cli_render_tests furrow)
+target_compile_definitions(cli_render_tests PRIVATE
+                           FURROW_BLENDER_NORMALS_CHECK="${CMAKE_CURRENT_SOURCE_DIR}/apps/blender_normals_check.py")
 if(FURROW_SANITIZE)
   # the Cycles comparison runs Blender (not instrumented) for most of its time: the Release pass has it
   target_compile_definitions(cli_render_tests PRIVATE FURROW_SANITIZED_BUILD=1)

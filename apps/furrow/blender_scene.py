@@ -105,8 +105,18 @@ def build():
         bmesh.ops.delete(bm, geom=[f for f in bm.faces if f.material_index in hidden], context="FACES")
         bm.to_mesh(mesh)
         bm.free()
-    for p in mesh.polygons:
-        p.use_smooth = True
+    # smooth shading that keeps the OBJ's normals: Blender stores custom normals relative to each
+    # corner's normal space, which the faces' smooth flags decide, so turning faces smooth after the
+    # import would turn the normals with it (by 5 degrees on average, 26 at the 99th percentile);
+    # read them, turn the faces smooth, set them again
+    custom = None
+    if mesh.has_custom_normals:
+        mesh.calc_normals_split()
+        custom = [0.0] * (3 * len(mesh.loops))
+        mesh.loops.foreach_get("normal", custom)
+    mesh.polygons.foreach_set("use_smooth", [True] * len(mesh.polygons))
+    if custom is not None:
+        mesh.normals_split_custom_set([custom[i:i + 3] for i in range(0, len(custom), 3)])
     if g["mode"] == "modifiers":
         sub = obj.modifiers.new("furrow subdivision", "SUBSURF")
         sub.subdivision_type = "CATMULL_CLARK"
@@ -220,4 +230,6 @@ def main():
     print("furrow-export: cycles %.3f s, %d samples, %s" % (time.time() - start, args["samples"], args["output"]))
 
 
-main()
+# `blender -P scene.py` runs it as __main__; a script that loads it (runpy) gets build() and main()
+if __name__ == "__main__":
+    main()

@@ -161,6 +161,37 @@ TEST_F(CliRender, ExportBlenderWritesTheSceneAndItsFiles) {
   EXPECT_EQ(test::read_text(*tmp_ / "ex" / "mesh.obj"), test::read_text(*tmp_ / "ex2" / "mesh.obj"));
 }
 
+// Blender shades the baked scene with furrow's normals (the OBJ's vn), not ones turned by the script:
+// Blender keeps custom normals relative to the faces' smooth flags, and turning the imported faces
+// smooth without setting the normals again turned them by 5 degrees on average, 26 at the 99th
+// percentile (a 47 dB bias against furrow on the grazing highlights).
+TEST_F(CliRender, BlenderShadesTheBakedSceneWithFurrowsNormals) {
+#ifdef FURROW_SANITIZED_BUILD
+  GTEST_SKIP() << "sanitizer build: Blender runs in the Release pass (it is not instrumented)";
+#endif
+  if (!have_blender()) GTEST_SKIP() << "blender is not installed (scripts/setup.sh installs it)";
+  test::expect_ok(test::run_furrow({"export-blender", "--baked", "--identity", (*tmp_ / "id").string(), "--expression",
+                                    test::ict_path("browInnerUp_L.obj").string(), "--size", "48", "--subdivision", "1",
+                                    "--quiet", "-o", (*tmp_ / "nb").string()}));
+  const fs::path log = *tmp_ / "normals.log";
+  const std::string cmd = "blender -b --factory-startup --python '" FURROW_BLENDER_NORMALS_CHECK "' -- '" +
+                          (*tmp_ / "nb").string() + "' > '" + log.string() + "' 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd << "\n" << test::read_text(log);
+  const std::string out = test::read_text(log);
+  const std::size_t at = out.find("normals: ");
+  ASSERT_NE(at, std::string::npos) << out;
+  std::istringstream line(out.substr(at));
+  std::string word;
+  long corners = 0, matched = 0, over = 0;
+  double mean = 0, p99 = 0;
+  line >> word >> word >> corners >> word >> matched >> word >> mean >> word >> p99 >> word >> over;
+  std::cout << out.substr(at, out.find('\n', at) - at) << "\n";
+  EXPECT_GT(matched, corners * 9 / 10) << "most corners' vertices are found in the OBJ";
+  EXPECT_LT(mean, 0.05) << "degrees";
+  EXPECT_LT(p99, 0.2) << "degrees";
+  EXPECT_LT(over, matched / 1000) << "corners turned by more than a degree";
+}
+
 // Cycles on the exported scene sees what furrow renders: the baked geometry gives the same picture up
 // to noise, the modifier set-up nearly so (Blender's Subdivision Surface and Displace differ slightly).
 TEST_F(CliRender, CyclesRendersTheExportedSceneAsFurrowDoes) {
