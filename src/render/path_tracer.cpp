@@ -78,12 +78,24 @@ std::uint32_t sobol_dim1(std::uint32_t i) {  // the second Sobol dimension (dire
 }
 std::uint32_t hash32(std::uint64_t a, std::uint64_t b) { return static_cast<std::uint32_t>(splitmix64(a ^ splitmix64(b)) >> 32); }
 
+// The scrambling seeds of one pixel's stratified pairs: three per pair (the index shuffle and one per
+// coordinate), the same for every sample of the pixel, so computed once per pixel.
+struct PixelScramble {
+  static constexpr int kStratifiedBounces = 3;
+  static constexpr int kPairs = 1 + 2 * kStratifiedBounces;
+  explicit PixelScramble(std::uint64_t pixel_seed) : seed(pixel_seed) {
+    for (int k = 0; k < 3 * kPairs; ++k) hashes[k] = hash32(pixel_seed, k);
+  }
+  std::uint64_t seed;
+  std::array<std::uint32_t, 3 * kPairs> hashes{};
+};
+
 // The random numbers of one camera sample: stratified pairs for the pixel and the first bounces,
 // PCG32 for the rest. Pure function of (pixel seed, sample index).
 class Sampler {
 public:
-  Sampler(std::uint64_t pixel_seed, std::uint32_t index)
-      : seed_(pixel_seed), index_(index), rng_(splitmix64(pixel_seed ^ (0xA5A5A5A5ull + index)), index) {}
+  Sampler(const PixelScramble& scramble, std::uint32_t index)
+      : scramble_(scramble), index_(index), rng_(splitmix64(scramble.seed ^ (0xA5A5A5A5ull + index)), index) {}
   /// The pair `dim`: 0 = the pixel, then per bounce (for the first kStratifiedBounces) the light sample
   /// and the BSDF sample.
   void pair(int dim, double& a, double& b) {
@@ -92,16 +104,16 @@ public:
       b = rng_.uniform();
       return;
     }
-    const std::uint32_t i = owen_scramble(index_, hash32(seed_, 3 * dim + 0));
-    a = owen_scramble(reverse_bits(i), hash32(seed_, 3 * dim + 1)) * (1.0 / 4294967296.0);
-    b = owen_scramble(sobol_dim1(i), hash32(seed_, 3 * dim + 2)) * (1.0 / 4294967296.0);
+    const std::uint32_t* h = &scramble_.hashes[3 * dim];
+    const std::uint32_t i = owen_scramble(index_, h[0]);
+    a = owen_scramble(reverse_bits(i), h[1]) * (1.0 / 4294967296.0);
+    b = owen_scramble(sobol_dim1(i), h[2]) * (1.0 / 4294967296.0);
   }
   double uniform() { return rng_.uniform(); }
-  static constexpr int kStratifiedBounces = 3;
-  static constexpr int kPairs = 1 + 2 * kStratifiedBounces;
+  static constexpr int kPairs = PixelScramble::kPairs;
 
 private:
-  std::uint64_t seed_;
+  const PixelScramble& scramble_;
   std::uint32_t index_;
   Pcg32 rng_;
 };
@@ -597,14 +609,14 @@ RenderResult render(const RenderScene& scene, const Camera& camera, const Enviro
             r.segmentation.at(y, x, 0) = static_cast<std::uint8_t>(scene.triangle_segment(hit.triangle));
           }
         }
-        const std::uint64_t pixel_seed = splitmix64(opt.seed ^ splitmix64(pixel));
+        const PixelScramble scramble(splitmix64(opt.seed ^ splitmix64(pixel)));
         Vec3 sum = Vec3::Zero();
         double lum_sum = 0, lum_sq = 0, hits = 0;
         int n = 0;
         while (n < opt.max_samples) {
           const int batch_end = n < opt.min_samples ? opt.min_samples : std::min(opt.max_samples, n + 8);
           for (; n < batch_end; ++n) {
-            Sampler rng(pixel_seed, static_cast<std::uint32_t>(n));
+            Sampler rng(scramble, static_cast<std::uint32_t>(n));
             double jx, jy;
             rng.pair(0, jx, jy);
             const Vec3 d = camera.ray_direction(x + jx, y + jy);
