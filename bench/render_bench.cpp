@@ -4,10 +4,13 @@
 // environment, box filter and bounce limit. Each run reports the renderer's own render time (without
 // loading) as the manual time, and the PSNR against a high-sample Cycles reference.
 //
+// Then the time to equal quality: furrow's samples interpolated to each Cycles run's PSNR, and the
+// ratio of the two renderers' times (`speedup`).
+//
 // Also the throughput of `furrow render` end to end (load, wrinkles, subdivision, render, all ground
 // truth written) at 256 x 256 and 512 x 512.
 //
-//   build/bench/render_bench                              (needs Debian's blender; about 4 minutes)
+//   build/bench/render_bench                              (needs Debian's blender; about 3 minutes)
 //   FURROW_BENCH_RENDER_SIZE=256 build/bench/render_bench (comparison image size; default 128)
 #include "bench_data.h"
 
@@ -16,6 +19,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -23,6 +27,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <regex>
 #include <sstream>
@@ -81,6 +86,10 @@ struct Fixture {
   std::string render_args;
   int size = 128;
   bool ok = false;
+  struct Measured {
+    double seconds = 0, psnr = 0;
+  };
+  std::map<int, Measured> furrow_runs, cycles_runs;  // by samples per pixel, as measured in this run
   std::string why;
 
   Fixture() {
@@ -121,38 +130,83 @@ Fixture& fixture() {
   return f;
 }
 
+Fixture::Measured render_furrow(Fixture& fx, int spp) {
+  const fs::path out = fx.dir / ("furrow_" + std::to_string(spp));
+  const Output o = run(quote(FURROW_CLI) + " render" + fx.render_args + " --spp " + std::to_string(spp) +
+                       " --min-spp " + std::to_string(spp) + " --noise 0 --exr --force -o " + quote(out));
+  Fixture::Measured m{parse_seconds(o.text, "render: ([0-9.]+) s,"), psnr(out / "image.exr", fx.reference)};
+  fx.furrow_runs[spp] = m;
+  return m;
+}
+
+Fixture::Measured render_cycles(Fixture& fx, int spp) {
+  const fs::path out = fx.dir / ("cycles_" + std::to_string(spp) + ".exr");
+  const Output o = run("blender -b --factory-startup -P " + quote(fx.scene) + " -- --samples " +
+                       std::to_string(spp) + " --output " + quote(out));
+  Fixture::Measured m{parse_seconds(o.text, "furrow-export: cycles ([0-9.]+) s"), psnr(out, fx.reference)};
+  fx.cycles_runs[spp] = m;
+  return m;
+}
+
 void BM_FurrowRender(benchmark::State& state) {
   Fixture& fx = fixture();
   if (!fx.ok) return state.SkipWithError(fx.why.c_str());
-  const int spp = static_cast<int>(state.range(0));
-  const fs::path out = fx.dir / ("furrow_" + std::to_string(spp));
-  double seconds = 0, quality = 0;
+  Fixture::Measured m;
   for (auto _ : state) {
-    const Output o = run(quote(FURROW_CLI) + " render" + fx.render_args + " --spp " + std::to_string(spp) +
-                         " --min-spp " + std::to_string(spp) + " --noise 0 --exr --force -o " + quote(out));
-    seconds = parse_seconds(o.text, "render: ([0-9.]+) s,");
-    state.SetIterationTime(seconds);
-    quality = psnr(out / "image.exr", fx.reference);
+    m = render_furrow(fx, static_cast<int>(state.range(0)));
+    state.SetIterationTime(m.seconds);
   }
-  state.counters["psnr_db"] = quality;
-  state.counters["render_s"] = seconds;
+  state.counters["psnr_db"] = m.psnr;
+  state.counters["render_s"] = m.seconds;
 }
 
 void BM_CyclesRender(benchmark::State& state) {
   Fixture& fx = fixture();
   if (!fx.ok) return state.SkipWithError(fx.why.c_str());
-  const int spp = static_cast<int>(state.range(0));
-  const fs::path out = fx.dir / ("cycles_" + std::to_string(spp) + ".exr");
-  double seconds = 0, quality = 0;
+  Fixture::Measured m;
   for (auto _ : state) {
-    const Output o = run("blender -b --factory-startup -P " + quote(fx.scene) + " -- --samples " +
-                         std::to_string(spp) + " --output " + quote(out));
-    seconds = parse_seconds(o.text, "furrow-export: cycles ([0-9.]+) s");
-    state.SetIterationTime(seconds);
-    quality = psnr(out, fx.reference);
+    m = render_cycles(fx, static_cast<int>(state.range(0)));
+    state.SetIterationTime(m.seconds);
   }
-  state.counters["psnr_db"] = quality;
-  state.counters["render_s"] = seconds;
+  state.counters["psnr_db"] = m.psnr;
+  state.counters["render_s"] = m.seconds;
+}
+
+// Time to equal quality: Cycles at N samples (this run's measurement, or rendered now), and furrow at
+// the sample count that reaches the same PSNR. Noise variance goes as 1/samples, so a PSNR gap of d dB
+// is closed by 10^(d/10) times the samples: furrow renders at N, then at that estimate; the samples
+// are interpolated between the two renders (PSNR linear in log samples), and the time is that of the
+// nearer render scaled to them. The manual time is furrow's; `speedup` is Cycles' time over it.
+void BM_EqualQuality(benchmark::State& state) {
+  Fixture& fx = fixture();
+  if (!fx.ok) return state.SkipWithError(fx.why.c_str());
+  const int n = static_cast<int>(state.range(0));
+  double spp = 0, seconds = 0, target = 0, cycles_s = 0;
+  for (auto _ : state) {
+    const auto c = fx.cycles_runs.count(n) ? fx.cycles_runs[n] : render_cycles(fx, n);
+    target = c.psnr;
+    cycles_s = c.seconds;
+    const auto a = fx.furrow_runs.count(n) ? fx.furrow_runs[n] : render_furrow(fx, n);
+    const int k = std::clamp(static_cast<int>(std::lround(n * std::pow(10.0, (target - a.psnr) / 10))), 1, 1 << 16);
+    if (k == n) {
+      spp = n;
+      seconds = a.seconds;
+    } else {
+      const auto b = fx.furrow_runs.count(k) ? fx.furrow_runs[k] : render_furrow(fx, k);
+      const double la = std::log10(double(n)), lb = std::log10(double(k));
+      const double t = b.psnr != a.psnr ? (target - a.psnr) / (b.psnr - a.psnr) : 0.0;
+      spp = std::pow(10.0, la + t * (lb - la));
+      // the time of the render nearer in samples, scaled to them (two renders' times differ by more
+      // than their few samples' worth on this shared machine, so a line through them is noise)
+      const auto& closer = std::abs(spp - k) < std::abs(spp - n) ? b : a;
+      seconds = closer.seconds * spp / (&closer == &b ? k : n);
+    }
+    state.SetIterationTime(std::max(seconds, 1e-6));
+  }
+  state.counters["psnr_db"] = target;
+  state.counters["furrow_spp"] = spp;
+  state.counters["cycles_s"] = cycles_s;
+  state.counters["speedup"] = cycles_s / seconds;
 }
 
 // The furrow CLI end to end per image, with every ground-truth file: the pipeline's real cost.
@@ -174,6 +228,7 @@ void BM_FurrowImageThroughput(benchmark::State& state) {
 
 BENCHMARK(BM_FurrowRender)->Arg(16)->Arg(64)->Arg(256)->UseManualTime()->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_CyclesRender)->Arg(16)->Arg(64)->Arg(256)->UseManualTime()->Iterations(1)->Unit(benchmark::kSecond);
+BENCHMARK(BM_EqualQuality)->Arg(16)->Arg(64)->Arg(256)->UseManualTime()->Iterations(1)->Unit(benchmark::kSecond);
 BENCHMARK(BM_FurrowImageThroughput)->Arg(256)->Arg(512)->UseManualTime()->Iterations(3)->Unit(benchmark::kSecond);
 
 BENCHMARK_MAIN();
