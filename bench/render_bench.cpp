@@ -148,29 +148,21 @@ Fixture::Measured render_cycles(Fixture& fx, int spp) {
   return m;
 }
 
-void BM_FurrowRender(benchmark::State& state) {
+// One renderer at state.range(0) samples per pixel: its own render time as the manual time, and PSNR.
+void measure(benchmark::State& state, Fixture::Measured (*render)(Fixture&, int)) {
   Fixture& fx = fixture();
   if (!fx.ok) return state.SkipWithError(fx.why.c_str());
   Fixture::Measured m;
   for (auto _ : state) {
-    m = render_furrow(fx, static_cast<int>(state.range(0)));
+    m = render(fx, static_cast<int>(state.range(0)));
     state.SetIterationTime(m.seconds);
   }
   state.counters["psnr_db"] = m.psnr;
   state.counters["render_s"] = m.seconds;
 }
 
-void BM_CyclesRender(benchmark::State& state) {
-  Fixture& fx = fixture();
-  if (!fx.ok) return state.SkipWithError(fx.why.c_str());
-  Fixture::Measured m;
-  for (auto _ : state) {
-    m = render_cycles(fx, static_cast<int>(state.range(0)));
-    state.SetIterationTime(m.seconds);
-  }
-  state.counters["psnr_db"] = m.psnr;
-  state.counters["render_s"] = m.seconds;
-}
+void BM_FurrowRender(benchmark::State& state) { measure(state, render_furrow); }
+void BM_CyclesRender(benchmark::State& state) { measure(state, render_cycles); }
 
 // Time to equal quality: Cycles at N samples (this run's measurement, or rendered now), and furrow at
 // the sample count that reaches the same PSNR. Noise variance goes as 1/samples, so a PSNR gap of d dB
