@@ -1,5 +1,5 @@
 find_package(GTest REQUIRED)
-include(GoogleTest)
+include(FurrowTestGroups)
 
 # Shared test support: fixtures built in code and the one helper that finds ../shared.
 add_library(furrow_test_support STATIC support/test_data.cpp support/csv.cpp)
@@ -14,7 +14,11 @@ function(furrow_add_test name)
   target_link_libraries(${name} PRIVATE furrow_test_support furrow_core furrow_geometry furrow_io furrow_render
                         GTest::gtest_main nlohmann_json::nlohmann_json TBB::tbb)
   furrow_target_defaults(${name})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  if(FURROW_SANITIZE)
+    furrow_add_test_groups(${name} EXCLUDE_FILE ${CMAKE_CURRENT_SOURCE_DIR}/sanitizer_skip.txt)
+  else()
+    furrow_add_test_groups(${name})
+  endif()
 endfunction()
 
 furrow_add_test(core_tests core/mesh_test.cpp core/atomic_file_test.cpp core/color_test.cpp)
@@ -82,6 +86,10 @@ target_compile_definitions(cli_dataset_tests PRIVATE FURROW_CLI="$<TARGET_FILE:f
 add_dependencies(cli_dataset_tests furrow)
 # Slurm: a single-node Slurm on this machine runs a 4-task array of `furrow dataset` (docs/cluster.md);
 # skipped (exit 77, with its reason) only when the Slurm packages are missing and cannot be installed
-add_test(NAME slurm_dataset_array
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cluster/slurm_test.sh $<TARGET_FILE:furrow> ${PROJECT_SOURCE_DIR} ${FURROW_SHARED_DIR}/data)
-set_tests_properties(slurm_dataset_array PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+# (the Slurm integration is a scheduler around the same `furrow dataset`: not repeated under sanitizers)
+if(NOT FURROW_SANITIZE)
+  add_test(NAME slurm_dataset_array
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/cluster/slurm_test.sh $<TARGET_FILE:furrow> ${PROJECT_SOURCE_DIR}
+                   ${FURROW_SHARED_DIR}/data)
+  set_tests_properties(slurm_dataset_array PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
+endif()
