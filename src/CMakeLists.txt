@@ -14,6 +14,7 @@ add_library(furrow_geometry
   geometry/tension.cpp
   geometry/tension_calibration.cpp
   geometry/face_regions.cpp
+  geometry/eyelid_collision.cpp
   geometry/weld.cpp
   geometry/primitives.cpp
   geometry/strain.cpp

@@ -268,6 +268,9 @@ void run_fit(const FitCommand& cmd) {
   const SurfaceQuery scan_query(r.scan);
   TextureTransferOptions tto;
   tto.max_distance = cmd.max_distance;
+  // Where the scan shows an eye (ScanEyes), the skin around gives the texels: the lids close over them.
+  const ScanEyes eyes(fitted, fitted.positions, r.scan_landmarks);
+  if (eyes.eye_count() > 0) tto.reject_point = [&eyes](const Eigen::Vector3f& p) { return eyes.is_eye(p); };
   const TexelMap map(fitted, cmd.texture_size, cmd.texture_size, tmo);
   const TexelProjection proj = project_texels(map, fitted, scan_query, tto);
   Identity id;
@@ -305,7 +308,7 @@ void run_fit(const FitCommand& cmd) {
   id.maps.displacement_compressed = id.maps.displacement_expanded = id.maps.displacement_neutral;
   id.displacement_units = model.unit;
   say("transferred textures (" + std::to_string(proj.projected_texels) + " of " + std::to_string(proj.layout_texels) +
-      " layout texels found the scan)");
+      " layout texels found the scan; " + std::to_string(proj.rejected_texels) + " showed an eye and take the skin around)");
 
   json prov;
   prov["made_by"] = "furrow fit";
@@ -332,6 +335,15 @@ void run_fit(const FitCommand& cmd) {
   prov["identity_coefficients"] = beta;
   prov["identity_names"] = model.identity_names();
   prov["distance_conversion"] = conversion;
+  json setback = json::array();
+  for (double s : r.eyeball_setback) setback.push_back(s * to_mm);
+  prov["eyeball_setback_mm"] = {{"left_right", setback},
+                                {"rule", "each eyeball moved back along its axis until its eye contour's clearance "
+                                         "matches the model's identity fit (FitOptions::seat_eyeballs)"}};
+  prov["texels_showing_an_eye"] = {{"count", proj.rejected_texels},
+                                   {"rule", "scan points within 10 % of an eyeball's radius of the fitted eyeball's surface "
+                                            "(or inside it) and inside the scan's eye contour are eye, not skin: "
+                                            "those texels take the skin around (fit/fit_scan.h ScanEyes)"}};
   prov["mm_per_model_unit"] = to_mm;
   prov["scan_to_fit"] = {{"region", "scan vertices whose closest point on the fit's narrow face area (ICT faces 0:6560) is not on its boundary"},
                          {"before", stats_json(r.distance_before, to_mm)},

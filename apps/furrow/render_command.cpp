@@ -372,7 +372,8 @@ void run_render(const RenderCommand& cmd) {
                    {"faces", geometry.face_count()}, {"vertices", geometry.vertex_count()},
                    {"displacement_min", face.geometry.heights.minCoeff()},
                    {"displacement_max", face.geometry.heights.maxCoeff()},
-                   {"displacement_units", id.displacement_units}};
+                   {"displacement_units", id.displacement_units},
+                   {"eyelid_vertices_moved", face.eyelid_vertices_moved}};
   if (fixed_level < 0) j["geometry"]["median_edge_texels"] = renderer.auto_level().median_edge_texels;
   j["camera"] = {{"K", matrix_json(camera.intrinsics())},
                  {"world_to_camera", matrix_json(camera.world_to_camera())},

@@ -1,6 +1,7 @@
 #include <furrow/core/error.h>
 #include <furrow/fit/fit_scan.h>
 #include <furrow/fit/surface_query.h>
+#include <furrow/geometry/eyelid_collision.h>
 #include <furrow/geometry/weld.h>
 
 #include <Eigen/Cholesky>
@@ -8,7 +9,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
+#include <memory>
 #include <set>
 
 namespace furrow {
@@ -146,6 +149,51 @@ void move_rigid_parts(const Mesh& mesh, const std::vector<std::string>& material
   }
 }
 
+// FitOptions::seat_eyeballs. Returns, per eye of the model, how far its ball moved back.
+std::vector<double> seat_eyeballs(const Mesh& mesh, const MatrixX3fR& model_positions,
+                                  const std::vector<Index>& landmark_vertices, MatrixX3fR& positions) {
+  if (landmark_vertices.size() != 68) return {};
+  const EyeballSurfaces model(mesh, model_positions);
+  std::vector<double> setback(static_cast<std::size_t>(model.eye_count()), 0.0);
+  std::vector<std::vector<Index>> contour(static_cast<std::size_t>(model.eye_count()));
+  for (std::size_t l = 36; l < 48; ++l) {
+    const Index v = landmark_vertices[l];
+    const Index best = model.nearest_eye(model_positions.row(v).cast<double>().transpose());
+    if (best >= 0) contour[static_cast<std::size_t>(best)].push_back(v);
+  }
+  const auto mean_clearance = [&](const EyeballSurfaces& eyes, Index e, const MatrixX3fR& p) {
+    double sum = 0;
+    int n = 0;
+    for (Index v : contour[static_cast<std::size_t>(e)]) {
+      const double c = eyes.clearance(e, p.row(v).transpose());
+      if (std::isfinite(c)) {
+        sum += c;
+        ++n;
+      }
+    }
+    return n > 0 ? sum / n : std::numeric_limits<double>::quiet_NaN();
+  };
+  for (Index e = 0; e < model.eye_count(); ++e) {
+    const double target = mean_clearance(model, e, model_positions);
+    if (!std::isfinite(target)) continue;
+    for (int it = 0; it < 4; ++it) {
+      const EyeballSurfaces fitted(mesh, positions);
+      const double gap = target - mean_clearance(fitted, e, positions);
+      const Eigen::Vector3d axis = fitted.front(e);
+      if (!(gap > 1e-3 * fitted.largest_radius()) || axis.norm() == 0) break;
+      // moving the ball back by s raises a contour point's clearance by about s cos(its angle to the axis)
+      double cos_sum = 0;
+      for (Index v : contour[static_cast<std::size_t>(e)])
+        cos_sum += std::max(0.3, (positions.row(v).cast<double>().transpose() - fitted.centre(e)).normalized().dot(axis));
+      const double s = gap / (cos_sum / static_cast<double>(contour[static_cast<std::size_t>(e)].size()));
+      const Eigen::RowVector3f shift = (-s * axis).transpose().cast<float>();
+      for (Index v : fitted.vertices(e)) positions.row(v) += shift;
+      setback[static_cast<std::size_t>(e)] += s;
+    }
+  }
+  return setback;
+}
+
 Mesh submesh_by_materials(const Mesh& mesh, const std::vector<std::string>& materials, std::vector<Index>& vertices) {
   return submesh_of(mesh, faces_of_materials(mesh, materials), vertices);
 }
@@ -168,7 +216,8 @@ DistanceStats point_distance(const MatrixX3dR& a, const MatrixX3dR& b) {
 }
 
 DistanceStats surface_distance(PositionsRef points, const Mesh& surface, Index faces_first, Index faces_last,
-                               const MatrixX3fR& normals, double max_normal_angle_deg) {
+                               const MatrixX3fR& normals, double max_normal_angle_deg,
+                               const std::function<bool(const Eigen::Vector3f&)>& exclude) {
   require(normals.rows() == 0 || normals.rows() == points.rows(), "surface distance: normals do not match the points");
   std::vector<Index> verts;
   Mesh region = submesh_by_faces(surface, faces_first, faces_last, verts);
@@ -176,6 +225,7 @@ DistanceStats surface_distance(PositionsRef points, const Mesh& surface, Index f
   const double cos_max = std::cos(max_normal_angle_deg * M_PI / 180.0);
   std::vector<double> d(static_cast<std::size_t>(points.rows()), -1.0);
   tbb::parallel_for(Eigen::Index(0), points.rows(), [&](Eigen::Index i) {
+    if (exclude && exclude(points.row(i).transpose())) return;
     const SurfacePoint s = q.closest_point(points.row(i).transpose());
     if (!s.found || s.on_boundary) return;
     if (normals.rows() > 0) {
@@ -186,6 +236,51 @@ DistanceStats surface_distance(PositionsRef points, const Mesh& surface, Index f
   });
   d.erase(std::remove(d.begin(), d.end(), -1.0), d.end());
   return stats_of(d);
+}
+
+ScanEyes::ScanEyes(const Mesh& mesh, PositionsRef positions, const MatrixX3dR& scan_landmarks)
+    : eyes_(mesh, positions) {
+  tolerance_ = 0.1 * eyes_.largest_radius();
+  if (eyes_.eye_count() == 0 || scan_landmarks.rows() != 68) return;
+  for (int first : {36, 42}) {
+    Eigen::Vector3d mid = Eigen::Vector3d::Zero();
+    for (int l = first; l < first + 6; ++l) mid += scan_landmarks.row(l).transpose();
+    mid /= 6.0;
+    const Index eye = eyes_.nearest_eye(mid);
+    const Eigen::Vector3d axis = eyes_.front(eye);
+    if (axis.norm() == 0) continue;
+    Contour c;
+    c.eye = eye;
+    c.centre = eyes_.centre(eye);
+    c.u = axis.unitOrthogonal();
+    c.w = axis.cross(c.u);
+    Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+    for (int l = first; l < first + 6; ++l) {
+      const Eigen::Vector3d d = scan_landmarks.row(l).transpose() - c.centre;
+      c.polygon.emplace_back(d.dot(c.u), d.dot(c.w));
+      centroid += c.polygon.back();
+    }
+    centroid /= 6.0;
+    for (Eigen::Vector2d& q : c.polygon) q = centroid + 1.6 * (q - centroid);
+    contours_.push_back(std::move(c));
+  }
+}
+
+bool ScanEyes::is_eye(const Eigen::Vector3f& point) const {
+  for (const Contour& c : contours_) {
+    if (!(eyes_.clearance(c.eye, point) < tolerance_)) continue;
+    const Eigen::Vector3d d = point.cast<double>() - c.centre;
+    const Eigen::Vector2d q(d.dot(c.u), d.dot(c.w));
+    bool inside = false;  // even-odd rule
+    for (std::size_t i = 0, j = c.polygon.size() - 1; i < c.polygon.size(); j = i++) {
+      const Eigen::Vector2d& a = c.polygon[i];
+      const Eigen::Vector2d& b = c.polygon[j];
+      if ((a.y() > q.y()) != (b.y() > q.y()) && q.x() < (b.x() - a.x()) * (q.y() - a.y()) / (b.y() - a.y()) + a.x())
+        inside = !inside;
+    }
+    if (inside) return true;
+  }
+  return false;
 }
 
 FitResult fit_scan(const FaceModel& model, const std::vector<Index>& landmark_vertices, const Mesh& scan_in,
@@ -259,9 +354,15 @@ FitResult fit_scan(const FaceModel& model, const std::vector<Index>& landmark_ve
   MatrixX3fR current = model.evaluate(r.identity, no_expression);
   map_scan(align_to(current));
   r.aligned_mean = current;
+  // Scan points that show an eye are not skin: no fit distance is measured from them.
+  const auto not_eyes = [&](PositionsRef positions) {
+    return [eyes = std::make_shared<const ScanEyes>(mean, positions, r.scan_landmarks)](const Eigen::Vector3f& p) {
+      return eyes->is_eye(p);
+    };
+  };
   r.distance_before = surface_distance(r.scan.positions, [&] { Mesh m = mean; m.positions = current; return m; }(),
                                        options.report_faces_first, options.report_faces_last,
-                                     area_weighted_normals(r.scan, r.scan.positions));
+                                       area_weighted_normals(r.scan, r.scan.positions), 60, not_eyes(current));
   r.landmarks_before = point_distance(rows_of(current, landmark_vertices), r.scan_landmarks);
 
   // Identity coefficients: regularised least squares on closest points and landmarks, alternating
@@ -320,7 +421,7 @@ FitResult fit_scan(const FaceModel& model, const std::vector<Index>& landmark_ve
   Mesh identity_mesh = mean;
   identity_mesh.positions = current;
   r.distance_identity = surface_distance(r.scan.positions, identity_mesh, options.report_faces_first, options.report_faces_last,
-                                     area_weighted_normals(r.scan, r.scan.positions));
+                                         area_weighted_normals(r.scan, r.scan.positions), 60, not_eyes(current));
   r.landmarks_identity = point_distance(rows_of(current, landmark_vertices), r.scan_landmarks);
 
   r.positions = current;
@@ -345,7 +446,23 @@ FitResult fit_scan(const FaceModel& model, const std::vector<Index>& landmark_ve
     icp.max_distance = options.max_distance;
     icp.max_normal_angle_deg = options.max_normal_angle_deg;
     const SurfaceQuery scan_query(r.scan);
-    const NonrigidIcpResult res = nonrigid_icp(start, scan_query, lm, {}, icp);
+    // The skin that touches the eyeballs in the model's fit (the lids' inner rims: clearance under
+    // 10 % of the ball's radius) keeps to the stiffness term. Their closest scan points are the scan's
+    // eye (or its closed lids), and fitted to them a rim spans the eye opening like a membrane, which
+    // showed as a ring around James's right eye and a dome over the ball in a blink.
+    VectorXf data_weights;
+    if (options.seat_eyeballs) {
+      const EyeballSurfaces eyes(mean, current);
+      if (eyes.eye_count() > 0) {
+        data_weights = VectorXf::Ones(static_cast<Eigen::Index>(fit_vertices.size()));
+        const double tolerance = 0.1 * eyes.largest_radius();
+        for (std::size_t k = 0; k < fit_vertices.size(); ++k) {
+          const Eigen::Vector3f p = current.row(fit_vertices[k]).transpose();
+          if (eyes.clearance(p) < tolerance) data_weights[static_cast<Eigen::Index>(k)] = 0;
+        }
+      }
+    }
+    const NonrigidIcpResult res = nonrigid_icp(start, scan_query, lm, data_weights, icp);
     r.icp_steps = res.steps;
     // Carry the vertices outside the fitted region by the displacement of their closest fitted point.
     const SurfaceQuery region(start);
@@ -367,11 +484,12 @@ FitResult fit_scan(const FaceModel& model, const std::vector<Index>& landmark_ve
     });
     move_rigid_parts(mean, options.rigid_materials, fitted, current, start, res.positions, fit_vertices, landmark_vertices,
                      r.positions);
+    if (options.seat_eyeballs) r.eyeball_setback = seat_eyeballs(mean, current, landmark_vertices, r.positions);
   }
   Mesh fitted_mesh = mean;
   fitted_mesh.positions = r.positions;
   r.distance_after = surface_distance(r.scan.positions, fitted_mesh, options.report_faces_first, options.report_faces_last,
-                                     area_weighted_normals(r.scan, r.scan.positions));
+                                      area_weighted_normals(r.scan, r.scan.positions), 60, not_eyes(r.positions));
   r.landmarks_after = point_distance(rows_of(r.positions, landmark_vertices), r.scan_landmarks);
   return r;
 }

@@ -25,6 +25,7 @@ TexelProjection project_texels(const TexelMap& map, const Mesh& fitted, const Su
   const std::size_t count = static_cast<std::size_t>(p.width) * p.height;
   p.points.assign(count, SurfacePoint{});
   const double cos_max = std::cos(options.max_normal_angle_deg * M_PI / 180.0);
+  std::vector<std::uint8_t> rejected(count, 0);
   const float max_d = std::isfinite(options.max_distance) ? float(options.max_distance) : std::numeric_limits<float>::infinity();
   tbb::parallel_for(Index(0), p.height, [&](Index y) {
     for (Index x = 0; x < p.width; ++x) {
@@ -39,6 +40,10 @@ TexelProjection project_texels(const TexelMap& map, const Mesh& fitted, const Su
                           b2 * normals.row(tv[2]).transpose();
       const SurfacePoint s = scan.closest_point(q, max_d);
       if (!s.found || (options.reject_boundary && s.on_boundary)) continue;
+      if (options.reject_point && options.reject_point(s.point)) {
+        rejected[i] = 1;
+        continue;
+      }
       const Eigen::Vector3f ns = scan.normal_at(s);
       if (n.norm() > 0 && ns.norm() > 0 && n.normalized().dot(ns) < cos_max) continue;
       p.points[i] = s;
@@ -47,6 +52,7 @@ TexelProjection project_texels(const TexelMap& map, const Mesh& fitted, const Su
   for (std::size_t i = 0; i < count; ++i) {
     p.projected_texels += p.points[i].found;
     p.layout_texels += map.triangle(i) >= 0;
+    p.rejected_texels += rejected[i];
   }
   return p;
 }
@@ -109,6 +115,34 @@ TransferredTexture transfer_texture(const TexelProjection& projection, const Sur
         ++out.filled;
         queue.push_back(j);
       }
+    }
+  }
+  // Relax the filled texels (Jacobi: each the mean of its sampled or filled 4-neighbours; images of
+  // up to 4 channels, which are all furrow reads).
+  if (options.smooth_fill_iterations > 0 && out.filled > 0 && C <= 4) {
+    std::vector<std::size_t> fill;
+    for (std::size_t i = 0; i < out.source.size(); ++i)
+      if (out.source[i] == 2) fill.push_back(i);
+    std::vector<float> next(fill.size() * static_cast<std::size_t>(C));
+    for (Index it = 0; it < options.smooth_fill_iterations; ++it) {
+      tbb::parallel_for(std::size_t{0}, fill.size(), [&](std::size_t k) {
+        const std::size_t i = fill[k];
+        const Index y = static_cast<Index>(i / W), x = static_cast<Index>(i % W);
+        float acc[4] = {0, 0, 0, 0};
+        int n = 0;
+        const Index nx[4] = {x - 1, x + 1, x, x}, ny[4] = {y, y, y - 1, y + 1};
+        for (int q = 0; q < 4; ++q) {
+          if (nx[q] < 0 || nx[q] >= W || ny[q] < 0 || ny[q] >= H) continue;
+          const std::size_t j = static_cast<std::size_t>(ny[q]) * W + nx[q];
+          if (out.source[j] != 1 && out.source[j] != 2) continue;
+          for (Index c = 0; c < C; ++c) acc[c] += out.image.pixels[j * C + c];
+          ++n;
+        }
+        for (Index c = 0; c < C; ++c)
+          next[k * C + c] = n > 0 ? acc[c] / static_cast<float>(n) : out.image.pixels[i * C + c];
+      });
+      for (std::size_t k = 0; k < fill.size(); ++k)
+        for (Index c = 0; c < C; ++c) out.image.pixels[fill[k] * C + c] = next[k * C + c];
     }
   }
   for (std::size_t i = 0; i < out.source.size(); ++i) {

@@ -18,6 +18,7 @@ struct FaceRenderer::Impl {
   int level = 0;
   FaceLandmarkVertices landmarks;
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
+  EyelidCollision eyelids;
 };
 
 FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRendererOptions& options)
@@ -42,6 +43,7 @@ FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRend
   const Index disp_w = maps.displacement_neutral.width, disp_h = maps.displacement_neutral.height;
   s.synth = std::make_unique<WrinkleSynthesizer>(neutral, std::move(maps), so);
 
+  s.eyelids = EyelidCollision(neutral, options.eyelid_collision);  // before the corneas leave the ball's material
   s.neutral = neutral;
   split_corneas(s.neutral);
   s.landmarks.ibug68 = options.landmark_vertices;
@@ -74,9 +76,9 @@ const AutoLevel& FaceRenderer::auto_level() const { return impl_->auto_level; }
 const Mesh& FaceRenderer::neutral() const { return impl_->neutral; }
 const WrinkleSynthesizer& FaceRenderer::synthesizer() const { return *impl_->synth; }
 
-PreparedFace FaceRenderer::prepare(PositionsRef positions, const FaceView& view) const {
+PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view) const {
   const Impl& s = *impl_;
-  validate_positions(positions, s.neutral.vertex_count(), "the frame");
+  validate_positions(expression, s.neutral.vertex_count(), "the frame");
   require(view.head_rotation.allFinite() &&
               (view.head_rotation * view.head_rotation.transpose() - Eigen::Matrix3d::Identity()).norm() < 1e-6 &&
               view.head_rotation.determinant() > 0,
@@ -85,6 +87,9 @@ PreparedFace FaceRenderer::prepare(PositionsRef positions, const FaceView& view)
   PreparedFace f;
   f.pivot = s.pivot;
   f.subdivision_level = s.level;
+  // the lids kept outside the eyeballs (geometry/eyelid_collision.h), for the wrinkles and the surface
+  MatrixX3fR positions = expression;
+  f.eyelid_vertices_moved = s.eyelids.resolve(positions);
 
   // wrinkles for this frame (tension of the unposed expression against the neutral)
   WrinkleFrame frame;

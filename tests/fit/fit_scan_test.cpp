@@ -176,7 +176,10 @@ TEST(FitScanRealData, LeePerrySmithWithDetectedLandmarks) {
             << r.distance_after.mean * mm << " mm, p95 " << r.distance_before.p95 * mm << " -> "
             << r.distance_after.p95 * mm << " mm, landmarks " << r.landmarks_before.mean * mm << " -> "
             << r.landmarks_after.mean * mm << " mm\n";
-  EXPECT_LT(r.distance_after.mean, 0.5 * r.distance_before.mean);
+  // 0.6, not 0.5: the scan's eyes are closed, and the template's inner lid rims, which touch its open
+  // eyes' balls, no longer stretch over the scan's lids as a membrane (FitOptions::seat_eyeballs); the
+  // lids' scan points now measure to the open eye's rims: 1.13 -> 1.33 mm with the quick schedule.
+  EXPECT_LT(r.distance_after.mean, 0.6 * r.distance_before.mean);
   EXPECT_LT(r.distance_after.mean * mm, 1.5);
   EXPECT_LT(r.distance_after.p95 * mm, 3.0);
   EXPECT_LT(r.landmarks_after.mean, r.landmarks_before.mean);

@@ -1,4 +1,5 @@
-// Texture transfer: a mesh transferred onto itself reproduces its texture; holes are filled.
+// Texture transfer: a mesh transferred onto itself reproduces its texture; holes are filled, and a
+// hole between sampled texels is filled smoothly; rejected scan points are holes.
 #include <furrow/fit/texture_transfer.h>
 #include <furrow/geometry/primitives.h>
 
@@ -66,6 +67,40 @@ TEST(FitTextureTransfer, TexelsOffTheScanAreFilledFromNeighboursThenTheMean) {
   for (int c = 0; c < 3; ++c) EXPECT_TRUE(std::isfinite(t.image.at(32, 63, c)));
   EXPECT_EQ(t.source[32 * 64 + 63], 3);
   EXPECT_NEAR(t.image.at(32, 63, 2), 0.25f, 1e-6f);
+}
+
+TEST(FitTextureTransfer, RejectedScanPointsAreFilledAsAMembraneBetweenTheSampledTexels) {
+  const Mesh grid = make_grid(6, 6, 2, 2);
+  const TexelMap map(grid, 64, 64, {0, {}});
+  const SurfaceQuery q(grid);
+  TextureTransferOptions o;
+  o.reject_boundary = false;
+  // a band of the surface "shows an eye": |x| < 0.2 (the grid spans [-1, 1])
+  o.reject_point = [](const Eigen::Vector3f& p) { return std::abs(p.x()) < 0.2f; };
+  const TexelProjection p = project_texels(map, grid, q, o);
+  EXPECT_GT(p.rejected_texels, 64 * 8);
+  EXPECT_EQ(p.projected_texels + p.rejected_texels, p.layout_texels);
+  const TransferredTexture smooth = transfer_texture(p, q, grid, ramp(64), o);
+  EXPECT_EQ(smooth.filled, p.rejected_texels);
+  TextureTransferOptions nearest = o;
+  nearest.smooth_fill_iterations = 0;
+  const TransferredTexture copied = transfer_texture(p, q, grid, ramp(64), nearest);
+  // Across the band the red channel (linear in x) is a ramp: the membrane follows it (a harmonic
+  // fill of a linear function is that function), the nearest-texel copy is a step.
+  double err_smooth = 0, err_copied = 0;
+  int n = 0;
+  for (Index y = 8; y < 56; ++y) {
+    for (Index x = 0; x < 64; ++x) {
+      if (smooth.source[static_cast<std::size_t>(y * 64 + x)] != 2) continue;
+      const float truth = (x + 0.5f) / 64;
+      err_smooth = std::max(err_smooth, double(std::abs(smooth.image.at(y, x, 0) - truth)));
+      err_copied = std::max(err_copied, double(std::abs(copied.image.at(y, x, 0) - truth)));
+      ++n;
+    }
+  }
+  EXPECT_GT(n, 100);
+  EXPECT_LT(err_smooth, 0.02);
+  EXPECT_GT(err_copied, 0.04);
 }
 
 TEST(FitTextureTransfer, BadInputThrows) {

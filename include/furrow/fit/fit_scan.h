@@ -9,9 +9,11 @@
 
 #include <furrow/core/mesh.h>
 #include <furrow/fit/nonrigid_icp.h>
+#include <furrow/geometry/eyelid_collision.h>
 #include <furrow/fit/rigid_alignment.h>
 #include <furrow/model/face_model.h>
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -26,6 +28,11 @@ struct FitOptions {
   /// so an eyeball stays a sphere behind its lids. Other unfitted vertices move by the displacement
   /// of their closest fitted point. Names the template lacks are ignored.
   std::vector<std::string> rigid_materials = {"M_ScleraLeft", "M_ScleraRight", "M_IrisLeft", "M_IrisRight", "M_Teeth"};
+  /// Then seat each eyeball behind its lids as the model seats it (geometry/eyelid_collision.h's
+  /// EyeballSurfaces): where the mean clearance of the eye's contour landmarks (36-47) to the ball is
+  /// smaller than in the model's identity fit, the ball moves back along its axis until it matches. A
+  /// ball nearer its lids than the model's shows through, or bulges, a closed lid. Needs 68 landmarks.
+  bool seat_eyeballs = true;
   /// Faces [first, last) whose surface the scan-to-fit distance is measured against: ICT-FaceKit's
   /// narrow face area 0:6560 (forehead to chin, ear to ear); both 0 = every face.
   Index report_faces_first = 0, report_faces_last = 6560;
@@ -61,6 +68,8 @@ struct FitResult {
   DistanceStats distance_before, distance_identity, distance_after;  ///< scan to fit
   DistanceStats landmarks_before, landmarks_identity, landmarks_after;
   std::vector<IcpStep> icp_steps;
+  /// Per eye (left, right), how far seating moved the eyeball back along its axis (model units).
+  std::vector<double> eyeball_setback;
   Index fitted_vertices = 0;     ///< template vertices in the fitted materials
 };
 
@@ -76,10 +85,35 @@ FitResult fit_scan(const FaceModel& model, const std::vector<Index>& landmark_ve
 /// [faces_first, faces_last) (both 0 = all), ignoring points whose closest point lies on that
 /// region's boundary (they are beyond it: neck, hair, ears, shoulders) and, when `normals` (#N x 3)
 /// is not empty, points whose normal differs from the surface's there by more than
-/// `max_normal_angle_deg` (the back of a head facing the inside of a face mask).
+/// `max_normal_angle_deg` (the back of a head facing the inside of a face mask), and points
+/// `exclude` returns true for (fit_scan: those that show an eye, ScanEyes).
 /// \throws InvalidInput on a face range outside the mesh or normals of the wrong size.
 DistanceStats surface_distance(PositionsRef points, const Mesh& surface, Index faces_first = 0, Index faces_last = 0,
-                               const MatrixX3fR& normals = {}, double max_normal_angle_deg = 60);
+                               const MatrixX3fR& normals = {}, double max_normal_angle_deg = 60,
+                               const std::function<bool(const Eigen::Vector3f&)>& exclude = {});
+
+/// Which points of a scan show an eye rather than skin, given a fit of it (model frame): a point is
+/// eye when it lies within 10 % of an eyeball's radius of the fitted eyeball's surface, or inside it
+/// (geometry/eyelid_collision.h's EyeballSurfaces), and, seen along that eye's axis, inside the
+/// polygon of the scan's six contour landmarks of that eye (iBUG 36-41, 42-47) grown by 60 % about
+/// its centre. A closed eye's contour encloses almost nothing, so its lids stay skin. Without eyes
+/// in the mesh or without 68 landmarks, no point is eye.
+class ScanEyes {
+public:
+  ScanEyes(const Mesh& mesh, PositionsRef positions, const MatrixX3dR& scan_landmarks);
+  bool is_eye(const Eigen::Vector3f& point) const;
+  Index eye_count() const { return static_cast<Index>(contours_.size()); }
+
+private:
+  EyeballSurfaces eyes_;
+  double tolerance_ = 0;
+  struct Contour {
+    Index eye;
+    Eigen::Vector3d centre, u, w;     // the eye's centre and a frame across its axis
+    std::vector<Eigen::Vector2d> polygon;
+  };
+  std::vector<Contour> contours_;
+};
 
 /// Distances between corresponding rows of `a` and `b` (#L x 3).
 DistanceStats point_distance(const MatrixX3dR& a, const MatrixX3dR& b);

@@ -5,14 +5,15 @@
 /// gives a scan triangle, the scan's UVs there, and a bilinear sample of the scan's texture. Texels
 /// whose fitted point has no acceptable scan point (too far, normals disagree, or off the scan's
 /// boundary: regions the scan does not show) copy the nearest transferred texel within
-/// `fill_radius` texels, and the mean of the transferred texels beyond that, so the map has no holes
-/// and no background.
+/// `fill_radius` texels, relaxed into a smooth membrane over the sampled ones, and the mean of the
+/// transferred texels beyond that, so the map has no holes and no background.
 
 #include <furrow/core/image.h>
 #include <furrow/core/mesh.h>
 #include <furrow/fit/surface_query.h>
 #include <furrow/texture/texel_map.h>
 
+#include <functional>
 #include <limits>
 #include <vector>
 
@@ -23,6 +24,14 @@ struct TextureTransferOptions {
   double max_normal_angle_deg = 75.0;  ///< between the fitted and the scan normal
   bool reject_boundary = true;         ///< a closest point on the scan's boundary is not a correspondence
   Index fill_radius = 16;              ///< texels (8-neighbour steps) filled from the nearest transferred texel
+  /// Jacobi iterations that then relax the filled texels towards the mean of their 4 neighbours (the
+  /// sampled ones fixed), so a hole's fill is a smooth membrane, not streaks of copied texels (images of
+  /// up to 4 channels); 0 = off.
+  Index smooth_fill_iterations = 200;
+  /// A scan point this returns true for is not a correspondence: its texel is filled like one the scan
+  /// does not show. `furrow fit` rejects the points on the fitted eyeballs: there the scan shows the
+  /// eye, and a lid that closes over it must not carry the eye's picture. Empty = none rejected.
+  std::function<bool(const Eigen::Vector3f&)> reject_point;
 };
 
 /// Per texel of a layout, the scan point it shows.
@@ -30,6 +39,7 @@ struct TexelProjection {
   Index width = 0, height = 0;
   std::vector<SurfacePoint> points;  ///< W*H, row-major; found = false where none was accepted
   Index projected_texels = 0;        ///< texels with a scan point
+  Index rejected_texels = 0;         ///< texels whose scan point TextureTransferOptions::reject_point rejected
   Index layout_texels = 0;           ///< texels the layout covers (inside + gutter)
 };
 

@@ -8,6 +8,7 @@
 
 #include <furrow/core/mesh.h>
 #include <furrow/geometry/displacement.h>
+#include <furrow/geometry/eyelid_collision.h>
 #include <furrow/geometry/subdivision.h>
 #include <furrow/render/camera.h>
 #include <furrow/render/environment.h>
@@ -31,6 +32,9 @@ struct FaceRendererOptions {
   std::vector<Index> landmark_vertices;   ///< the 68 iBUG vertices (ICT: idx_to_landmark_verts), or empty
   FaceMaterialOptions materials;
   SynthesisOptions synthesis;   ///< tension and texel-map settings of the wrinkle maps (uv_materials is applied)
+  /// Lids kept outside the eyeballs after the expression (on by default; a mesh without the eye
+  /// materials has none): the wrinkles and the surface both use the moved positions.
+  EyelidCollisionOptions eyelid_collision;
 };
 
 /// Settings of one frame's view.
@@ -58,6 +62,7 @@ struct PreparedFace {
   int subdivision_level = 0;
   std::vector<Index> sparse_vertices;  ///< 68 iBUG, then right and left pupil (when the model has eyes)
   TensionOptions tension;      ///< the tension settings this frame's wrinkles were blended with
+  Index eyelid_vertices_moved = 0;  ///< skin vertices the eyelid collision moved out of an eyeball
   /// #F of geometry.mesh: the base face (of `posed`) each subdivided face comes from.
   std::vector<Index> face_parent;
 };
@@ -82,7 +87,8 @@ public:
   FaceRenderer(FaceRenderer&&) noexcept;
   FaceRenderer& operator=(FaceRenderer&&) noexcept;
 
-  /// The frame with expression positions `positions` (#V x 3, the neutral's topology).
+  /// The frame with expression positions `positions` (#V x 3, the neutral's topology), its lids
+  /// first kept outside the eyeballs (FaceRendererOptions::eyelid_collision).
   /// \throws InvalidInput on a vertex-count mismatch, NaN, or a bad view.
   PreparedFace prepare(PositionsRef positions, const FaceView& view) const;
   /// Renders a prepared frame. \throws InvalidInput for bad options.
