@@ -41,30 +41,6 @@ Eigen::Vector3d sphere_centre(PositionsRef p, const std::vector<Index>& vertices
   return m + sol.head<3>();
 }
 
-// The farthest hit of the ray c + t d (t > 0, d unit) on the triangles (Moller-Trumbore); -1 if none.
-double farthest_hit(PositionsRef p, const std::vector<std::array<Index, 3>>& triangles, const Eigen::Vector3d& c,
-                    const Eigen::Vector3d& d) {
-  double best = -1;
-  for (const auto& t : triangles) {
-    const Eigen::Vector3d a = p.row(t[0]).cast<double>().transpose();
-    const Eigen::Vector3d e1 = p.row(t[1]).cast<double>().transpose() - a;
-    const Eigen::Vector3d e2 = p.row(t[2]).cast<double>().transpose() - a;
-    const Eigen::Vector3d h = d.cross(e2);
-    const double det = e1.dot(h);
-    if (std::abs(det) < 1e-18) continue;
-    const double inv = 1.0 / det;
-    const Eigen::Vector3d s = c - a;
-    const double u = inv * s.dot(h);
-    if (u < -kEdge || u > 1 + kEdge) continue;
-    const Eigen::Vector3d q = s.cross(e1);
-    const double v = inv * d.dot(q);
-    if (v < -kEdge || u + v > 1 + kEdge) continue;
-    const double dist = inv * e2.dot(q);
-    if (dist > 0) best = std::max(best, dist);
-  }
-  return best;
-}
-
 }  // namespace
 
 void validate(const EyelidCollisionOptions& o) {
@@ -80,77 +56,75 @@ EyelidCollision::EyelidCollision(const Mesh& rest, const EyelidCollisionOptions&
   validate(rest, "eyelid collision's rest mesh");
   vertex_count_ = rest.vertex_count();
   if (!o.enabled) return;
-  std::vector<const EyeballParts*> present;
-  for (const EyeballParts& e : o.eyes)
-    if (has_material(rest, e.ball)) present.push_back(&e);
-  if (present.empty()) return;
+  surfaces_ = EyeballSurfaces(rest, rest.positions, o.eyes);
+  if (surfaces_.eye_count() == 0) return;
   const std::vector<Index> skin = material_vertices(rest, o.skin);  // throws naming a missing material
-  const PositionsRef p = rest.positions;
-
-  for (const EyeballParts* parts : present) {
+  for (Index e = 0; e < surfaces_.eye_count(); ++e) {
     Eye eye;
-    eye.ball_vertices = material_vertices(rest, {parts->ball});
-    const std::vector<std::uint8_t> faces = material_faces(rest, {parts->ball});
-    for (Index f = 0; f < rest.face_count(); ++f) {
-      if (!faces[static_cast<std::size_t>(f)]) continue;
-      const Index b = rest.face_offsets[f];
-      for (Index k = 1; k + 1 < rest.face_size(f); ++k)
-        eye.triangles.push_back({rest.face_vertices[b], rest.face_vertices[b + k], rest.face_vertices[b + k + 1]});
-    }
-    const Eigen::Vector3d c = sphere_centre(p, eye.ball_vertices);
-    double radius = 0;
-    for (Index v : eye.ball_vertices) radius = std::max(radius, (p.row(v).cast<double>().transpose() - c).norm());
-    if (!(radius > 0)) continue;
-    Eigen::Vector3d front = Eigen::Vector3d::Zero();
-    if (!parts->front.empty() && has_material(rest, parts->front)) {
-      front = centroid(p, material_vertices(rest, {parts->front})) - c;
-      if (front.norm() > 0) front.normalize();
-    }
-    const double margin = o.margin * radius;
+    eye.eye = e;
+    const Eigen::Vector3d c = surfaces_.centre(e), front = surfaces_.front(e);
+    const double radius = surfaces_.radius(e);
     for (Index v : skin) {
-      const Eigen::Vector3d d = p.row(v).cast<double>().transpose() - c;
-      const double r = d.norm();
-      if (!(r > 0) || r > o.reach * radius || d.dot(front) < 0) continue;
-      const double hit = farthest_hit(p, eye.triangles, c, d / r);
-      if (hit < 0) continue;  // not over the ball (an open ball's gap)
+      const Eigen::Vector3f p = rest.positions.row(v).transpose();
+      const Eigen::Vector3d d = p.cast<double>() - c;
+      if (d.norm() > o.reach * radius || d.dot(front) < 0) continue;
+      const double clearance = surfaces_.clearance(e, p);
+      if (!std::isfinite(clearance)) continue;  // not over the ball (an open ball's gap)
       eye.candidates.push_back(v);
-      eye.allowed.push_back(static_cast<float>(std::min(margin, r - hit)));
+      eye.allowed.push_back(static_cast<float>(std::min(o.margin * radius, clearance)));
     }
-    eye.radius = radius;
     if (!eye.candidates.empty()) eyes_.push_back(std::move(eye));
   }
 }
 
 EyeballSurfaces::EyeballSurfaces(const Mesh& mesh, PositionsRef positions, const std::vector<EyeballParts>& eyes) {
   validate_positions(positions, mesh.vertex_count(), "eyeball positions");
+  vertex_count_ = mesh.vertex_count();
   for (const EyeballParts& parts : eyes) {
     if (!has_material(mesh, parts.ball)) continue;
-    const std::vector<Index> vertices = material_vertices(mesh, {parts.ball});
-    if (vertices.size() < 4) continue;
     Ball b;
-    b.centre = sphere_centre(positions, vertices);
-    b.radius = 0;
-    for (Index v : vertices) b.radius = std::max(b.radius, (positions.row(v).cast<double>().transpose() - b.centre).norm());
+    b.ball_vertices = material_vertices(mesh, {parts.ball});
+    if (b.ball_vertices.size() < 4) continue;
+    if (!parts.front.empty() && has_material(mesh, parts.front)) b.front_vertices = material_vertices(mesh, {parts.front});
+    b.vertices = b.ball_vertices;
+    b.vertices.insert(b.vertices.end(), b.front_vertices.begin(), b.front_vertices.end());
     const std::vector<std::uint8_t> faces = material_faces(mesh, {parts.ball});
     for (Index f = 0; f < mesh.face_count(); ++f) {
       if (!faces[static_cast<std::size_t>(f)]) continue;
       const Index o = mesh.face_offsets[f];
-      const Eigen::Vector3d a = positions.row(mesh.face_vertices[o]).cast<double>().transpose();
-      for (Index k = 1; k + 1 < mesh.face_size(f); ++k) {
-        b.a.push_back(a);
-        b.e1.push_back(positions.row(mesh.face_vertices[o + k]).cast<double>().transpose() - a);
-        b.e2.push_back(positions.row(mesh.face_vertices[o + k + 1]).cast<double>().transpose() - a);
-      }
+      for (Index k = 1; k + 1 < mesh.face_size(f); ++k)
+        b.triangles.push_back({mesh.face_vertices[o], mesh.face_vertices[o + k], mesh.face_vertices[o + k + 1]});
     }
-    b.vertices = vertices;
-    if (!parts.front.empty() && has_material(mesh, parts.front)) {
-      const std::vector<Index> fv = material_vertices(mesh, {parts.front});
-      b.vertices.insert(b.vertices.end(), fv.begin(), fv.end());
-      const Eigen::Vector3d f = centroid(positions, fv) - b.centre;
-      if (f.norm() > 0) b.front = f.normalized();
-    }
+    place(b, positions);
     if (b.radius > 0) eyes_.push_back(std::move(b));
   }
+}
+
+void EyeballSurfaces::place(Ball& b, PositionsRef positions) const {
+  b.centre = sphere_centre(positions, b.ball_vertices);
+  b.radius = 0;
+  for (Index v : b.ball_vertices) b.radius = std::max(b.radius, (positions.row(v).cast<double>().transpose() - b.centre).norm());
+  b.front = Eigen::Vector3d::Zero();
+  if (!b.front_vertices.empty()) {
+    const Eigen::Vector3d f = centroid(positions, b.front_vertices) - b.centre;
+    if (f.norm() > 0) b.front = f.normalized();
+  }
+  b.a.clear();
+  b.e1.clear();
+  b.e2.clear();
+  for (const auto& t : b.triangles) {
+    const Eigen::Vector3d a = positions.row(t[0]).cast<double>().transpose();
+    b.a.push_back(a);
+    b.e1.push_back(positions.row(t[1]).cast<double>().transpose() - a);
+    b.e2.push_back(positions.row(t[2]).cast<double>().transpose() - a);
+  }
+}
+
+EyeballSurfaces EyeballSurfaces::at(PositionsRef positions) const {
+  validate_positions(positions, vertex_count_, "eyeball positions");
+  EyeballSurfaces out = *this;
+  for (Ball& b : out.eyes_) place(b, positions);
+  return out;
 }
 
 double EyeballSurfaces::largest_radius() const {
@@ -203,20 +177,21 @@ Index EyelidCollision::candidate_count() const {
 Index EyelidCollision::resolve(MatrixX3fR& positions) const {
   require(positions.rows() == vertex_count_, "eyelid collision: " + std::to_string(positions.rows()) +
                                                  " positions for a mesh of " + std::to_string(vertex_count_) + " vertices");
+  if (eyes_.empty()) return 0;
+  const EyeballSurfaces posed = surfaces_.at(positions);
   Index moved = 0;
   for (const Eye& eye : eyes_) {
-    const Eigen::Vector3d c = sphere_centre(positions, eye.ball_vertices);
+    const Eigen::Vector3d c = posed.centre(eye.eye);
+    const double tolerance = 1e-5 * posed.radius(eye.eye);  // at rest, float rounding is not a collision
     for (std::size_t i = 0; i < eye.candidates.size(); ++i) {
       const Index v = eye.candidates[i];
-      const Eigen::Vector3d d = positions.row(v).cast<double>().transpose() - c;
+      const Eigen::Vector3f p = positions.row(v).transpose();
+      const double clearance = posed.clearance(eye.eye, p);
+      if (!std::isfinite(clearance) || clearance >= eye.allowed[i] - tolerance) continue;
+      const Eigen::Vector3d d = p.cast<double>() - c;
       const double r = d.norm();
       if (!(r > 0)) continue;
-      const Eigen::Vector3d dir = d / r;
-      const double hit = farthest_hit(positions, eye.triangles, c, dir);
-      if (hit < 0) continue;
-      const double least = hit + static_cast<double>(eye.allowed[i]);
-      if (r >= least - 1e-5 * eye.radius) continue;  // at rest, float rounding is not a collision
-      positions.row(v) = (c + least * dir).transpose().cast<float>();
+      positions.row(v) = (c + (r - clearance + eye.allowed[i]) * (d / r)).transpose().cast<float>();
       ++moved;
     }
   }

@@ -56,6 +56,10 @@ public:
   EyeballSurfaces(const Mesh& mesh, PositionsRef positions,
                   const std::vector<EyeballParts>& eyes = EyelidCollisionOptions{}.eyes);
   Index eye_count() const { return static_cast<Index>(eyes_.size()); }
+  /// The same eyes at other positions of the mesh (#V x 3). \throws InvalidInput on a count mismatch.
+  EyeballSurfaces at(PositionsRef positions) const;
+  /// One eye's radius: the largest distance of its ball's vertices from its centre.
+  double radius(Index eye) const { return eyes_[static_cast<std::size_t>(eye)].radius; }
   /// The largest eyeball radius (0 without eyes).
   double largest_radius() const;
   /// Over the eyes, the least distance from `p` to the eyeball's surface along the ray from its centre
@@ -84,11 +88,15 @@ public:
 
 private:
   struct Ball {
+    std::vector<Index> ball_vertices, front_vertices, vertices;  // vertices = ball + front
+    std::vector<std::array<Index, 3>> triangles;                 // the ball's faces, fan-triangulated
+    // at the current positions:
     Eigen::Vector3d centre, front = Eigen::Vector3d::Zero();
-    double radius;
-    std::vector<Index> vertices;
-    std::vector<Eigen::Vector3d> a, e1, e2;  // triangles
+    double radius = 0;
+    std::vector<Eigen::Vector3d> a, e1, e2;
   };
+  void place(Ball& b, PositionsRef positions) const;
+  Index vertex_count_ = 0;
   std::vector<Ball> eyes_;
 };
 
@@ -111,13 +119,12 @@ public:
 
 private:
   struct Eye {
-    std::vector<Index> ball_vertices;
-    std::vector<std::array<Index, 3>> triangles;  // the ball's faces, fan-triangulated
+    Index eye = 0;               // in surfaces_
     std::vector<Index> candidates;
     std::vector<float> allowed;  // per candidate, the least clearance (mesh units)
-    double radius = 0;
   };
   Index vertex_count_ = 0;
+  EyeballSurfaces surfaces_;     // at rest
   std::vector<Eye> eyes_;
 };
 
