@@ -129,6 +129,7 @@ struct Layer {
   double depth_units = 0;
   double threshold = 0;         // presence: amplitude above sqrt(-ln coverage)
   double onset = 0, full = 0, darkening = 0;
+  double undulation = 0;        // share of the buckling amplitude between the lines
   float elongation = 3;
   double cell = 1;              // impulse cell, texels
 };
@@ -139,20 +140,21 @@ std::vector<FurrowProfile> default_furrow_profiles() {
   // Sources and which values are estimates: docs/procedural.md#sizes.
   std::vector<FurrowProfile> p;
   auto add = [&](const char* region, bool fold, double spacing, SeverityRange width, SeverityRange depth,
-                 SeverityRange coverage, SeverityRange onset, double full, SeverityRange dark, double elongation) {
-    p.push_back({region, fold, spacing, width, depth, coverage, onset, full, dark, elongation});
+                 SeverityRange coverage, SeverityRange onset, double full, SeverityRange dark, double elongation,
+                 double undulation) {
+    p.push_back({region, fold, spacing, width, depth, coverage, onset, full, dark, elongation, undulation});
   };
-  //   region           fold  spacing  width        depth          coverage      onset          full   darkening     elong.
-  add("forehead",      false, 10.0, {1.2, 3.5},  {0.30, 2.0},  {0.45, 0.95}, {0.03, 0.008}, 0.08, {0.25, 0.55}, 3.0);
-  add("glabella",      false, 8.0,  {1.5, 3.5},  {0.40, 2.5},  {0.50, 0.95}, {0.03, 0.008}, 0.10, {0.30, 0.55}, 2.0);
-  add("crows_feet",    false, 4.0,  {0.8, 2.2},  {0.20, 1.2},  {0.50, 0.95}, {0.03, 0.008}, 0.10, {0.25, 0.55}, 2.5);
-  add("bunny_lines",   false, 3.5,  {0.6, 1.5},  {0.15, 0.8},  {0.45, 0.90}, {0.03, 0.01},  0.10, {0.20, 0.50}, 2.5);
-  add("upper_eyelids", false, 3.0,  {0.5, 1.4},  {0.08, 0.6},  {0.50, 0.95}, {0.03, 0.01},  0.10, {0.20, 0.50}, 3.0);
-  add("lower_eyelids", false, 3.0,  {0.5, 1.4},  {0.10, 0.7},  {0.50, 0.95}, {0.03, 0.01},  0.10, {0.20, 0.50}, 3.0);
-  add("nasolabial",    true,  0.0,  {3.0, 7.0},  {0.8, 3.5},   {1.0, 1.0},   {0.02, 0.005}, 0.10, {0.25, 0.50}, 1.0);
-  add("marionette",    true,  0.0,  {3.0, 6.0},  {0.4, 2.5},   {1.0, 1.0},   {0.02, 0.005}, 0.10, {0.10, 0.30}, 1.0);
-  add("skin",          false, 5.0,  {0.6, 1.4},  {0.05, 0.35}, {0.30, 0.70}, {0.04, 0.015}, 0.12, {0.10, 0.30}, 2.5);
-  add("microrelief",   false, 1.2,  {0.2, 0.35}, {0.02, 0.08}, {0.80, 1.0},  {0.02, 0.005}, 0.10, {0.03, 0.08}, 2.0);
+  //   region           fold  spacing  width        depth          coverage      onset          full   darkening     elong. undul.
+  add("forehead",      false, 10.0, {1.2, 3.5},  {0.30, 2.0},  {0.45, 0.95}, {0.03, 0.008}, 0.08, {0.25, 0.55}, 3.0, 1.0);
+  add("glabella",      false, 8.0,  {1.5, 3.5},  {0.40, 2.5},  {0.50, 0.95}, {0.03, 0.008}, 0.10, {0.30, 0.55}, 2.0, 1.0);
+  add("crows_feet",    false, 4.0,  {0.8, 2.2},  {0.20, 1.2},  {0.50, 0.95}, {0.03, 0.008}, 0.10, {0.25, 0.55}, 2.5, 1.0);
+  add("bunny_lines",   false, 3.5,  {0.6, 1.5},  {0.15, 0.8},  {0.45, 0.90}, {0.03, 0.01},  0.10, {0.20, 0.50}, 2.5, 1.0);
+  add("upper_eyelids", false, 3.0,  {0.5, 1.4},  {0.08, 0.6},  {0.50, 0.95}, {0.03, 0.01},  0.10, {0.20, 0.50}, 3.0, 1.0);
+  add("lower_eyelids", false, 3.0,  {0.5, 1.4},  {0.10, 0.7},  {0.50, 0.95}, {0.03, 0.01},  0.10, {0.20, 0.50}, 3.0, 1.0);
+  add("nasolabial",    true,  0.0,  {3.0, 7.0},  {0.8, 3.5},   {1.0, 1.0},   {0.02, 0.005}, 0.10, {0.25, 0.50}, 1.0, 0.0);
+  add("marionette",    true,  0.0,  {3.0, 6.0},  {0.4, 2.5},   {1.0, 1.0},   {0.02, 0.005}, 0.10, {0.10, 0.30}, 1.0, 0.0);
+  add("skin",          false, 5.0,  {0.6, 1.4},  {0.05, 0.35}, {0.30, 0.70}, {0.04, 0.015}, 0.12, {0.10, 0.30}, 2.5, 0.5);
+  add("microrelief",   false, 1.2,  {0.2, 0.35}, {0.02, 0.08}, {0.80, 1.0},  {0.02, 0.005}, 0.10, {0.03, 0.08}, 2.0, 0.0);
   return p;
 }
 
@@ -194,6 +196,9 @@ void validate(const FurrowOptions& o) {
     require(std::isfinite(p.full_strain) && p.full_strain > std::max(p.onset.young, p.onset.deep) && p.full_strain <= 1,
             w + "full strain must be above the onset and at most 1; found " + std::to_string(p.full_strain));
     require(std::isfinite(p.elongation) && p.elongation >= 1 && p.elongation <= 8, w + "elongation must be 1 to 8");
+    require(std::isfinite(p.undulation) && p.undulation >= 0 && p.undulation <= 1,
+            w + "undulation must be in [0, 1]; found " + std::to_string(p.undulation));
+    require(!p.fold || p.undulation == 0, w + "a fold has no line pattern to undulate (undulation must be 0)");
   }
 }
 
@@ -302,6 +307,7 @@ FurrowGenerator::FurrowGenerator(const Mesh& neutral, const ImageF& albedo, cons
     l.onset = p.onset.at(sev);
     l.full = p.full_strain;
     l.darkening = p.darkening.at(sev);
+    l.undulation = p.fold ? 0.0 : p.undulation;
     m.layers.push_back(l);
     m.absolute.push_back(p.region == "microrelief");
     if (p.region == "microrelief") {
@@ -446,7 +452,7 @@ FurrowMaps FurrowGenerator::generate(PositionsRef positions, std::uint64_t salt)
         const Layer& l = m.layers[static_cast<std::size_t>(k)];
         if (!(wk > 1e-3f) || !(eps > l.onset)) continue;
         const float f = std::sqrt(std::min(1.0f, static_cast<float>((eps - l.onset) / (l.full - l.onset))));
-        float profile = 0, presence = 1;
+        float profile = 0, presence = 1, bulge = 0;
         if (l.fold) {
           const float dist = b0 * m.fold_distance(v[0], k) + r.b1 * m.fold_distance(v[1], k) + r.b2 * m.fold_distance(v[2], k);
           const float z = dist / static_cast<float>(l.sigma_fold_units);
@@ -468,9 +474,14 @@ FurrowMaps FurrowGenerator::generate(PositionsRef positions, std::uint64_t salt)
           profile = std::exp(-0.5f * z * z);
           const float t = static_cast<float>(l.threshold);
           presence = smoothstep(amplitude, t - 0.25f, t + 0.25f);
+          if (l.undulation > 0) {
+            // the sinusoid whose extra length takes up the excess strain: crest at psi = 0, valley at pi
+            const float excess = std::min(static_cast<float>(l.full), eps) - static_cast<float>(l.onset);
+            bulge = static_cast<float>(l.undulation * l.spacing_units / kPi) * std::sqrt(excess) * std::cos(psi);
+          }
         }
         const float c = wk * profile * presence * f;
-        h -= c * static_cast<float>(l.depth_units) * m.modulation[i];
+        h += (wk * presence * bulge - c * static_cast<float>(l.depth_units)) * m.modulation[i];
         dark += c * static_cast<float>(l.darkening);
       }
       out.height.pixels[i] = h;

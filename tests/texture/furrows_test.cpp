@@ -196,6 +196,54 @@ TEST(Furrows, CoverageSeverityAndStrainDecideHowManyLinesShowAndHowDeep) {
   EXPECT_GT(os, 2.0 * ys);
 }
 
+// Buckling: with undulation 1 the skin between the creases bulges by A cos(psi), the sinusoid whose
+// extra arc length takes up the excess strain, A = (spacing / pi) sqrt(min(eps, full) - onset): the
+// crests reach +A midway between the creases, the bulge has no mean, and it grows with the square root
+// of the excess strain. The line spacing is unchanged.
+TEST(Furrows, UndulationBulgesTheSkinBetweenTheCreasesByTheExcessLength) {
+  const Scene s;
+  FurrowOptions flat = s.options(1.0), buckled = flat;
+  buckled.profiles[0].undulation = 1;
+  auto amplitude = [](double eps) { return 0.08 / std::numbers::pi * std::sqrt(std::min(eps, 0.1) - 0.02); };
+  for (const float squeeze : {0.8f, 0.94f}) {
+    const double eps = 1.0 - squeeze;
+    const FurrowMaps a = FurrowGenerator(s.rest, s.albedo, s.displacement, flat).generate(s.squeezed(squeeze, 1.0f));
+    const FurrowMaps b = FurrowGenerator(s.rest, s.albedo, s.displacement, buckled).generate(s.squeezed(squeeze, 1.0f));
+    picture(b.height, squeeze < 0.9f ? "furrows_buckled.png" : "furrows_buckled_half.png");
+    double highest = 0, mean = 0;
+    std::size_t n = 0, at_crest_without_crease = 0, crests = 0;
+    for (Index y = kTileSize / 4; y < 3 * kTileSize / 4; ++y) {
+      for (Index x = kTileSize / 4; x < 3 * kTileSize / 4; ++x) {
+        const double bulge = b.height.at(y, x, 0) - a.height.at(y, x, 0);
+        highest = std::max(highest, double(b.height.at(y, x, 0)));
+        mean += bulge;
+        ++n;
+        if (bulge > 0.9 * amplitude(eps)) {
+          ++crests;
+          at_crest_without_crease += a.height.at(y, x, 0) > -0.05f * 0.005f;
+        }
+      }
+    }
+    mean /= double(n);
+    std::printf("[furrows] strain %.2f: highest crest %.5f units, buckling amplitude %.5f, mean bulge %.6f\n", eps,
+                highest, amplitude(eps), mean);
+    EXPECT_NEAR(highest, amplitude(eps), 0.08 * amplitude(eps));
+    EXPECT_LT(std::abs(mean), 0.15 * amplitude(eps));
+    ASSERT_GT(crests, 0u);
+    EXPECT_GT(double(at_crest_without_crease) / double(crests), 0.95) << "crests lie between the creases";
+    if (squeeze < 0.9f) {
+      const double without = peak_wavelength(spectrum(a.height, true)), with = peak_wavelength(spectrum(b.height, true));
+      EXPECT_NEAR(with, without, 0.03 * without) << "the bulge keeps the creases' spacing";
+    }
+  }
+  // a fold has no pattern to bulge
+  FurrowOptions fold = flat;
+  fold.profiles[0].region = "nasolabial";
+  fold.profiles[0].fold = true;
+  fold.profiles[0].undulation = 0.5;
+  test::expect_invalid([&] { FurrowGenerator(s.rest, s.albedo, s.displacement, fold); }, "a fold has no line pattern");
+}
+
 TEST(Furrows, NoCompressionAndStrainBelowTheOnsetGiveNoCreases) {
   const Scene s;
   const FurrowGenerator g(s.rest, s.albedo, s.displacement, s.options());
@@ -296,6 +344,7 @@ TEST(Furrows, BadInputIsRefused) {
   refused([](FurrowOptions& o) { o.profiles[0].spacing_mm = 0; }, "furrow profile 'skin': spacing must be > 0");
   refused([](FurrowOptions& o) { o.profiles[0].onset = {0.2, 0.2}; }, "full strain must be above the onset");
   refused([](FurrowOptions& o) { o.profiles[0].coverage = {0, 0.5}; }, "coverage must be in (0");
+  refused([](FurrowOptions& o) { o.profiles[0].undulation = 1.5; }, "undulation must be in [0, 1]");
   refused([](FurrowOptions& o) { o.profiles[0].region = "cheeks"; }, "furrow profile 'cheeks': unknown face region group");
   refused([](FurrowOptions& o) { o.profiles[0].region = "forehead", o.profiles[0].fold = true; }, "centre line");
   refused([](FurrowOptions& o) { o.severity = 1.5; }, "severity must be in [0, 1]");

@@ -123,8 +123,10 @@ TEST(IctFurrows, AnatomyForeheadGlabellaAndNose) {
     return p.y() > brow_y + 1.0f && p.y() < brow_y + 4.5f && std::abs(p.x() - x_mid) < 0.6f * half_brows &&
            p.z() > brow_z - 1.5f;
   };
+  // between the brows, above the nasal root: browDown's vertical "11" lines (at the nasal root itself it
+  // compresses the skin vertically, and the procerus lines there run across)
   const auto glabella = [&](const Eigen::Vector3f& p) {
-    return std::abs(p.x() - x_mid) < 0.35f * inner && p.y() > nose_top - 0.3f && p.y() < brow_y + 0.8f;
+    return std::abs(p.x() - x_mid) < 0.35f * inner && p.y() > nose_top + 0.3f && p.y() < brow_y + 0.8f;
   };
   const auto bridge = [&](const Eigen::Vector3f& p) {
     return std::abs(p.x() - x_mid) < 0.9f && p.y() > nose_mid && p.y() < nose_top + 0.2f;

@@ -25,6 +25,9 @@
 /// 4. Depth: zero below an onset strain; past it `depth x sqrt((eps - onset) / (full_strain - onset))`,
 ///    capped at `depth` (thin-skin buckling's square-root growth). Albedo darkens in the crease by
 ///    `darkening` x the same profile (linear colour, slightly warmer: shadowed skin reads redder).
+///    Buckling: the skin between the creases bulges. The pattern adds `undulation` x A cos(psi), the
+///    sinusoid whose extra arc length takes up the excess strain (Cerda and Mahadevan 2003):
+///    A = (spacing / pi) sqrt(min(eps, full_strain) - onset); its crests are midway between creases.
 /// 5. Regions: each face region has its own profile (spacing, width, depth, coverage, onset,
 ///    darkening, elongation), blended by the regions' soft weights; the rest of the skin takes the
 ///    `skin` profile, and fine `microrelief` lines are added everywhere. Every size has a value at
@@ -73,6 +76,9 @@ struct FurrowProfile {
   double full_strain = 0.1;       ///< strain at which the depth is reached (> onset)
   SeverityRange darkening{0.15, 0.35};  ///< albedo darkening at the bottom of a full-depth crease, [0, 1)
   double elongation = 3;          ///< window length along the lines over its width across, 1 to 8
+  /// Share of the buckling amplitude (spacing / pi) sqrt(excess strain) that the skin between the
+  /// lines bulges by, in [0, 1]; 0 = creases in flat skin (not for a fold).
+  double undulation = 0;
 };
 
 /// The default profiles: forehead, glabella, crows_feet, bunny_lines, upper_eyelids, lower_eyelids,
