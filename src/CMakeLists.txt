@@ -76,7 +76,8 @@ add_library(furrow_io
   io/tension_csv.cpp
   io/identity.cpp
   io/expression_set.cpp
-  io/face_model_io.cpp)
+  io/face_model_io.cpp
+  io/output_dir.cpp)
 target_link_libraries(furrow_io PUBLIC furrow_core furrow_geometry furrow_texture furrow_model
   PRIVATE TinyGLTF::TinyGLTF OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json TBB::tbb)
 furrow_target_defaults(furrow_io)

@@ -70,12 +70,6 @@ ImageF to_picture(const ImageF& mask) {
   return out;
 }
 
-fs::path temporary_dir_for(const fs::path& dir) {
-  fs::path tmp = dir;
-  tmp += ".tmp-" + std::to_string(::getpid());
-  return tmp;
-}
-
 void run_clean(const CleanCommand& cmd) {
   // Everything is checked, and every input read once, before anything is written.
   require(!cmd.expressions.empty(), "no expression textures given: pass --expressions X1.png X2.png ...");
@@ -95,9 +89,7 @@ void run_clean(const CleanCommand& cmd) {
 
   const fs::path out = cmd.output;
   std::error_code ec;
-  if (fs::exists(out, ec) && !cmd.force) throw IoError(out.string() + " already exists; pass --force to overwrite it");
-  const fs::path parent = out.has_parent_path() ? out.parent_path() : fs::path(".");
-  if (!fs::is_directory(parent, ec)) throw IoError("output folder " + parent.string() + " does not exist");
+  prepare_output_dir(out, cmd.force);
 
   std::set<std::string> names(std::begin(kMaskFiles), std::end(kMaskFiles));
   for (const std::string& e : cmd.expressions) {
@@ -164,11 +156,9 @@ void run_clean(const CleanCommand& cmd) {
     replaced += combined.pixels[i];
   }
 
-  const fs::path tmp = temporary_dir_for(out);
-  fs::remove_all(tmp, ec);
-  fs::create_directories(tmp, ec);
-  if (ec) throw IoError("cannot create " + tmp.string() + ": " + ec.message());
-  try {
+  StagedDir staged(out, cmd.force);  // removed again unless committed
+  const fs::path& tmp = staged.path();
+  {
     const Overwrite ow = Overwrite::allow;
     write_image(tmp / "coarse_mask.png", to_picture(coarse), PixelFormat::uint8, ow);
     write_image(tmp / "fine_mask.png", to_picture(fine), PixelFormat::uint8, ow);
@@ -206,16 +196,8 @@ void run_clean(const CleanCommand& cmd) {
     }
     j["cleaned"] = files;
     write_file_atomically(tmp / "clean.json", ow, [&](std::ostream& o) { o << j.dump(2) << "\n"; });
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
   }
-  if (fs::exists(out, ec)) fs::remove_all(out, ec);
-  fs::rename(tmp, out, ec);
-  if (ec) {
-    fs::remove_all(tmp, ec);
-    throw IoError("cannot move " + tmp.string() + " to " + out.string());
-  }
+  staged.commit();
   std::cout << "cleaned " << cmd.expressions.size() << " texture" << (cmd.expressions.size() == 1 ? "" : "s") << " into "
             << out.string() << ": fine mask " << static_cast<long long>(fine_count) << " texels ("
             << 100.0 * fine_count / static_cast<double>(combined.pixels.size()) << " %), coarse mask keeps "

@@ -206,48 +206,17 @@ TensionResult evaluate_pair(const FramePair& pair, TensionOptions options, bool 
 
 Overwrite overwrite_flag(bool force) { return force ? Overwrite::allow : Overwrite::forbid; }
 
-// --- writing a directory atomically: build it under a temporary name, then rename ---
+// --- output folders: furrow/io/output_dir.h ---
 
-fs::path temporary_dir_for(const fs::path& dir) {
-  fs::path tmp = dir;
-  tmp += ".tmp-" + std::to_string(::getpid());
-  return tmp;
-}
+void prepare_output_dir(const fs::path& dir, bool force) { check_output_dir(dir, overwrite_flag(force)); }
 
-void prepare_output_dir(const fs::path& dir, bool force) {
-  std::error_code ec;
-  if (fs::exists(dir, ec) && !force) throw IoError(dir.string() + " already exists; pass --force to overwrite it");
-  const fs::path parent = dir.has_parent_path() ? dir.parent_path() : fs::path(".");
-  if (!fs::is_directory(parent, ec)) throw IoError("output folder " + parent.string() + " does not exist");
-}
-
-void commit_dir(const fs::path& tmp, const fs::path& dir) {
-  std::error_code ec;
-  if (fs::exists(dir, ec)) fs::remove_all(dir, ec);
-  fs::rename(tmp, dir, ec);
-  if (ec) {
-    fs::remove_all(tmp, ec);
-    throw IoError("cannot move " + tmp.string() + " to " + dir.string());
-  }
-}
-
-StagedDir::StagedDir(const fs::path& out, bool force) : out_(out), tmp_(temporary_dir_for(out)) {
-  prepare_output_dir(out, force);
-  std::error_code ec;
-  fs::remove_all(tmp_, ec);
-  fs::create_directories(tmp_, ec);
-  if (ec) throw IoError("cannot create " + tmp_.string() + ": " + ec.message());
-}
-
-StagedDir::~StagedDir() {
-  if (committed_) return;
-  std::error_code ec;
-  fs::remove_all(tmp_, ec);
-}
+StagedDir::StagedDir(const fs::path& out, bool force) : StagedOutputDir(out, overwrite_flag(force)) {}
 
 void StagedDir::commit() {
-  commit_dir(tmp_, out_);
-  committed_ = true;
+  StagedOutputDir::commit();
+  if (leftover())
+    std::cerr << "warning: the old " << target().string() << " held files furrow did not write; they are in "
+              << leftover()->string() << "\n";
 }
 
 }  // namespace furrow::cli

@@ -5,6 +5,7 @@
 #include <furrow/core/mesh.h>
 #include <furrow/geometry/tension.h>
 #include <furrow/geometry/weld.h>
+#include <furrow/io/output_dir.h>
 #include <furrow/model/face_model.h>
 #include <furrow/render/environment.h>
 
@@ -91,28 +92,17 @@ TensionResult evaluate_pair(const FramePair& pair, TensionOptions options, bool 
 
 Overwrite overwrite_flag(bool force);
 
-/// The temporary sibling an output folder is built in (`DIR.tmp-PID`).
-std::filesystem::path temporary_dir_for(const std::filesystem::path& dir);
-/// \throws IoError if `dir` exists and not `force`, or its parent folder does not exist.
+/// \throws IoError if `dir` may not be written (furrow/io/output_dir.h: check_output_dir with --force).
 void prepare_output_dir(const std::filesystem::path& dir, bool force);
-/// Replaces `dir` by `tmp` (removing an old `dir`). \throws IoError, removing tmp.
-void commit_dir(const std::filesystem::path& tmp, const std::filesystem::path& dir);
 
-/// An output folder built under a temporary name: commit() renames it into place; destruction
-/// without commit() removes it, so a failed command leaves nothing behind.
-class StagedDir {
+/// An output folder built under a temporary name (furrow/io/output_dir.h): commit() swaps it into
+/// place, replacing an old output only as far as furrow made it, and warns on stderr if files it did
+/// not make were left in the old one's aside folder; destruction without commit() removes it.
+class StagedDir : public StagedOutputDir {
 public:
-  /// \throws IoError as prepare_output_dir, or if the temporary folder cannot be created.
+  /// \throws IoError as check_output_dir, or if the temporary folder cannot be created.
   StagedDir(const std::filesystem::path& out, bool force);
-  ~StagedDir();
-  StagedDir(const StagedDir&) = delete;
-  StagedDir& operator=(const StagedDir&) = delete;
-  const std::filesystem::path& path() const { return tmp_; }
   void commit();
-
-private:
-  std::filesystem::path out_, tmp_;
-  bool committed_ = false;
 };
 
 /// A comma-separated material list ("M_Face,M_Neck") as names; empty text gives none.

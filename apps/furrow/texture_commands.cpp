@@ -169,12 +169,9 @@ void run_synth(const SynthCommand& cmd) {
   const WrinkleSynthesizer synth(id.neutral, id.maps, so);
 
   const fs::path out = cmd.output;
-  const fs::path tmp = temporary_dir_for(out);
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  fs::create_directories(tmp, ec);
-  if (ec) throw IoError("cannot create " + tmp.string() + ": " + ec.message());
-  try {
+  StagedDir staged(out, cmd.force);  // removed again unless committed
+  const fs::path& tmp = staged.path();
+  {
     WrinkleFrame f;
     const auto start = std::chrono::steady_clock::now();
     for (std::size_t k = 0; k < frames.size(); ++k) {
@@ -194,11 +191,8 @@ void run_synth(const SynthCommand& cmd) {
       }
     }
     if (sequence) std::cerr << "\n";
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
   }
-  commit_dir(tmp, out);
+  staged.commit();
   std::cout << "wrote " << frames.size() << " frame" << (frames.size() == 1 ? "" : "s") << " of " << id.name
             << (id.fixture ? " (fixture maps)" : "") << " to " << out.string() << "\n";
 }
@@ -320,21 +314,17 @@ void run_fixture(const FixtureCommand& cmd) {
   id.maps = make_fixture_maps(cmd.size, cmd.size, cmd.seed);
   id.has_wrinkle_maps = !cmd.neutral_only;
   const fs::path uv = cmd.uv_mesh.empty() ? fs::path(cmd.mesh) : fs::path(cmd.uv_mesh);
-  const fs::path tmp = temporary_dir_for(cmd.output);
-  std::error_code ec;
-  fs::remove_all(tmp, ec);
-  try {
-    write_identity(tmp, id, cmd.mesh, uv, Overwrite::forbid);
+  StagedDir staged(cmd.output, cmd.force);  // removed again unless committed
+  const fs::path& tmp = staged.path();
+  {
+    write_identity(tmp, id, cmd.mesh, uv, Overwrite::allow);
     // Read it back as synth will: the UV mesh has UVs and the topology, the materials exist.
     const Identity back = load_identity(tmp);
     TexelMapOptions to;
     to.materials = back.uv_materials;
     TexelMap(back.neutral, 16, 16, to);
-  } catch (...) {
-    fs::remove_all(tmp, ec);
-    throw;
   }
-  commit_dir(tmp, cmd.output);
+  staged.commit();
   std::cout << "wrote fixture identity " << id.name << " (" << cmd.size << " x " << cmd.size
             << " generated test maps, not skin) to " << cmd.output << "\n";
 }

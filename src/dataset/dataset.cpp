@@ -8,6 +8,7 @@
 #include <furrow/io/face_model_io.h>
 #include <furrow/io/identity.h>
 #include <furrow/io/image_io.h>
+#include <furrow/io/output_dir.h>
 #include <furrow/io/vertex_mask.h>
 #include <furrow/geometry/face_regions.h>
 #include <furrow/render/face_render.h>
@@ -150,6 +151,50 @@ std::vector<std::string> sample_files(std::int64_t index) {
 std::vector<std::string> dataset_variants(bool ablation_pairs) {
   if (!ablation_pairs) return {""};
   return {"full", "none", "displacement", "albedo"};
+}
+
+// --force: deletes what a furrow dataset folder holds (dataset.json, manifest.json, shards/, and the
+// samples and temporaries of its variant folders), and nothing else; a folder holding anything else
+// is refused before anything is deleted.
+void remove_dataset_dir(const fs::path& out) {
+  check_replaceable(out);
+  if (!fs::is_directory(fs::symlink_status(out)))
+    throw IoError("--out " + out.string() + " exists and is not a folder; --force replaces only a furrow dataset");
+  if (!fs::is_regular_file(out / "dataset.json"))
+    throw IoError("--out " + out.string() + " is not a furrow dataset (no dataset.json); --force replaces only a "
+                  "dataset furrow made: remove it yourself or give another folder");
+  std::vector<std::string> variants;
+  try {
+    variants = json::parse(read_all(out / "dataset.json")).at("variants").get<std::vector<std::string>>();
+  } catch (const std::exception& e) {
+    throw IoError("--out " + out.string() + ": its dataset.json cannot be read (" + e.what() +
+                  "), so which files are furrow's is unknown; remove the folder yourself");
+  }
+  auto temporary_of = [](const std::string& name, const char* file) {
+    return name.rfind(std::string(file) + ".tmp-", 0) == 0;
+  };
+  std::vector<std::string> owned, foreign;
+  for (auto it = fs::recursive_directory_iterator(out); it != fs::recursive_directory_iterator(); ++it) {
+    if (fs::is_directory(it->symlink_status())) continue;
+    const fs::path rel = it->path().lexically_relative(out);
+    const std::string name = rel.filename().string(), parent = rel.parent_path().generic_string();
+    const bool mine =
+        (parent.empty() && (name == "dataset.json" || name == "manifest.json" || temporary_of(name, "dataset.json") ||
+                            temporary_of(name, "manifest.json"))) ||
+        (!rel.empty() && *rel.begin() == "shards") ||
+        (std::find(variants.begin(), variants.end(), parent) != variants.end() && sample_of(name) >= 0);
+    (mine ? owned : foreign).push_back(rel.generic_string());
+  }
+  if (!foreign.empty()) {
+    std::sort(foreign.begin(), foreign.end());
+    std::string names;
+    for (std::size_t k = 0; k < foreign.size() && k < 5; ++k) names += (k ? ", " : "") + foreign[k];
+    if (foreign.size() > 5) names += " and " + std::to_string(foreign.size() - 5) + " more";
+    throw IoError("--out " + out.string() + " holds " + std::to_string(foreign.size()) + " file" +
+                  (foreign.size() == 1 ? "" : "s") + " that are not the dataset's (" + names +
+                  "); move them out before replacing it with --force");
+  }
+  remove_files_and_empty_folders(out, owned);
 }
 
 std::string file_fnv1a64(const fs::path& path) {
@@ -608,7 +653,7 @@ GenerateResult generate_dataset(const DatasetConfig& config, const fs::path& out
   }
 
   // --- the folder: new, or this config's ---
-  if (options.force && fs::exists(out)) fs::remove_all(out);
+  if (options.force && fs::exists(fs::symlink_status(out))) remove_dataset_dir(out);
   if (fs::exists(out) && !fs::is_directory(out)) throw IoError("--out " + out.string() + " exists and is not a folder");
   if (fs::is_directory(out) && !fs::exists(out / "dataset.json")) {
     // a folder that is not (yet) a dataset: only another shard's first moments may be in it

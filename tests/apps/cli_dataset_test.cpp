@@ -431,6 +431,31 @@ TEST_F(CliDataset, ProceduralCreasesWithASeverityDrawnPerIdentity) {
   test::expect_ok(test::run_furrow({"check", (*tmp_ / "proc").string()}));
 }
 
+// --force replaces a dataset folder only as far as its files are the dataset's: a user's file inside
+// is named and the run refused before anything is deleted; without it the folder is rebuilt, the
+// same bytes as the reference.
+TEST_F(CliDataset, ForceReplacesOnlyTheDatasetsOwnFiles) {
+  const fs::path d = *tmp_ / "forced";
+  test::expect_ok(run({"--out", d.string()}));
+  test::write_text(d / "notes.txt", "mine");
+  const std::string first = test::read_text(d / "000000.png");
+  test::RunResult r = run({"--out", d.string(), "--force"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("notes.txt"), std::string::npos) << r.err;
+  EXPECT_EQ(test::read_text(d / "notes.txt"), "mine");
+  EXPECT_EQ(test::read_text(d / "000000.png"), first) << "nothing deleted";
+  fs::remove(d / "notes.txt");
+  test::expect_ok(run({"--out", d.string(), "--force"}));
+  expect_same_tree(ref(), d);
+  // a folder that is not a dataset is not replaced
+  fs::create_directories(*tmp_ / "plainfolder");
+  test::write_text(*tmp_ / "plainfolder" / "x.txt", "x");
+  r = run({"--out", (*tmp_ / "plainfolder").string(), "--force"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("not a furrow dataset"), std::string::npos) << r.err;
+  EXPECT_EQ(test::read_text(*tmp_ / "plainfolder" / "x.txt"), "x");
+}
+
 TEST_F(CliDataset, ReplaysCapturedExpressions) {
   json c = json::parse(test::read_text(*tmp_ / "cfg.json"));
   c["count"] = 2;

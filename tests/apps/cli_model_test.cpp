@@ -129,10 +129,16 @@ TEST(CliSample, BadInputWritesNothing) {
   EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("already exists; pass --force"), std::string::npos) << r.err;
   EXPECT_TRUE(fs::exists(out / "keep.txt"));
+  // --force replaces only a folder furrow made, and only its files: this one is the user's
   r = test::run_furrow({"sample", "--model", model, "--force", "-o", out.string()});
-  EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_FALSE(fs::exists(out / "keep.txt"));
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("was not made by furrow"), std::string::npos) << r.err;
+  EXPECT_EQ(test::read_text(out / "keep.txt"), "x");
+  fs::remove_all(out);
+  test::expect_ok(test::run_furrow({"sample", "--model", model, "--count", "3", "-o", out.string()}));
+  test::expect_ok(test::run_furrow({"sample", "--model", model, "--force", "-o", out.string()}));
   EXPECT_TRUE(fs::exists(out / "sample_000000.obj"));
+  EXPECT_FALSE(fs::exists(out / "sample_000002.obj")) << "the old output's files are gone";
 }
 
 TEST(CliSample, IctFaceKitSamplesAndFacecapReplay) {

@@ -159,5 +159,47 @@ TEST(CliBake, BakesACsvColumn) {
   EXPECT_NE(r.err.find("no texture coordinates"), std::string::npos) << r.err;
 }
 
+// --force replaces only what furrow made (issue #20): `-o . --force` in a folder holding a user's file
+// is refused and leaves the file; a user's file inside an old output survives, and the command says
+// why it refused; without such files the old output is replaced.
+TEST(CliOutputs, ForceNeverDeletesWhatFurrowDidNotMake) {
+  GridIdentity g;
+  const fs::path work = g.tmp / "work";
+  fs::create_directories(work);
+  test::write_text(work / "user.txt", "mine");
+  test::RunLimits here;
+  here.working_dir = work.string();
+  auto fixture = [&](const std::string& out, const test::RunLimits& limits = {}) {
+    return test::run_furrow({"make-fixture-identity", "--mesh", g.mesh.string(), "--size", "16", "-o", out, "--force"},
+                            limits);
+  };
+  for (const std::string& out : std::vector<std::string>{".", "..", work.string()}) {
+    const test::RunResult r = fixture(out, here);
+    EXPECT_NE(r.exit_code, 0) << out;
+    EXPECT_NE(r.err.find("refusing to replace"), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(test::TempDir::entries_of(work), (std::vector<std::string>{"user.txt"}));
+  EXPECT_EQ(test::read_text(work / "user.txt"), "mine");
+
+  const std::string manifest = test::read_text(g.id / "identity.json");
+  ASSERT_EQ(read_image8(g.id / "albedo_neutral.png").width, 64);
+  test::write_text(g.id / "notes.txt", "mine too");
+  test::RunResult r = fixture(g.id.string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("notes.txt"), std::string::npos) << r.err;
+  EXPECT_EQ(test::read_text(g.id / "notes.txt"), "mine too");
+  EXPECT_EQ(test::read_text(g.id / "identity.json"), manifest) << "the old output is untouched";
+  fs::remove(g.id / "notes.txt");
+  test::expect_ok(fixture(g.id.string()));
+  EXPECT_EQ(read_image8(g.id / "albedo_neutral.png").width, 16) << "replaced: 16 x 16 maps now";
+  EXPECT_FALSE(fs::exists(g.id / "notes.txt"));
+
+  // a folder furrow did not make
+  fs::create_directories(g.tmp / "theirs");
+  r = fixture((g.tmp / "theirs").string());
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("was not made by furrow"), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace furrow

@@ -1,5 +1,7 @@
 #include "test_data.h"
 
+#include <furrow/io/output_dir.h>
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -72,7 +74,8 @@ TempDir::~TempDir() {
 
 std::vector<std::string> TempDir::entries_of(const fs::path& folder) {
   std::vector<std::string> names;
-  for (const auto& e : fs::directory_iterator(folder)) names.push_back(e.path().filename().string());
+  for (const auto& e : fs::directory_iterator(folder))
+    if (e.path().filename() != kOutputMarker) names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
   return names;
 }
@@ -122,9 +125,11 @@ RunResult run_furrow(const std::vector<std::string>& args, const RunLimits& limi
   if (::pipe2(out_pipe, O_CLOEXEC) != 0 || ::pipe2(err_pipe, O_CLOEXEC) != 0) {
     throw std::runtime_error("cannot create pipes to run " + std::string(FURROW_CLI_PATH));
   }
+  const char* working_dir = limits.working_dir.empty() ? nullptr : limits.working_dir.c_str();
   const pid_t pid = ::fork();
   if (pid < 0) throw std::runtime_error("cannot fork to run " + std::string(FURROW_CLI_PATH));
   if (pid == 0) {  // child: async-signal-safe calls only, then exec
+    if (working_dir && ::chdir(working_dir) != 0) ::_exit(125);
     const int in_fd = ::open("/dev/null", O_RDONLY);
     if (in_fd < 0 || ::dup2(in_fd, 0) < 0 || ::dup2(out_pipe[1], 1) < 0 || ::dup2(err_pipe[1], 2) < 0) ::_exit(125);
     if (limits.drop_dac_override && ::geteuid() == 0) {

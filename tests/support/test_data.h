@@ -30,7 +30,8 @@ public:
   TempDir& operator=(const TempDir&) = delete;
   const std::filesystem::path& path() const { return path_; }
   std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
-  /// Names of the entries in the folder, sorted.
+  /// Names of the entries in the folder, sorted; furrow's output marker (.furrow-output.json, whose
+  /// rules tests/io/output_dir_test.cpp checks) is left out.
   std::vector<std::string> entries() const { return entries_of(path_); }
   static std::vector<std::string> entries_of(const std::filesystem::path& folder);
 
@@ -56,6 +57,8 @@ struct RunLimits {
   /// Drop CAP_DAC_OVERRIDE (and CAP_DAC_READ_SEARCH) from the child's capability bounding set, so
   /// that a read-only folder is read-only even when the tests run as root.
   bool drop_dac_override = false;
+  /// The child's working folder (empty: the test's own).
+  std::string working_dir;
 };
 
 /// run_furrow under `limits`. exit_code 125 means the limits could not be applied in the child.

@@ -78,7 +78,7 @@ struct GenerateOptions {
   ShardSpec shard;
   int jobs = 1;                ///< samples rendered at once, each in its own TBB arena of cores/jobs threads
   bool ablation_pairs = false;
-  bool force = false;          ///< remove DIR first
+  bool force = false;          ///< replace DIR: only a furrow dataset, only its own files (a folder holding others is refused)
   std::function<void(const DatasetProgress&)> progress;  ///< after each sample (from one thread at a time)
 };
 
