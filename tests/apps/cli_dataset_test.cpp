@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <fstream>
 #include <functional>
 #include <iostream>
@@ -182,7 +183,10 @@ pid_t spawn_furrow(const std::vector<std::string>& args, const std::string& stde
 
 TEST_F(CliDataset, SigkillAtRandomPointsThenResumeEqualsAnUninterruptedRun) {
   const fs::path d = *tmp_ / "killed";
-  const unsigned seed = std::random_device{}();
+  // A fixed seed, so a failure can be rerun with the same kill delays (their times still follow the
+  // machine's speed); FURROW_TEST_KILL_SEED=N tries another.
+  const char* seed_env = std::getenv("FURROW_TEST_KILL_SEED");
+  const unsigned seed = seed_env && *seed_env ? static_cast<unsigned>(std::strtoul(seed_env, nullptr, 10)) : 20261221u;
   std::string seed_text = "kill-delay seed ";
   seed_text += std::to_string(seed);
   SCOPED_TRACE(seed_text);
