@@ -14,7 +14,6 @@
 #include <iostream>
 #include <set>
 #include <sstream>
-#include <unistd.h>
 
 namespace furrow::cli {
 namespace fs = std::filesystem;

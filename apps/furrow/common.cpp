@@ -11,7 +11,6 @@
 #include <chrono>
 #include <iostream>
 #include <sstream>
-#include <unistd.h>
 
 namespace furrow::cli {
 namespace fs = std::filesystem;

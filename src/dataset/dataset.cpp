@@ -187,11 +187,8 @@ void remove_dataset_dir(const fs::path& out) {
   }
   if (!foreign.empty()) {
     std::sort(foreign.begin(), foreign.end());
-    std::string names;
-    for (std::size_t k = 0; k < foreign.size() && k < 5; ++k) names += (k ? ", " : "") + foreign[k];
-    if (foreign.size() > 5) names += " and " + std::to_string(foreign.size() - 5) + " more";
     throw IoError("--out " + out.string() + " holds " + std::to_string(foreign.size()) + " file" +
-                  (foreign.size() == 1 ? "" : "s") + " that are not the dataset's (" + names +
+                  (foreign.size() == 1 ? "" : "s") + " that are not the dataset's (" + some_names(foreign) +
                   "); move them out before replacing it with --force");
   }
   remove_files_and_empty_folders(out, owned);

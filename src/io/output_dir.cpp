@@ -83,14 +83,14 @@ bool remove_listed(const fs::path& dir) {
   return remove_files_and_empty_folders(dir, files);
 }
 
-std::string list_some(const std::vector<std::string>& names) {
+}  // namespace
+
+std::string some_names(const std::vector<std::string>& names) {
   std::ostringstream s;
   for (std::size_t k = 0; k < names.size() && k < 5; ++k) s << (k ? ", " : "") << names[k];
   if (names.size() > 5) s << " and " << names.size() - 5 << " more";
   return s.str();
 }
-
-}  // namespace
 
 void check_replaceable(const fs::path& dir) { refuse_protected(dir); }
 
@@ -154,7 +154,7 @@ void check_output_dir(const fs::path& dir, Overwrite overwrite) {
   const std::vector<std::string> foreign = foreign_files(dir);
   if (!foreign.empty())
     throw IoError(dir.string() + " holds " + std::to_string(foreign.size()) + " file" + (foreign.size() == 1 ? "" : "s") +
-                  " furrow did not write (" + list_some(foreign) + "); move " +
+                  " furrow did not write (" + some_names(foreign) + "); move " +
                   (foreign.size() == 1 ? "it" : "them") + " out before replacing the folder with --force");
 }
 

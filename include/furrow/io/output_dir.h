@@ -41,6 +41,9 @@ std::vector<std::string> output_dir_files(const std::filesystem::path& dir);
 /// \throws IoError as check_output_dir (a folder without the marker is never touched).
 bool remove_output_dir(const std::filesystem::path& dir);
 
+/// Up to five of `names`, comma-separated, then "and N more": how errors name foreign files.
+std::string some_names(const std::vector<std::string>& names);
+
 /// \throws IoError if `dir` is the root, the home folder, the working folder or a folder above it:
 /// folders no furrow output may replace.
 void check_replaceable(const std::filesystem::path& dir);
