@@ -11,7 +11,12 @@ furrow_require(Eigen3 libeigen3-dev 3.3 NO_MODULE)
 furrow_require(TBB libtbb-dev)
 furrow_require(nlohmann_json nlohmann-json3-dev)
 furrow_require(TinyGLTF libtinygltf-dev)
-furrow_require(OpenImageIO libopenimageio-dev)
+# Image files through the codecs' own libraries (src/io/image_codecs.h). Not OpenImageIO: Debian's
+# build loads 260 shared libraries (ffmpeg, GDAL, OpenVDB, DCMTK), 0.8 s of CPU at every process start.
+furrow_require(PNG libpng-dev)
+furrow_require(JPEG libjpeg-dev)
+furrow_require(TIFF libtiff-dev)
+furrow_require(OpenEXR libopenexr-dev 3 CONFIG)
 furrow_require(CLI11 libcli11-dev)
 furrow_require(dlib libdlib-dev)
 furrow_require(OpenCV libopencv-dev COMPONENTS core imgproc video)

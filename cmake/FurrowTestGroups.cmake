@@ -1,8 +1,8 @@
 # Registers a GoogleTest executable with CTest as groups of test cases instead of one CTest test per
-# case (what gtest_discover_tests does). Every furrow test binary links OpenImageIO, whose Debian
-# build loads about 270 shared libraries: starting a test process costs about 0.8 s of CPU in a
-# Release build and 1.5 s under AddressSanitizer, which was a third of the suite's time when each of
-# its ~700 cases had its own process (docs/robustness.md#ci-time). A group is at most
+# case (what gtest_discover_tests does). Test binaries used to link OpenImageIO, whose Debian build
+# loads about 270 shared libraries: starting a test process cost about 0.8 s of CPU in a Release
+# build and 1.5 s under AddressSanitizer, a third of the suite's time when each of its ~700 cases had
+# its own process (docs/robustness.md#ci-time). Groups still save the per-process setup. A group is at most
 # FURROW_TEST_GROUP_SIZE cases of one suite, run by one process with --gtest_filter; its CTest name
 # is the suite's, with "#k" appended when the suite is split. A failing group's output names the
 # failing cases; skipped cases are listed by scripts/test.sh after the run.

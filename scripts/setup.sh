@@ -7,9 +7,11 @@ packages=(
   # toolchain
   build-essential cmake ninja-build pkg-config
   # libraries (see ../shared/DEPENDENCIES.md)
-  libeigen3-dev libopencv-dev libopenimageio-dev openimageio-tools libtinyobjloader-dev
+  libeigen3-dev libopencv-dev libpng-dev libjpeg-dev libtiff-dev libopenexr-dev libtinyobjloader-dev
   libtinygltf-dev libtbb-dev libcli11-dev nlohmann-json3-dev libosd-dev libembree-dev
   pybind11-dev python3-dev python3-numpy python3-pytest
+  # oiiotool, for scripts/figure1.sh's crops (a tool: furrow does not link OpenImageIO)
+  openimageio-tools
   libdlib-dev libdlib-data
   libgtest-dev libgmock-dev libbenchmark-dev
   # the Blender add-on's headless test (blender/tests/addon_test.py): Debian's Blender 3.4 on the

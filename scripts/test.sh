@@ -37,7 +37,7 @@ if [ "${FURROW_SANITIZER_TESTS:-1}" != 0 ]; then
     "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -g1 -DNDEBUG"
   # Any finding fails its test: UBSan is built with -fno-sanitize-recover, ASan stops at the first
   # error and checks for leaks at exit.
-  # scripts/lsan.supp: one known leak inside OpenImageIO (its comment says which).
+  # scripts/lsan.supp: third-party leaks to ignore, each with its reason (none at present).
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1:detect_stack_use_after_return=0 \
   LSAN_OPTIONS="suppressions=$PWD/scripts/lsan.supp:print_suppressions=0" \
   UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \

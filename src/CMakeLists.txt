@@ -72,6 +72,11 @@ add_library(furrow_io
   io/gltf.cpp
   io/ply.cpp
   io/image_io.cpp
+  io/png_codec.cpp
+  io/jpeg_codec.cpp
+  io/tiff_codec.cpp
+  io/exr_codec.cpp
+  io/rgbe_pnm_codec.cpp
   io/vertex_mask.cpp
   io/tension_csv.cpp
   io/identity.cpp
@@ -79,7 +84,7 @@ add_library(furrow_io
   io/face_model_io.cpp
   io/output_dir.cpp)
 target_link_libraries(furrow_io PUBLIC furrow_core furrow_geometry furrow_texture furrow_model
-  PRIVATE TinyGLTF::TinyGLTF OpenImageIO::OpenImageIO nlohmann_json::nlohmann_json TBB::tbb)
+  PRIVATE TinyGLTF::TinyGLTF PNG::PNG JPEG::JPEG TIFF::TIFF OpenEXR::OpenEXR nlohmann_json::nlohmann_json TBB::tbb)
 furrow_target_defaults(furrow_io)
 
 # eval: landmark and surface-normal metrics, their file readers and the CED plot (core only)

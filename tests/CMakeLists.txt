@@ -9,6 +9,11 @@ target_compile_definitions(furrow_test_support PUBLIC FURROW_TEST_SHARED_DIR="${
                            PRIVATE FURROW_CLI_PATH="$<TARGET_FILE:furrow>")
 furrow_target_defaults(furrow_test_support)
 
+# The sanitizer build (FURROW_SANITIZE) runs the library's tests, the CLI's bad-input tests
+# (cli_tests, cli_bad_inputs_tests) and its dataset runs (cli_dataset_tests: generate_dataset is
+# reached only through them); the CLI's other end-to-end suites, blocks under if(NOT FURROW_SANITIZE)
+# below, run in the Release pass only: their library code runs instrumented in the unit tests
+# (docs/robustness.md#ci-time).
 function(furrow_add_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE furrow_test_support furrow_core furrow_geometry furrow_io furrow_render
@@ -36,18 +41,22 @@ target_link_libraries(texture_tests PRIVATE furrow_texture)
 furrow_add_test(cli_tests apps/cli_tension_test.cpp apps/cli_bad_input_test.cpp apps/cli_viz_test.cpp
                 apps/cli_texture_test.cpp)
 add_dependencies(cli_tests furrow)
+if(NOT FURROW_SANITIZE)
 furrow_add_test(cli_maps_tests apps/cli_maps_test.cpp apps/cli_procedural_test.cpp)
 add_dependencies(cli_maps_tests furrow)
 furrow_add_test(cli_clean_tests apps/cli_clean_test.cpp)
 add_dependencies(cli_clean_tests furrow)
+endif()
 furrow_add_test(eval_tests eval/landmarks_test.cpp eval/metrics_test.cpp eval/evaluation_test.cpp
                 eval/normals_test.cpp eval/ced_plot_test.cpp eval/wrinkle_visibility_test.cpp)
 target_link_libraries(eval_tests PRIVATE furrow_eval)
 furrow_add_test(detect_tests detect/face_landmarks_test.cpp)
 target_link_libraries(detect_tests PRIVATE furrow_detect furrow_eval)
+if(NOT FURROW_SANITIZE)
 furrow_add_test(cli_eval_tests apps/cli_eval_test.cpp)
 target_link_libraries(cli_eval_tests PRIVATE furrow_eval)
 add_dependencies(cli_eval_tests furrow)
+endif()
 furrow_add_test(model_tests model/face_model_test.cpp model/sampling_test.cpp)
 target_link_libraries(model_tests PRIVATE furrow_model)
 # The bad-input corpus (tests/bad_inputs/): every CLI command against broken files, full disks and
@@ -56,16 +65,19 @@ furrow_add_test(cli_bad_inputs_tests apps/cli_bad_inputs_test.cpp)
 target_link_libraries(cli_bad_inputs_tests PRIVATE furrow_texture)
 target_compile_definitions(cli_bad_inputs_tests PRIVATE FURROW_BAD_INPUTS_DIR="${CMAKE_CURRENT_SOURCE_DIR}/bad_inputs")
 add_dependencies(cli_bad_inputs_tests furrow)
+if(NOT FURROW_SANITIZE)
 furrow_add_test(cli_model_tests apps/cli_model_test.cpp)
 target_link_libraries(cli_model_tests PRIVATE furrow_model)
 add_dependencies(cli_model_tests furrow)
 # subdivision and displacement through `furrow subdivide`
 furrow_add_test(cli_subdivide_tests apps/cli_subdivide_test.cpp)
 add_dependencies(cli_subdivide_tests furrow)
+endif()
 # fit: scan fitting (similarity, non-rigid ICP, texture transfer, scan landmarks) and `furrow fit`
 furrow_add_test(fit_tests fit/rigid_alignment_test.cpp fit/surface_query_test.cpp fit/nonrigid_icp_test.cpp
                 fit/texture_transfer_test.cpp fit/scan_landmarks_test.cpp fit/fit_scan_test.cpp)
 target_link_libraries(fit_tests PRIVATE furrow_fit furrow_model furrow_texture)
+if(NOT FURROW_SANITIZE)
 furrow_add_test(cli_fit_tests apps/cli_fit_test.cpp)
 target_link_libraries(cli_fit_tests PRIVATE furrow_fit furrow_model furrow_texture)
 add_dependencies(cli_fit_tests furrow)
@@ -73,9 +85,6 @@ furrow_add_test(cli_render_tests apps/cli_render_test.cpp)
 add_dependencies(cli_render_tests furrow)
 target_compile_definitions(cli_render_tests PRIVATE
                            FURROW_BLENDER_NORMALS_CHECK="${CMAKE_CURRENT_SOURCE_DIR}/apps/blender_normals_check.py")
-if(FURROW_SANITIZE)
-  # the Cycles comparison runs Blender (not instrumented) for most of its time: the Release pass has it
-  target_compile_definitions(cli_render_tests PRIVATE FURROW_SANITIZED_BUILD=1)
 endif()
 # dataset: configs, sample drawing, shards; `furrow dataset`, `check`, `viz dataset` (docs/dataset.md)
 furrow_add_test(dataset_tests dataset/dataset_config_test.cpp)

@@ -157,11 +157,11 @@ void bind_io(py::module_& m) {
         "\\throws ValueError for an empty or inconsistent image; OSError if it cannot be written.");
   m.def("write_image", py::overload_cast<const path&, const ImageF&, PixelFormat, Overwrite>(&write_image),
         py::arg("path"), py::arg("image"), py::arg("format"), py::arg("overwrite") = Overwrite::forbid, release(),
-        "Writes a float image in `format`: PNG takes uint8/uint16, EXR half/float, TIFF any. Integer formats clamp "
+        "Writes a float image in `format`: PNG takes uint8/uint16, EXR half/float, TIFF uint8/uint16/float. Integer formats clamp "
         "to [0, 1] and round to nearest; values are never colour-converted (use to_srgb / to_linear first).\n"
         "\\throws ValueError for an empty image or a format the file type cannot hold; OSError on failure.");
   m.def("read_image8", &read_image8, py::arg("path"), release(),
-        "Reads any image OpenImageIO can open as 8-bit channels. \\throws OSError if it cannot be read.");
+        "Reads a PNG, JPEG, TIFF, EXR, Radiance HDR or binary PNM image as 8-bit channels. \\throws OSError if it cannot be read.");
   py::class_<ImageFileF>(m, "ImageFileF", "An image file's pixels as float32, and whether the file stores floats.")
       .def_readonly("image", &ImageFileF::image, "H x W x C as in the file")
       .def_readonly("floating_point", &ImageFileF::floating_point, "true for half/float/double files");

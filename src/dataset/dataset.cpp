@@ -333,7 +333,6 @@ struct Shared {
   // recent ones are kept
   using Key = std::pair<std::size_t, std::int64_t>;
   std::mutex mutex;
-  std::mutex load_mutex;
   std::map<Key, std::shared_future<std::shared_ptr<const IdentityRenderer>>> renderers;
   std::vector<Key> order;
   std::size_t keep = 4;
@@ -365,14 +364,9 @@ struct Shared {
     }
     if (build) {
       try {
-        // One identity is read at a time: the image reader points the process's stderr (fd 2) at a
-        // temporary file while it reads (io/image_io.cpp), and two overlapping reads would leave fd 2
-        // there for good, losing every later message (progress, the error line).
-        Identity id;
-        {
-          std::lock_guard<std::mutex> lock(load_mutex);
-          id = load_identity(config.identities[entry]);
-        }
+        // Jobs that need different identities read them at the same time (image reads touch nothing
+        // process-wide: io/image_io.h).
+        Identity id = load_identity(config.identities[entry]);
         FaceRendererOptions o;
         o.subdivision_level = config.subdivision;
         o.max_auto_level = config.max_level;

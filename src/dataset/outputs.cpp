@@ -14,8 +14,11 @@ Image8 to_srgb8(const ImageF& color, bool alpha) {
   Image8 out(color.height, color.width, alpha ? 4 : 3, ColorSpace::srgb);
   for (Index y = 0; y < color.height; ++y)
     for (Index x = 0; x < color.width; ++x) {
-      for (Index c = 0; c < 3; ++c) out.at(y, x, c) = linear_to_srgb8(color.at(y, x, c));
-      if (alpha) out.at(y, x, 3) = static_cast<std::uint8_t>(std::lround(std::clamp(color.at(y, x, 3), 0.0f, 1.0f) * 255));
+      // PNG's alpha is straight: a transparent render's colour (the mean over all samples, background
+      // ones 0) is divided by its coverage, in linear light, before encoding.
+      const float a = alpha ? std::clamp(color.at(y, x, 3), 0.0f, 1.0f) : 1.0f;
+      for (Index c = 0; c < 3; ++c) out.at(y, x, c) = a > 0 ? linear_to_srgb8(color.at(y, x, c) / a) : 0;
+      if (alpha) out.at(y, x, 3) = static_cast<std::uint8_t>(std::lround(a * 255));
     }
   return out;
 }

@@ -4,7 +4,6 @@
 #include <furrow/geometry/topology.h>
 
 #include <Eigen/Geometry>
-#include <opensubdiv/far/error.h>
 #include <opensubdiv/far/primvarRefiner.h>
 #include <opensubdiv/far/topologyDescriptor.h>
 #include <opensubdiv/far/topologyRefinerFactory.h>
@@ -15,7 +14,6 @@
 #include <atomic>
 #include <cmath>
 #include <limits>
-#include <mutex>
 #include <string>
 
 namespace furrow {
@@ -25,22 +23,27 @@ namespace sdc = OpenSubdiv::Sdc;
 
 namespace {
 
-// OpenSubdiv reports errors and warnings through global callbacks that print to stderr by default.
-// furrow collects them per thread instead: a rejected topology becomes an InvalidInput carrying
-// OpenSubdiv's message, and warnings never reach the CLI's one-line error contract.
-thread_local std::string osd_message;
+// OpenSubdiv reports errors through process-wide callbacks (Far::SetErrorCallback), which Blender
+// and other hosts own; furrow leaves them alone. It checks instead what OpenSubdiv's factory would
+// reject (vertex and face valences above Vtr's limit; a mesh without vertices or faces is refused by
+// validate()), so a refused topology is an InvalidInput naming the vertex or face.
+constexpr int kOsdValenceLimit = (1 << 16) - 1;  // OpenSubdiv::Vtr::VALENCE_LIMIT
 
-void on_osd_error(osd::ErrorType, const char* message) {
-  if (osd_message.empty()) osd_message = message ? message : "unknown OpenSubdiv error";
-}
-void on_osd_warning(const char*) {}
-
-void install_osd_callbacks() {
-  static std::once_flag once;
-  std::call_once(once, [] {
-    osd::SetErrorCallback(on_osd_error);
-    osd::SetWarningCallback(on_osd_warning);
-  });
+void check_osd_limits(const Mesh& base) {
+  std::vector<int> faces_at(static_cast<std::size_t>(base.vertex_count()), 0);
+  for (Index f = 0; f < base.face_count(); ++f) {
+    const Index n = base.face_size(f);
+    if (n > kOsdValenceLimit)
+      throw InvalidInput("mesh to subdivide: face " + std::to_string(f) + " has " + std::to_string(n) +
+                         " vertices; OpenSubdiv takes at most " + std::to_string(kOsdValenceLimit));
+    for (Index k = 0; k < n; ++k) ++faces_at[static_cast<std::size_t>(base.face_vertices[base.face_offsets[f] + k])];
+  }
+  // A vertex has at most twice as many edges as faces (each face adds two edges at it).
+  for (std::size_t v = 0; v < faces_at.size(); ++v) {
+    if (2 * faces_at[v] > kOsdValenceLimit)
+      throw InvalidInput("mesh to subdivide: vertex " + std::to_string(v) + " is in " + std::to_string(faces_at[v]) +
+                         " faces; OpenSubdiv takes vertices of at most " + std::to_string(kOsdValenceLimit / 2));
+  }
 }
 
 // Primvar types for Far::PrimvarRefiner: accumulate in double, store float32 at the end.
@@ -175,6 +178,7 @@ Subdivider& Subdivider::operator=(Subdivider&&) noexcept = default;
 Subdivider::Subdivider(const Mesh& base, const SubdivisionOptions& options) : options_(options) {
   validate(base, "mesh to subdivide");
   validate(options);
+  check_osd_limits(base);
   const SubdivisionCounts counts = subdivision_counts(base, options.level);
   constexpr long long kLimit = std::numeric_limits<Index>::max();
   if (counts.corners > kLimit || counts.vertices > kLimit) {
@@ -207,12 +211,10 @@ Subdivider::Subdivider(const Mesh& base, const SubdivisionOptions& options) : op
   sdc_options.SetCreasingMethod(sdc::Options::CREASE_UNIFORM);
   sdc_options.SetTriangleSubdivision(sdc::Options::TRI_SUB_CATMARK);
   using Factory = osd::TopologyRefinerFactory<osd::TopologyDescriptor>;
-  install_osd_callbacks();
-  osd_message.clear();
   impl_->refiner.reset(Factory::Create(desc, Factory::Options(sdc::SCHEME_CATMARK, sdc_options)));
   if (!impl_->refiner) {
-    throw InvalidInput("OpenSubdiv rejects the mesh's topology: " +
-                       (osd_message.empty() ? std::string("no reason given") : osd_message));
+    // Not reached for a mesh check_osd_limits accepts; OpenSubdiv's own callback reported why.
+    throw InvalidInput("OpenSubdiv rejects the mesh's topology (its error callback has the reason)");
   }
   if (options.level > 0) {
     osd::TopologyRefiner::UniformOptions uniform(options.level);
@@ -220,7 +222,6 @@ Subdivider::Subdivider(const Mesh& base, const SubdivisionOptions& options) : op
     uniform.fullTopologyInLastLevel = true;       // Limit() needs the last level's full topology
     impl_->refiner->RefineUniform(uniform);
   }
-  if (!osd_message.empty()) throw InvalidInput("OpenSubdiv could not subdivide the mesh: " + osd_message);
 
   // Faces, parents and materials of the last level.
   const osd::TopologyLevel& last = impl_->refiner->GetLevel(options.level);

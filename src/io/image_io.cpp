@@ -1,10 +1,9 @@
 #include <furrow/core/error.h>
 #include <furrow/io/image_io.h>
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
+#include "image_codecs.h"
 
-#include <unistd.h>
+#include <Imath/half.h>
 
 #include <algorithm>
 #include <cctype>
@@ -13,8 +12,8 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <mutex>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 namespace furrow {
@@ -22,95 +21,11 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* color_space_name(ColorSpace c) {
-  switch (c) {
-    case ColorSpace::srgb: return "sRGB";
-    case ColorSpace::linear: return "Linear";
-    case ColorSpace::data: return "Raw";
-  }
-  return "Raw";
-}
-
 std::string lower_extension(const fs::path& path) {
   std::string ext = path.extension().string();
   for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return ext;
 }
-
-// An image file opened for reading, with its spec checked. The one place files are opened.
-struct OpenedImage {
-  std::unique_ptr<OIIO::ImageInput> in;
-  const OIIO::ImageSpec& spec() const { return in->spec(); }
-  bool says_linear() const {
-    const std::string cs = spec().get_string_attribute("oiio:ColorSpace");
-    return cs == "Linear" || cs == "linear";
-  }
-  PixelFormat format() const {
-    const auto base = spec().format.basetype;
-    if (base == OIIO::TypeDesc::UINT8) return PixelFormat::uint8;
-    if (base == OIIO::TypeDesc::HALF) return PixelFormat::half;
-    if (base == OIIO::TypeDesc::FLOAT || base == OIIO::TypeDesc::DOUBLE) return PixelFormat::float32;
-    return PixelFormat::uint16;
-  }
-  void read(const fs::path& path, OIIO::TypeDesc type, void* data);
-};
-
-// OpenImageIO's messages can span lines; the CLI prints one.
-std::string one_line(std::string m) {
-  std::replace(m.begin(), m.end(), '\n', ' ');
-  while (!m.empty() && m.back() == ' ') m.pop_back();
-  return m;
-}
-
-// libpng reports a corrupt file on stderr itself ("libpng error: ...") before OpenImageIO returns the
-// same text as an error. While an image is read, stderr goes to a temporary file; what was written
-// there is passed on if the read succeeds (warnings) and dropped if it fails (the exception says it).
-// fd 2 belongs to the whole process: one capture at a time, or two overlapping captures would leave
-// it pointing at one of their temporary files for good (found by `furrow dataset --jobs 3`, which lost
-// its later messages). Reads in parallel threads therefore wait for each other here.
-std::mutex& stderr_capture_mutex() {
-  static std::mutex m;
-  return m;
-}
-
-class StderrCapture {
-public:
-  StderrCapture() : lock_(stderr_capture_mutex()) {
-    std::fflush(stderr);
-    file_ = std::tmpfile();
-    if (!file_) return;
-    saved_ = ::dup(2);
-    if (saved_ < 0 || ::dup2(::fileno(file_), 2) < 0) restore();
-  }
-  ~StderrCapture() { finish(true); }
-  StderrCapture(const StderrCapture&) = delete;
-  StderrCapture& operator=(const StderrCapture&) = delete;
-  void finish(bool pass_on) {
-    if (!file_) return;
-    std::fflush(stderr);
-    restore();
-    if (pass_on) {
-      std::rewind(file_);
-      char buf[4096];
-      for (std::size_t n; (n = std::fread(buf, 1, sizeof buf, file_)) > 0;) std::fwrite(buf, 1, n, stderr);
-    }
-    std::fclose(file_);
-    file_ = nullptr;
-    if (lock_.owns_lock()) lock_.unlock();
-  }
-
-private:
-  void restore() {
-    if (saved_ >= 0) {
-      ::dup2(saved_, 2);
-      ::close(saved_);
-      saved_ = -1;
-    }
-  }
-  std::unique_lock<std::mutex> lock_;
-  std::FILE* file_ = nullptr;
-  int saved_ = -1;
-};
 
 // Whether the file can be opened for reading at all (permissions, I/O) as opposed to being unreadable
 // as an image.
@@ -119,84 +34,148 @@ bool readable(const fs::path& path) {
   return static_cast<bool>(probe);
 }
 
-void OpenedImage::read(const fs::path& path, OIIO::TypeDesc type, void* data) {
-  StderrCapture capture;
-  // libtiff reports missing strips of a cut file as an error but OpenImageIO's read still succeeds
-  // (filling zeros): an error left behind after a "successful" read is a failed read.
-  if (!in->read_image(0, 0, 0, spec().nchannels, type, data) || in->has_error()) {
-    capture.finish(false);
-    // The file opened and its header parsed: failing now means its pixel data is cut or corrupt.
-    throw InvalidInput(path.string() + ": the image's pixel data is truncated or corrupt (" + one_line(in->geterror()) +
-                       ")");
+PixelFormat format_of(codec::Sample s) {
+  switch (s) {
+    case codec::Sample::u8: return PixelFormat::uint8;
+    case codec::Sample::u16: return PixelFormat::uint16;
+    case codec::Sample::f16: return PixelFormat::half;
+    case codec::Sample::f32: return PixelFormat::float32;
   }
-  in->close();
+  return PixelFormat::uint8;
 }
 
-OpenedImage open_image(const fs::path& path) {
+void check_path(const fs::path& path) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw IoError(path.string() + " is a directory; expected an image");
   if (!fs::exists(path, ec)) throw IoError("cannot read image " + path.string() + ": no such file");
   if (!readable(path)) throw IoError("cannot read image " + path.string() + ": " + std::strerror(errno));
-  StderrCapture capture;
-  OpenedImage img{OIIO::ImageInput::open(path.string())};
-  if (!img.in) {
-    capture.finish(false);
-    // A file we can read that no image reader accepts: empty, truncated in its header, or not an image.
-    throw InvalidInput(path.string() + " is not a readable image (empty, truncated or not an image file: " +
-                       one_line(OIIO::geterror()) + ")");
-  }
-  capture.finish(true);
-  if (img.spec().width <= 0 || img.spec().height <= 0 || img.spec().nchannels <= 0) {
-    throw InvalidInput(path.string() + " has no pixels");
-  }
-  return img;
 }
 
-// Writes pixels given as `data_type` into a file storing `file_type` (OpenImageIO converts, e.g. float ->
-// half), through a temporary sibling renamed into place. The one place image files are written.
-void write_pixels(const fs::path& path, Index width, Index height, Index channels, ColorSpace space,
-                  OIIO::TypeDesc file_type, OIIO::TypeDesc data_type, const void* data, Overwrite overwrite) {
-  check_output_path(path, overwrite);
-  auto out = OIIO::ImageOutput::create(path.string());
-  if (!out) throw IoError("cannot write " + path.string() + ": no image format for this extension");
-  OIIO::ImageSpec spec(width, height, channels, file_type);
-  spec.attribute("oiio:ColorSpace", color_space_name(space));
-  const std::string ext = lower_extension(path);
-  if (ext == ".exr") spec.attribute("compression", "zip");
-  // OpenImageIO stamps EXR and TIFF files with the current time (capDate / DateTime) unless the spec
-  // says otherwise; an empty DateTime writes none, so the same pixels give the same bytes.
-  spec.attribute("DateTime", "");
-  if ((ext == ".png" || ext == ".jpg" || ext == ".jpeg") && out->supports("ioproxy")) {
-    // Encode in memory, then write the bytes through a checked stream: OpenImageIO's PNG and JPEG
-    // writers do not report a failed write, so a full disk would leave a truncated image behind.
-    // (Not TIFF: libtiff reads back what it wrote, which an output-only proxy cannot serve.)
-    std::vector<unsigned char> bytes;
-    OIIO::Filesystem::IOVecOutput memory(bytes);
-    if (!out->set_ioproxy(&memory) || !out->open(path.string(), spec) || !out->write_image(data_type, data) ||
-        !out->close()) {
-      throw IoError("cannot write " + path.string() + ": " + one_line(out->geterror()));
+[[noreturn]] void rethrow(const fs::path& path, const codec::Failure& f) {
+  // A header that does not parse: empty, cut in its header, or not an image. Pixel data that does
+  // not decode: cut or corrupt after a good header.
+  if (f.in_header)
+    throw InvalidInput(path.string() + " is not a readable image (empty, truncated or not an image file: " + f.what() + ")");
+  throw InvalidInput(path.string() + ": the image's pixel data is truncated or corrupt (" + f.what() + ")");
+}
+
+codec::Header header_of(const fs::path& path, codec::Format& format) {
+  check_path(path);
+  format = codec::sniff(path);
+  codec::Header h;
+  try {
+    h = codec::read_header(path, format);
+  } catch (const codec::Failure& f) {
+    rethrow(path, f);
+  }
+  if (h.width <= 0 || h.height <= 0 || h.channels <= 0) throw InvalidInput(path.string() + " has no pixels");
+  return h;
+}
+
+codec::Decoded decode_file(const fs::path& path) {
+  codec::Format format;
+  (void)header_of(path, format);
+  try {
+    return codec::decode(path, format);
+  } catch (const codec::Failure& f) {
+    rethrow(path, f);
+  }
+}
+
+// Decoded samples as floats: integers scaled to [0, 1] (value / 255, value / 65535).
+std::vector<float> as_floats(codec::Decoded&& d) {
+  if (d.sample == codec::Sample::f32) return std::move(d.floats);
+  std::vector<float> out;
+  if (d.sample == codec::Sample::u8) {
+    out.resize(d.bytes.size());
+    for (std::size_t i = 0; i < out.size(); ++i) out[i] = static_cast<float>(d.bytes[i]) / 255.0f;
+  } else {
+    out.resize(d.bytes.size() / 2);
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      std::uint16_t v;
+      std::memcpy(&v, &d.bytes[2 * i], 2);
+      out[i] = static_cast<float>(static_cast<double>(v) / 65535.0);
     }
-    write_file_atomically(path, overwrite, [&](std::ostream& o) {
-      o.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    });
-    return;
   }
-  const fs::path tmp = temporary_sibling(path);
-  const auto fail = [&](const std::string& why) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw IoError("cannot write " + path.string() + ": " + why);
-  };
-  // TIFF (libtiff) and EXR (OpenEXR) check their own writes and report a full disk as an error.
-  if (!out->open(tmp.string(), spec) || !out->write_image(data_type, data) || !out->close()) {
-    fail(one_line(out->geterror()) + " (disk full or I/O error)");
+  return out;
+}
+
+// Decoded samples as 8 bits: 16-bit and floating-point values rounded to the nearest code
+// (floats clamped to [0, 1]).
+std::vector<std::uint8_t> as_bytes(codec::Decoded&& d) {
+  if (d.sample == codec::Sample::u8) return std::move(d.bytes);
+  std::vector<std::uint8_t> out;
+  if (d.sample == codec::Sample::u16) {
+    out.resize(d.bytes.size() / 2);
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      std::uint16_t v;
+      std::memcpy(&v, &d.bytes[2 * i], 2);
+      out[i] = static_cast<std::uint8_t>((static_cast<std::uint32_t>(v) * 255u + 32767u) / 65535u);
+    }
+  } else {
+    out.resize(d.floats.size());
+    for (std::size_t i = 0; i < out.size(); ++i) {
+      const float v = std::isnan(d.floats[i]) ? 0.0f : std::clamp(d.floats[i], 0.0f, 1.0f);
+      out[i] = static_cast<std::uint8_t>(v * 255.0f + 0.5f);
+    }
   }
-  if (overwrite == Overwrite::forbid && fs::exists(path)) {
-    std::error_code ec;
-    fs::remove(tmp, ec);
-    throw IoError(path.string() + " already exists; pass --force to overwrite it");
+  return out;
+}
+
+// Writes H x W x C samples (`stored`: u8 or u16 integers, or floats for f16 / f32) by the path's
+// extension, through a temporary sibling renamed into place. The one place image files are written.
+void write_pixels(const fs::path& path, Index width, Index height, Index channels, ColorSpace space,
+                  codec::Sample stored, const void* data, Overwrite overwrite) {
+  check_output_path(path, overwrite);
+  const std::string ext = lower_extension(path);
+  const int w = static_cast<int>(width), h = static_cast<int>(height), c = static_cast<int>(channels);
+  try {
+    if (ext == ".png" || ext == ".jpg" || ext == ".jpeg") {
+      // Encoded in memory, then written through a checked stream: a full disk fails the write.
+      std::vector<unsigned char> bytes;
+      if (ext == ".png") {
+        bytes = codec::encode_png(w, h, c, stored, data, space);
+      } else {
+        // JPEG has no alpha: grey + alpha and RGBA keep their colour channels.
+        const auto* in = static_cast<const std::uint8_t*>(data);
+        const int keep = c == 2 ? 1 : c == 4 ? 3 : c;
+        std::vector<std::uint8_t> colour;
+        if (keep != c) {
+          colour.resize(static_cast<std::size_t>(w) * h * keep);
+          for (std::size_t p = 0; p < static_cast<std::size_t>(w) * h; ++p)
+            for (int k = 0; k < keep; ++k) colour[p * keep + k] = in[p * c + k];
+          in = colour.data();
+        }
+        bytes = codec::encode_jpeg(w, h, keep, in, 95);
+      }
+      write_file_atomically(path, overwrite, [&](std::ostream& o) {
+        o.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+      });
+      return;
+    }
+    if (ext != ".tif" && ext != ".tiff" && ext != ".exr")
+      throw IoError("cannot write " + path.string() + ": no image format for this extension (.png, .jpg, .tif or .exr)");
+    const fs::path tmp = temporary_sibling(path);
+    try {
+      if (ext == ".exr")
+        codec::write_exr(tmp, w, h, c, stored, static_cast<const float*>(data));
+      else
+        codec::write_tiff(tmp, w, h, c, stored, data);
+    } catch (...) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw;
+    }
+    if (overwrite == Overwrite::forbid && fs::exists(path)) {
+      std::error_code ec;
+      fs::remove(tmp, ec);
+      throw IoError(path.string() + " already exists; pass --force to overwrite it");
+    }
+    commit_temporary(tmp, path);
+  } catch (const codec::Failure& f) {
+    if (f.in_header) throw InvalidInput("cannot write " + path.string() + ": " + f.what());
+    throw IoError("cannot write " + path.string() + ": " + f.what());
   }
-  commit_temporary(tmp, path);
 }
 
 template <typename T>
@@ -221,39 +200,45 @@ std::vector<T> quantize(const std::vector<float>& pixels, float max) {
 
 void write_image(const fs::path& path, const Image8& image, Overwrite overwrite) {
   require_consistent(image, path);
-  write_pixels(path, image.width, image.height, image.channels, image.color_space, OIIO::TypeDesc::UINT8,
-               OIIO::TypeDesc::UINT8, image.pixels.data(), overwrite);
+  const std::string ext = lower_extension(path);
+  if (ext == ".exr") {  // EXR holds floating point: the codes / 255, as half
+    std::vector<float> f(image.pixels.size());
+    for (std::size_t i = 0; i < f.size(); ++i) f[i] = static_cast<float>(image.pixels[i]) / 255.0f;
+    write_pixels(path, image.width, image.height, image.channels, image.color_space, codec::Sample::f16, f.data(), overwrite);
+    return;
+  }
+  write_pixels(path, image.width, image.height, image.channels, image.color_space, codec::Sample::u8, image.pixels.data(),
+               overwrite);
 }
 
 Image8 read_image8(const fs::path& path) {
-  OpenedImage in = open_image(path);
-  Image8 image(in.spec().height, in.spec().width, in.spec().nchannels, in.says_linear() ? ColorSpace::linear : ColorSpace::srgb);
-  in.read(path, OIIO::TypeDesc::UINT8, image.pixels.data());
+  codec::Decoded d = decode_file(path);
+  Image8 image(d.header.height, d.header.width, d.header.channels, d.header.linear ? ColorSpace::linear : ColorSpace::srgb);
+  image.pixels = as_bytes(std::move(d));
   return image;
 }
 
 ImageInfo read_image_info(const fs::path& path) {
-  OpenedImage in = open_image(path);
-  ImageInfo info{in.spec().width, in.spec().height, in.spec().nchannels, in.format()};
-  in.in->close();
-  return info;
+  codec::Format format;
+  const codec::Header h = header_of(path, format);
+  return ImageInfo{h.width, h.height, h.channels, format_of(h.stored)};
 }
 
 ImageF read_image(const fs::path& path, ColorSpace color_space, PixelFormat* format) {
-  OpenedImage in = open_image(path);
-  ImageF image(in.spec().height, in.spec().width, in.spec().nchannels, color_space);
-  if (format) *format = in.format();
-  in.read(path, OIIO::TypeDesc::FLOAT, image.pixels.data());
+  codec::Decoded d = decode_file(path);
+  ImageF image(d.header.height, d.header.width, d.header.channels, color_space);
+  if (format) *format = format_of(d.header.stored);
+  image.pixels = as_floats(std::move(d));
   return image;
 }
 
 ImageFileF read_image_float(const fs::path& path) {
-  OpenedImage in = open_image(path);
+  codec::Decoded d = decode_file(path);
   ImageFileF file;
-  file.floating_point = in.spec().format.is_floating_point();
-  const ColorSpace space = file.floating_point || in.says_linear() ? ColorSpace::linear : ColorSpace::srgb;
-  file.image = ImageF(in.spec().height, in.spec().width, in.spec().nchannels, space);
-  in.read(path, OIIO::TypeDesc::FLOAT, file.image.pixels.data());
+  file.floating_point = d.header.stored == codec::Sample::f16 || d.header.stored == codec::Sample::f32;
+  const ColorSpace space = file.floating_point || d.header.linear ? ColorSpace::linear : ColorSpace::srgb;
+  file.image = ImageF(d.header.height, d.header.width, d.header.channels, space);
+  file.image.pixels = as_floats(std::move(d));
   return file;
 }
 
@@ -272,18 +257,16 @@ void write_image(const fs::path& path, const ImageF& image, PixelFormat format, 
   if (ext == ".png" && !integer) throw InvalidInput(path.string() + ": PNG holds 8- or 16-bit integers; use .exr or .tif for half/float");
   if (ext == ".exr" && integer) throw InvalidInput(path.string() + ": EXR holds half or float; use .png or .tif for 8/16-bit");
   if ((ext == ".jpg" || ext == ".jpeg") && format != PixelFormat::uint8) throw InvalidInput(path.string() + ": JPEG holds 8-bit only");
-  const auto write = [&](OIIO::TypeDesc file_type, OIIO::TypeDesc data_type, const void* data) {
-    write_pixels(path, image.width, image.height, image.channels, image.color_space, file_type, data_type, data, overwrite);
+  if ((ext == ".tif" || ext == ".tiff") && format == PixelFormat::half)
+    throw InvalidInput(path.string() + ": furrow writes TIFF as uint8, uint16 or float; use .exr for half");
+  const auto write = [&](codec::Sample stored, const void* data) {
+    write_pixels(path, image.width, image.height, image.channels, image.color_space, stored, data, overwrite);
   };
   switch (format) {
-    case PixelFormat::uint8:
-      write(OIIO::TypeDesc::UINT8, OIIO::TypeDesc::UINT8, quantize<std::uint8_t>(image.pixels, 255.0f).data());
-      break;
-    case PixelFormat::uint16:
-      write(OIIO::TypeDesc::UINT16, OIIO::TypeDesc::UINT16, quantize<std::uint16_t>(image.pixels, 65535.0f).data());
-      break;
-    case PixelFormat::half: write(OIIO::TypeDesc::HALF, OIIO::TypeDesc::FLOAT, image.pixels.data()); break;
-    case PixelFormat::float32: write(OIIO::TypeDesc::FLOAT, OIIO::TypeDesc::FLOAT, image.pixels.data()); break;
+    case PixelFormat::uint8: write(codec::Sample::u8, quantize<std::uint8_t>(image.pixels, 255.0f).data()); break;
+    case PixelFormat::uint16: write(codec::Sample::u16, quantize<std::uint16_t>(image.pixels, 65535.0f).data()); break;
+    case PixelFormat::half: write(codec::Sample::f16, image.pixels.data()); break;
+    case PixelFormat::float32: write(codec::Sample::f32, image.pixels.data()); break;
   }
 }
 

@@ -289,9 +289,6 @@ TEST_F(CliRender, ExportBlenderWritesTheSceneAndItsFiles) {
 // smooth without setting the normals again turned them by 5 degrees on average, 26 at the 99th
 // percentile (a 47 dB bias against furrow on the grazing highlights).
 TEST_F(CliRender, BlenderShadesTheBakedSceneWithFurrowsNormals) {
-#ifdef FURROW_SANITIZED_BUILD
-  GTEST_SKIP() << "sanitizer build: Blender runs in the Release pass (it is not instrumented)";
-#endif
   if (!have_blender()) GTEST_SKIP() << "blender is not installed (scripts/setup.sh installs it)";
   test::expect_ok(test::run_furrow({"export-blender", "--baked", "--identity", (*tmp_ / "id").string(), "--expression",
                                     test::ict_path("browInnerUp_L.obj").string(), "--size", "48", "--subdivision", "1",
@@ -318,9 +315,6 @@ TEST_F(CliRender, BlenderShadesTheBakedSceneWithFurrowsNormals) {
 // Cycles on the exported scene sees what furrow renders: the baked geometry gives the same picture up
 // to noise, the modifier set-up nearly so (Blender's Subdivision Surface and Displace differ slightly).
 TEST_F(CliRender, CyclesRendersTheExportedSceneAsFurrowDoes) {
-#ifdef FURROW_SANITIZED_BUILD
-  GTEST_SKIP() << "sanitizer build: the Cycles comparison runs in the Release pass (Blender is not instrumented)";
-#endif
   if (!have_blender()) GTEST_SKIP() << "blender is not installed (scripts/setup.sh installs it)";
   const std::vector<std::string> scene = {"--identity", (*tmp_ / "id").string(), "--expression",
                                           test::ict_path("browInnerUp_L.obj").string(), "--landmarks",

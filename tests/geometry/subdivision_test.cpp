@@ -13,11 +13,16 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <opensubdiv/far/error.h>
+#include <opensubdiv/far/topologyDescriptor.h>
+#include <opensubdiv/far/topologyRefinerFactory.h>
 
 #include <algorithm>
 #include <cmath>
 #include <iostream>
 #include <map>
+#include <numbers>
+#include <memory>
 #include <set>
 #include <thread>
 
@@ -363,11 +368,58 @@ TEST(Subdivision, BadInputIsRefused) {
   test::expect_invalid([&] { subdivide(bad, level(1)); }, "99");
   // 400 x 400 quads at level 6: 2.6e9 corners, refused before anything is allocated.
   test::expect_invalid([&] { Subdivider(make_grid(400, 400, 1.0f, 1.0f), level(6)); }, "fewer than 2^31");
+  // Beyond OpenSubdiv's valence limit (65535): a polygon of 70,000 vertices, and a vertex shared by
+  // 40,000 triangles (a fan), named before OpenSubdiv sees them.
+  Mesh polygon;
+  polygon.positions.resize(70000, 3);
+  polygon.face_offsets = {0};
+  for (Index i = 0; i < 70000; ++i) {
+    const float a = 2.0f * std::numbers::pi_v<float> * static_cast<float>(i) / 70000.0f;
+    polygon.positions.row(i) << std::cos(a), std::sin(a), 0.0f;
+    polygon.face_vertices.push_back(i);
+  }
+  polygon.face_offsets.push_back(70000);
+  test::expect_invalid([&] { subdivide(polygon, level(1)); }, "face 0 has 70000 vertices");
+  Mesh fan;
+  fan.positions.resize(40002, 3);
+  fan.positions.row(0) << 0, 0, 0;
+  for (Index i = 0; i <= 40000; ++i) {
+    const float a = std::numbers::pi_v<float> * static_cast<float>(i) / 40000.0f;
+    fan.positions.row(i + 1) << std::cos(a), std::sin(a), 0.0f;
+  }
+  for (Index i = 0; i < 40000; ++i) {
+    fan.face_vertices.insert(fan.face_vertices.end(), {0, i + 1, i + 2});
+    fan.face_offsets.push_back(fan.face_offsets.back() + 3);
+  }
+  test::expect_invalid([&] { subdivide(fan, level(1)); }, "vertex 0 is in 40000 faces");
   test::expect_invalid([] { parse_boundary_interpolation("sharp"); }, "edges-and-corners");
   test::expect_invalid([] { parse_uv_interpolation("keep"); }, "corners-plus1");
   EXPECT_EQ(parse_boundary_interpolation("keep-corners"), BoundaryInterpolation::edges_and_corners);
   EXPECT_EQ(parse_uv_interpolation(uv_interpolation_name(UvInterpolation::corners_plus2)),
             UvInterpolation::corners_plus2);
+}
+
+// OpenSubdiv's error callback is process-wide and belongs to the host (Blender sets its own): a host's
+// callback set before furrow subdivides still receives OpenSubdiv's errors afterwards.
+std::vector<std::string>& host_osd_errors() {
+  static std::vector<std::string> e;
+  return e;
+}
+void host_osd_callback(OpenSubdiv::Far::ErrorType, const char* message) { host_osd_errors().push_back(message); }
+
+TEST(Subdivision, LeavesOpenSubdivsErrorCallbackToTheHost) {
+  namespace far = OpenSubdiv::Far;
+  far::SetErrorCallback(host_osd_callback);
+  (void)subdivide(make_grid(3, 3, 1.0f, 1.0f), level(2));
+  test::expect_invalid([] { subdivide(Mesh{}, level(1)); }, "mesh to subdivide");
+  host_osd_errors().clear();
+  far::TopologyDescriptor empty;  // no vertices: OpenSubdiv's factory refuses it through the callback
+  using Factory = far::TopologyRefinerFactory<far::TopologyDescriptor>;
+  std::unique_ptr<far::TopologyRefiner> refiner(Factory::Create(empty, Factory::Options(OpenSubdiv::Sdc::SCHEME_CATMARK)));
+  far::SetErrorCallback(nullptr);
+  EXPECT_EQ(refiner, nullptr);
+  ASSERT_EQ(host_osd_errors().size(), 1u) << "furrow replaced the host's OpenSubdiv error callback";
+  EXPECT_NE(host_osd_errors()[0].find("no vertices"), std::string::npos) << host_osd_errors()[0];
 }
 
 TEST(AutoSubdivisionLevel, HalvesTheMedianEdgeUntilItFitsTheTarget) {

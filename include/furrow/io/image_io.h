@@ -1,7 +1,11 @@
 #pragma once
 /// \file
-/// Image files through OpenImageIO. The file's bytes are kept as they are: an 8-bit sRGB PNG reads
-/// back as the same bytes with color_space srgb.
+/// Image files: PNG (libpng), JPEG (libjpeg), TIFF (libtiff) and OpenEXR read and written; Radiance
+/// .hdr and binary PNM (P5, P6) read. A file's format is found by its first bytes when read and by
+/// its extension when written. The codecs' errors become exceptions; nothing is printed and nothing
+/// process-wide is changed, so reads run in parallel. The file's bytes are kept
+/// as they are: an 8-bit sRGB PNG reads back as the same bytes with color_space srgb, and alpha is
+/// neither multiplied in on reading nor divided out on writing.
 
 #include <furrow/core/atomic_file.h>
 #include <furrow/core/image.h>
@@ -15,7 +19,7 @@ namespace furrow {
 /// rename. \throws InvalidInput for an empty or inconsistent image; IoError if it cannot be written.
 void write_image(const std::filesystem::path& path, const Image8& image, Overwrite overwrite = Overwrite::forbid);
 
-/// Reads any image OpenImageIO can open as 8-bit channels. The colour space is srgb unless the file
+/// Reads any image of the formats above as 8-bit channels (16-bit and float values rounded). The colour space is srgb unless the file
 /// says linear. \throws IoError if the file is missing or cannot be opened; InvalidInput if it
 /// is not a readable image (empty, truncated, corrupt).
 Image8 read_image8(const std::filesystem::path& path);
@@ -26,7 +30,7 @@ struct ImageFileF {
   bool floating_point = false;  ///< true for half/float/double files (EXR, float TIFF, HDR)
 };
 
-/// Reads any image OpenImageIO can open as float32: integer formats scaled to [0, 1] (value / max, so
+/// Reads any image of the formats above as float32: integer formats scaled to [0, 1] (value / max, so
 /// 8-bit 255 and 16-bit 65535 read as 1), floating-point formats as stored. The colour space is linear for
 /// floating-point files and for files that say linear, else srgb; values are never colour-converted.
 /// \throws IoError if the file is missing or cannot be opened; InvalidInput if it
@@ -56,7 +60,7 @@ ImageInfo read_image_info(const std::filesystem::path& path);
 /// InvalidInput if it is not a readable image (empty, truncated, corrupt).
 ImageF read_image(const std::filesystem::path& path, ColorSpace color_space, PixelFormat* format = nullptr);
 
-/// Writes a float image in `format`: PNG takes uint8/uint16, EXR half/float, TIFF any. Integer formats
+/// Writes a float image in `format`: PNG takes uint8/uint16, EXR half/float, TIFF uint8/uint16/float. Integer formats
 /// clamp to [0, 1] and round to nearest (x * 255 + 0.5); values are written as they are, never
 /// colour-converted (convert with to_srgb / to_linear first). Temporary file, then rename.
 /// \throws InvalidInput for an empty image or a format the file type cannot hold; IoError on failure.
