@@ -155,6 +155,10 @@ std::vector<FurrowProfile> default_furrow_profiles() {
   add("marionette",    true,  0.0,  {3.0, 6.0},  {0.4, 2.5},   {1.0, 1.0},   {0.02, 0.005}, 0.10, {0.10, 0.30}, 1.0, 0.0);
   add("skin",          false, 5.0,  {0.6, 1.4},  {0.05, 0.35}, {0.30, 0.70}, {0.04, 0.015}, 0.12, {0.10, 0.30}, 2.5, 0.5);
   add("microrelief",   false, 1.2,  {0.2, 0.35}, {0.02, 0.08}, {0.80, 1.0},  {0.02, 0.005}, 0.10, {0.03, 0.08}, 2.0, 0.0);
+  // The upper lid's fold (the supratarsal crease and the skin hanging over it, a few millimetres
+  // across) opens flat when the lid closes: its shadow in a scan's albedo goes with it.
+  for (FurrowProfile& q : p)
+    if (q.region == "upper_eyelids") q.unfold_mm = 4.0;
   return p;
 }
 
@@ -177,6 +181,12 @@ void validate(const FurrowOptions& o) {
           "stretch lightening must be in [0, 1]; found " + std::to_string(o.stretch_lightening));
   require(std::isfinite(o.stretch_blur_mm) && o.stretch_blur_mm > 0, "the stretch blur must be > 0 mm");
   require(o.texels.gutter >= 0, "the gutter must be >= 0");
+  std::vector<double> unfold_scales;
+  for (const FurrowProfile& p : o.profiles)
+    if (p.unfold_mm > 0 && std::find(unfold_scales.begin(), unfold_scales.end(), p.unfold_mm) == unfold_scales.end())
+      unfold_scales.push_back(p.unfold_mm);
+  require(unfold_scales.size() <= 4, "furrow profiles use " + std::to_string(unfold_scales.size()) +
+                                         " different unfold scales; at most 4");
   for (const FurrowProfile& p : o.profiles) {
     const std::string w = "furrow profile '" + p.region + "': ";
     if (p.region != "skin" && p.region != "microrelief") {
@@ -199,6 +209,8 @@ void validate(const FurrowOptions& o) {
     require(std::isfinite(p.undulation) && p.undulation >= 0 && p.undulation <= 1,
             w + "undulation must be in [0, 1]; found " + std::to_string(p.undulation));
     require(!p.fold || p.undulation == 0, w + "a fold has no line pattern to undulate (undulation must be 0)");
+    require(std::isfinite(p.unfold_mm) && p.unfold_mm >= 0 && p.unfold_mm <= 50,
+            w + "unfold scale must be 0 (none) to 50 mm; found " + std::to_string(p.unfold_mm));
   }
 }
 
@@ -220,6 +232,14 @@ struct FurrowGenerator::Impl {
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weight;
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> fold_distance;
   std::vector<char> absolute;     // per layer: its weight is not part of the region partition (microrelief)
+  // Per distinct unfold scale: its layers, the albedo's blur and the displacement's detail at it.
+  struct Unfold {
+    double mm = 0;
+    std::vector<Index> layers;
+    ImageF albedo_blur;
+    std::vector<float> detail;
+  };
+  std::vector<Unfold> unfolds;
 
   Impl(const Mesh& mesh, const ImageF& a, const ImageF& d, const FurrowOptions& o)
       : options(o), neutral(mesh), albedo(a), displacement(d), texels(mesh, d.width, d.height, o.texels) {}
@@ -376,15 +396,35 @@ FurrowGenerator::FurrowGenerator(const Mesh& neutral, const ImageF& albedo, cons
     for (std::size_t i = 0; i < m.detail.size(); ++i) m.detail[i] = displacement.pixels[i] - blur.ptr<float>()[i];
   }
   m.albedo_linear = albedo.color_space == ColorSpace::srgb ? to_linear(albedo) : albedo;
-  {
-    const double ppm_albedo = m.ppm * static_cast<double>(albedo.width) / static_cast<double>(W);
-    const double sigma = std::max(0.5, options.stretch_blur_mm * ppm_albedo);
+  const double ppm_albedo = m.ppm * static_cast<double>(albedo.width) / static_cast<double>(W);
+  const auto blur_albedo = [&](double mm) {
+    const double sigma = std::max(0.5, mm * ppm_albedo);
     const int type = albedo.channels == 4 ? CV_32FC4 : CV_32FC3;
     const cv::Mat a(static_cast<int>(albedo.height), static_cast<int>(albedo.width), type,
                     const_cast<float*>(m.albedo_linear.pixels.data()));
-    m.albedo_blur = ImageF(albedo.height, albedo.width, albedo.channels, ColorSpace::linear);
-    cv::Mat b(static_cast<int>(albedo.height), static_cast<int>(albedo.width), type, m.albedo_blur.pixels.data());
+    ImageF out(albedo.height, albedo.width, albedo.channels, ColorSpace::linear);
+    cv::Mat b(static_cast<int>(albedo.height), static_cast<int>(albedo.width), type, out.pixels.data());
     cv::GaussianBlur(a, b, cv::Size(0, 0), sigma, sigma, cv::BORDER_REFLECT);
+    return out;
+  };
+  m.albedo_blur = blur_albedo(options.stretch_blur_mm);
+  for (std::size_t k = 0; k < np; ++k) {
+    const double mm = options.profiles[k].unfold_mm;
+    if (!(mm > 0)) continue;
+    auto it = std::find_if(m.unfolds.begin(), m.unfolds.end(), [&](const Impl::Unfold& u) { return u.mm == mm; });
+    if (it == m.unfolds.end()) {
+      Impl::Unfold u;
+      u.mm = mm;
+      u.albedo_blur = blur_albedo(mm);
+      cv::Mat blur;
+      const double sigma = std::max(0.5, mm * m.ppm);
+      cv::GaussianBlur(src, blur, cv::Size(0, 0), sigma, sigma, cv::BORDER_REFLECT);
+      u.detail.resize(static_cast<std::size_t>(W) * H);
+      for (std::size_t i = 0; i < u.detail.size(); ++i) u.detail[i] = displacement.pixels[i] - blur.ptr<float>()[i];
+      m.unfolds.push_back(std::move(u));
+      it = m.unfolds.end() - 1;
+    }
+    it->layers.push_back(static_cast<Index>(k));
   }
 }
 
@@ -408,6 +448,8 @@ FurrowMaps FurrowGenerator::generate(PositionsRef positions, std::uint64_t salt)
   out.stretch = ImageF(H, W, 1, ColorSpace::data, 0.0f);
   out.orientation = ImageF(H, W, 2, ColorSpace::data, 0.0f);
   ImageF darkening(H, W, 1, ColorSpace::data, 0.0f);
+  // Per unfold scale: the weight of its regions where the skin is stretched.
+  std::vector<ImageF> unfold(m.unfolds.size(), ImageF(H, W, 1, ColorSpace::data, 0.0f));
 
   const std::uint64_t key = splitmix(o.seed ^ splitmix(salt + 0x51ed27ull));
   std::vector<Impulses> impulses(static_cast<std::size_t>(nl));
@@ -430,6 +472,13 @@ FurrowMaps FurrowGenerator::generate(PositionsRef positions, std::uint64_t salt)
       const auto& v = m.texels.triangle_vertices(r.triangle);
       const float b0 = 1.0f - r.b1 - r.b2;
       out.stretch.pixels[i] = b0 * stretch[v[0]] + r.b1 * stretch[v[1]] + r.b2 * stretch[v[2]];
+      if (out.stretch.pixels[i] > 0) {
+        for (std::size_t u = 0; u < m.unfolds.size(); ++u) {
+          float wu = 0;
+          for (const Index k : m.unfolds[u].layers) wu += b0 * m.weight(v[0], k) + r.b1 * m.weight(v[1], k) + r.b2 * m.weight(v[2], k);
+          unfold[u].pixels[i] = std::min(1.0f, wu);
+        }
+      }
       float t6[6];
       for (int j = 0; j < 6; ++j) t6[j] = b0 * tensors(v[0], j) + r.b1 * tensors(v[1], j) + r.b2 * tensors(v[2], j);
       Eigen::Vector3f d;
@@ -493,7 +542,9 @@ FurrowMaps FurrowGenerator::generate(PositionsRef positions, std::uint64_t salt)
   out.displacement = m.displacement;
   for (std::size_t i = 0; i < out.displacement.pixels.size(); ++i) {
     const float s = std::min(1.0f, out.stretch.pixels[i] / static_cast<float>(o.stretch_full));
-    out.displacement.pixels[i] += out.height.pixels[i] - static_cast<float>(o.stretch_smoothing) * s * m.detail[i];
+    float detail = m.detail[i];
+    for (std::size_t u = 0; u < m.unfolds.size(); ++u) detail += unfold[u].pixels[i] * (m.unfolds[u].detail[i] - detail);
+    out.displacement.pixels[i] += out.height.pixels[i] - static_cast<float>(o.stretch_smoothing) * s * detail;
   }
 
   // Albedo, at its own resolution: lightened where stretched, darkened in the creases; texels neither
@@ -505,21 +556,25 @@ FurrowMaps FurrowGenerator::generate(PositionsRef positions, std::uint64_t salt)
     const bool same = aw == W && ah == H;
     tbb::parallel_for(Index{0}, ah, [&](Index y) {
       for (Index x = 0; x < aw; ++x) {
-        float dk, st;
+        float dk, st, uf[4] = {0, 0, 0, 0};
+        const std::size_t nu = std::min<std::size_t>(m.unfolds.size(), 4);
         if (same) {
           dk = darkening.pixels[static_cast<std::size_t>(y) * W + x];
           st = out.stretch.pixels[static_cast<std::size_t>(y) * W + x];
+          for (std::size_t u = 0; u < nu; ++u) uf[u] = unfold[u].pixels[static_cast<std::size_t>(y) * W + x];
         } else {
           const float u = (x + 0.5f) / aw, vv = 1.0f - (y + 0.5f) / ah;
           sample_bilinear(darkening, u, vv, &dk);
           sample_bilinear(out.stretch, u, vv, &st);
+          for (std::size_t k = 0; k < nu; ++k) sample_bilinear(unfold[k], u, vv, &uf[k]);
         }
         const float light = static_cast<float>(o.stretch_lightening) * std::min(1.0f, st / static_cast<float>(o.stretch_full));
         if (!(dk > 0) && !(light > 0)) continue;
         const std::size_t p = (static_cast<std::size_t>(y) * aw + x) * static_cast<std::size_t>(ac);
         for (Index c = 0; c < 3; ++c) {
           float lin = m.albedo_linear.pixels[p + c];
-          const float blur = m.albedo_blur.pixels[p + c];
+          float blur = m.albedo_blur.pixels[p + c];
+          for (std::size_t u = 0; u < nu; ++u) blur += uf[u] * (m.unfolds[u].albedo_blur.pixels[p + c] - blur);
           if (blur > lin) lin += light * (blur - lin);
           lin *= 1.0f - std::min(0.95f, dk * kCreaseTint[c]);
           out.albedo.pixels[p + c] = srgb ? linear_to_srgb(lin) : lin;

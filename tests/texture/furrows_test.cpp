@@ -284,6 +284,43 @@ TEST(Furrows, StretchSmoothsTheNeutralsDetailAndLightensItsCreases) {
   EXPECT_EQ(rest.albedo.pixels, s.albedo.pixels);
 }
 
+// A fold that opens flat (the upper lid closing): its shadow in the albedo, a band a few millimetres
+// across, and its groove in the displacement go where the profile has unfold_mm at the band's scale;
+// the 1 mm stretch rule alone leaves the band's middle as it was.
+TEST(Furrows, UnfoldingLiftsAFoldsShadowAtItsOwnScale) {
+  Scene s;
+  // 6 texels = 4.7 mm wide, across y (the stretch is along y, opening it)
+  for (Index y = 0; y < kTileSize; ++y) {
+    const bool band = y >= kTileSize / 2 - 3 && y < kTileSize / 2 + 3;
+    for (Index x = 0; x < kTileSize; ++x) {
+      s.displacement.at(y, x, 0) = band ? -2e-4f : 0.0f;
+      for (Index c = 0; c < 3; ++c) s.albedo.at(y, x, c) = band ? 0.3f : 0.6f;
+    }
+  }
+  const auto run = [&](double unfold_mm) {
+    FurrowOptions o = s.options();
+    o.profiles[0].unfold_mm = unfold_mm;
+    const FurrowGenerator g(s.rest, s.albedo, s.displacement, o);
+    return g.generate(s.squeezed(1.0f, 1.15f));
+  };
+  const FurrowMaps plain = run(0), unfolded = run(4.0);
+  const Index y = kTileSize / 2, x = kTileSize / 2;
+  // Linear-light lightening towards a 4 mm blur (sigma 5.1 texels: 44 % of it is band) by 0.6:
+  // 0.3 -> about 0.43 in sRGB; towards the 1 mm blur, under 0.01.
+  EXPECT_NEAR(unfolded.albedo.at(y, x, 0), 0.43f, 0.02f);
+  EXPECT_LT(plain.albedo.at(y, x, 0) - 0.3f, 0.01f);
+  EXPECT_FLOAT_EQ(unfolded.albedo.at(y - 20, x, 0), 0.6f) << "skin lighter than its surroundings is kept";
+  // The groove: 80 % of its 4 mm detail (56 % of its depth) removed, against 2 % at 1 mm.
+  EXPECT_NEAR(unfolded.displacement.at(y, x, 0) / -2e-4f, 1.0 - 0.8 * 0.56, 0.05);
+  EXPECT_GT(plain.displacement.at(y, x, 0) / -2e-4f, 0.95);
+  // unstretched: the neutral, bit for bit
+  FurrowOptions o = s.options();
+  o.profiles[0].unfold_mm = 4.0;
+  const FurrowMaps rest = FurrowGenerator(s.rest, s.albedo, s.displacement, o).generate(s.rest.positions);
+  EXPECT_EQ(rest.albedo.pixels, s.albedo.pixels);
+  EXPECT_EQ(rest.displacement.pixels, s.displacement.pixels);
+}
+
 TEST(Furrows, SameSeedSameBytesOtherSeedOtherPattern) {
   const Scene s;
   const MatrixX3fR p = s.squeezed(0.85f, 1.0f);
@@ -345,6 +382,7 @@ TEST(Furrows, BadInputIsRefused) {
   refused([](FurrowOptions& o) { o.profiles[0].onset = {0.2, 0.2}; }, "full strain must be above the onset");
   refused([](FurrowOptions& o) { o.profiles[0].coverage = {0, 0.5}; }, "coverage must be in (0");
   refused([](FurrowOptions& o) { o.profiles[0].undulation = 1.5; }, "undulation must be in [0, 1]");
+  refused([](FurrowOptions& o) { o.profiles[0].unfold_mm = -1; }, "unfold scale must be 0 (none) to 50 mm");
   refused([](FurrowOptions& o) { o.profiles[0].region = "cheeks"; }, "furrow profile 'cheeks': unknown face region group");
   refused([](FurrowOptions& o) { o.profiles[0].region = "forehead", o.profiles[0].fold = true; }, "centre line");
   refused([](FurrowOptions& o) { o.severity = 1.5; }, "severity must be in [0, 1]");

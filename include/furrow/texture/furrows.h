@@ -36,7 +36,8 @@
 ///    displacement's detail (its difference to a blur over `stretch_blur_mm`) is removed by
 ///    `stretch_smoothing` x min(s / stretch_full, 1), and the albedo's darker-than-its-surroundings
 ///    texels move towards the blur by `stretch_lightening` x the same. So build-maps' expanded maps are
-///    the smoothed neutral, not a copy of it.
+///    the smoothed neutral, not a copy of it. A region with `unfold_mm` (the upper eyelids: the
+///    supratarsal fold opens flat when the lid closes) removes its shading at that larger scale too.
 /// 7. Identity: the crease depth is modulated by the neutral displacement's own detail
 ///    (`neutral_modulation`), and the seed (with the expression's salt) decorrelates patterns.
 ///
@@ -79,6 +80,10 @@ struct FurrowProfile {
   /// Share of the buckling amplitude (spacing / pi) sqrt(excess strain) that the skin between the
   /// lines bulges by, in [0, 1]; 0 = creases in flat skin (not for a fold).
   double undulation = 0;
+  /// Where the skin unfolds: stretched, the neutral's shading darker than its surroundings at this
+  /// scale (a fold's shadow baked into a scan's albedo, the fold's own relief in its displacement) is
+  /// removed by the stretch rule as the `stretch_blur_mm` detail is; 0 = that detail only.
+  double unfold_mm = 0;
 };
 
 /// The default profiles: forehead, glabella, crows_feet, bunny_lines, upper_eyelids, lower_eyelids,
