@@ -26,7 +26,7 @@ struct DetectCommand {
 };
 
 bool is_photo(const fs::path& p) {
-  static const char* const kExt[] = {".png", ".jpg", ".jpeg", ".ppm", ".pgm", ".pnm", ".bmp", ".tif", ".tiff"};
+  static const char* const kExt[] = {".png", ".jpg", ".jpeg", ".ppm", ".pgm", ".pnm", ".tif", ".tiff"};
   const std::string ext = extension_of(p);
   for (const char* e : kExt) {
     if (ext == e) return true;
@@ -47,7 +47,7 @@ void run(const DetectCommand& cmd) {
     if (ec) throw IoError("cannot list " + cmd.images + ": " + ec.message());
     std::sort(images.begin(), images.end());
     if (images.empty()) {
-      throw InvalidInput("folder " + cmd.images + " has no images (.png, .jpg, .jpeg, .ppm, .pgm, .pnm, .bmp, .tif)");
+      throw InvalidInput("folder " + cmd.images + " has no images (.png, .jpg, .jpeg, .ppm, .pgm, .pnm, .tif)");
     }
   } else {
     if (!is_photo(input)) throw InvalidInput(cmd.images + ": not an image file (.png, .jpg, .ppm, .tif, ...)");

@@ -318,7 +318,7 @@ struct NormalsCommand {
 };
 
 bool is_image_file(const fs::path& p) {
-  static const char* const kExt[] = {".png", ".exr", ".tif", ".tiff", ".jpg", ".jpeg", ".hdr", ".ppm", ".pgm", ".bmp"};
+  static const char* const kExt[] = {".png", ".exr", ".tif", ".tiff", ".jpg", ".jpeg", ".hdr", ".ppm", ".pgm", ".pnm"};
   const std::string ext = extension_of(p);
   for (const char* e : kExt) {
     if (ext == e) return true;
