@@ -72,14 +72,18 @@ codec::Header header_of(const fs::path& path, codec::Format& format) {
   return h;
 }
 
+// Decoded in one pass (each decoder checks its header; a Radiance or PNM file is read once).
 codec::Decoded decode_file(const fs::path& path) {
-  codec::Format format;
-  (void)header_of(path, format);
+  check_path(path);
+  const codec::Format format = codec::sniff(path);
+  codec::Decoded d;
   try {
-    return codec::decode(path, format);
+    d = codec::decode(path, format);
   } catch (const codec::Failure& f) {
     rethrow(path, f);
   }
+  if (d.header.width <= 0 || d.header.height <= 0 || d.header.channels <= 0) throw InvalidInput(path.string() + " has no pixels");
+  return d;
 }
 
 // Decoded samples as floats: integers scaled to [0, 1] (value / 255, value / 65535).
