@@ -14,11 +14,17 @@ namespace furrow::codec {
 
 namespace {
 
-std::vector<unsigned char> slurp(const std::filesystem::path& path) {
+// The file's bytes, or its first `limit` bytes (enough for a header).
+std::vector<unsigned char> slurp(const std::filesystem::path& path, std::size_t limit = static_cast<std::size_t>(-1)) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Failure(std::string("cannot open: ") + std::strerror(errno), true);
-  return std::vector<unsigned char>(std::istreambuf_iterator<char>(in), {});
+  if (limit == static_cast<std::size_t>(-1)) return std::vector<unsigned char>(std::istreambuf_iterator<char>(in), {});
+  std::vector<unsigned char> head(limit);
+  in.read(reinterpret_cast<char*>(head.data()), static_cast<std::streamsize>(limit));
+  head.resize(static_cast<std::size_t>(in.gcount()));
+  return head;
 }
+constexpr std::size_t kHeaderBytes = 1 << 16;
 
 // A Radiance file's header: lines up to an empty one, then "-Y H +X W".
 struct RgbeLayout {
@@ -101,7 +107,7 @@ PnmLayout pnm_layout(const std::vector<unsigned char>& f) {
 
 }  // namespace
 
-Header read_hdr_header(const std::filesystem::path& path) { return rgbe_layout(slurp(path)).header; }
+Header read_hdr_header(const std::filesystem::path& path) { return rgbe_layout(slurp(path, kHeaderBytes)).header; }
 
 Decoded decode_hdr(const std::filesystem::path& path) {
   const std::vector<unsigned char> f = slurp(path);
@@ -147,7 +153,7 @@ Decoded decode_hdr(const std::filesystem::path& path) {
   return d;
 }
 
-Header read_pnm_header(const std::filesystem::path& path) { return pnm_layout(slurp(path)).header; }
+Header read_pnm_header(const std::filesystem::path& path) { return pnm_layout(slurp(path, kHeaderBytes)).header; }
 
 Decoded decode_pnm(const std::filesystem::path& path) {
   const std::vector<unsigned char> f = slurp(path);
