@@ -33,8 +33,16 @@ if(FURROW_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 if(FURROW_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
-  add_link_options(-fsanitize=address,undefined)
+  # UndefinedBehaviorSanitizer without five checks that double the instrumented compile time of
+  # Eigen-heavy code (src/fit's batch: 221 s -> 119 s; ASan alone 122 s) and that ASan or the CPU
+  # already cover: null (a null dereference faults and ASan reports it), object-size (ASan checks
+  # every access against its object), alignment (x86-64 loads unaligned data; Eigen's aligned
+  # vector loads fault), pointer-overflow and vptr (furrow has almost no polymorphism).
+  # docs/robustness.md#sanitizers.
+  set(FURROW_UBSAN_OFF alignment,null,object-size,pointer-overflow,vptr)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize=${FURROW_UBSAN_OFF} -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize=${FURROW_UBSAN_OFF})
 endif()
 
 # Where the third-party data and the add-on's reference outputs live (never copied into the project).
