@@ -8,6 +8,7 @@
 // tile, M_Face), or a 256 x 256 grid squeezed 20 ways where the data is missing. The textures are
 // fixtures (make_fixture_expression); the arithmetic does not depend on their content. Four distinct
 // texture pairs are cycled through the 20 expressions so that the benchmark fits in a few GB.
+#include <furrow/core/atomic_file.h>
 #include <furrow/geometry/primitives.h>
 #include <furrow/io/image_io.h>
 #include <furrow/io/obj.h>
@@ -176,6 +177,45 @@ void procedural_maps(benchmark::State& state) {
 
 }  // namespace
 
+// What durable writes cost a dataset sample: its eight files at a 256 px sample's sizes (colour PNG,
+// segmentation PNG, landmarks, normals PNG and EXR, depth EXR, dense landmarks .npy, metadata),
+// written with write_file_atomically (fsync of each file before its rename and of the folder after)
+// against the same bytes written to a temporary file and renamed, without syncing (what furrow did
+// before 2026-12-21). In a folder on the build's disk (not /tmp, which may be memory).
+const std::vector<std::size_t> kSampleFileBytes = {120000, 5000, 1400, 60000, 520000, 150000, 320000, 10000};
+
+fs::path sample_bench_dir() {
+  fs::path d = fs::current_path() / ("bench-sample-writes-" + std::to_string(::getpid()));
+  fs::create_directories(d);
+  return d;
+}
+
+void write_sample(benchmark::State& state) {
+  const bool durable = state.range(0) != 0;
+  const fs::path dir = sample_bench_dir();
+  std::vector<std::string> payload;
+  for (std::size_t k = 0; k < kSampleFileBytes.size(); ++k) payload.emplace_back(kSampleFileBytes[k], char('a' + k));
+  for (auto _ : state) {
+    for (std::size_t k = 0; k < payload.size(); ++k) {
+      const fs::path path = dir / ("000042_" + std::to_string(k) + ".bin");
+      if (durable) {
+        furrow::write_file_atomically(path, furrow::Overwrite::allow, [&](std::ostream& o) { o << payload[k]; });
+      } else {
+        const fs::path tmp = furrow::temporary_sibling(path);
+        {
+          std::ofstream o(tmp, std::ios::binary);
+          o << payload[k];
+        }
+        fs::rename(tmp, path);
+      }
+    }
+  }
+  fs::remove_all(dir);
+  state.counters["files"] = static_cast<double>(payload.size());
+}
+
+BENCHMARK(write_sample)->Name("write_dataset_sample_files/rename_only")->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(write_sample)->Name("write_dataset_sample_files/durable")->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(read_and_write_maps)->Name("read_write_maps_20_expressions_4k")->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
 BENCHMARK(build_maps)->Name("build_maps_20_expressions_4k")->Unit(benchmark::kSecond)->UseRealTime()->Iterations(2);
 BENCHMARK(procedural_maps)->Name("procedural_maps_20_expressions_4k")->Unit(benchmark::kSecond)->UseRealTime()->Iterations(1);

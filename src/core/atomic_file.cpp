@@ -4,6 +4,7 @@
 #include <atomic>
 #include <cerrno>
 #include <cstring>
+#include <fcntl.h>
 #include <unistd.h>
 
 namespace furrow {
@@ -28,18 +29,54 @@ fs::path temporary_sibling(const fs::path& path) {
   return tmp;
 }
 
+namespace {
+// fsync of a file's data or a folder's entries. A file system that cannot sync a folder (EINVAL) or
+// is read-only (EROFS: nothing to flush) is not an error.
+void sync_path(const fs::path& p, bool directory) {
+  const int fd = ::open(p.c_str(), O_RDONLY | O_CLOEXEC | (directory ? O_DIRECTORY : 0));
+  if (fd < 0) throw IoError("cannot open " + p.string() + " to flush it to disk: " + std::strerror(errno));
+  int rc;
+  do {
+    rc = ::fsync(fd);
+  } while (rc != 0 && errno == EINTR);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0 && err != EINVAL && err != EROFS)
+    throw IoError("cannot flush " + p.string() + " to disk: " + std::strerror(err));
+}
+
+fs::path parent_of(const fs::path& path) { return path.has_parent_path() ? path.parent_path() : fs::path("."); }
+}  // namespace
+
+void sync_file(const fs::path& path) { sync_path(path, false); }
+void sync_directory(const fs::path& dir) { sync_path(dir, true); }
+
 void commit_temporary(const fs::path& temporary, const fs::path& path) {
   std::error_code ec;
+  try {
+    sync_file(temporary);
+  } catch (...) {
+    fs::remove(temporary, ec);
+    throw;
+  }
   fs::rename(temporary, path, ec);
   if (ec) {
     fs::remove(temporary, ec);
     throw IoError("cannot rename " + temporary.string() + " to " + path.string() + ": " + ec.message());
   }
+  sync_directory(parent_of(path));
 }
 
 namespace {
 // Without overwrite, hard-link the temporary to the target (fails if the target appeared meanwhile).
 void commit_no_replace(const fs::path& temporary, const fs::path& path) {
+  try {
+    sync_file(temporary);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(temporary, ec);
+    throw;
+  }
   if (::link(temporary.c_str(), path.c_str()) != 0) {
     const int err = errno;
     std::error_code ec;
@@ -49,6 +86,7 @@ void commit_no_replace(const fs::path& temporary, const fs::path& path) {
   }
   std::error_code ec;
   fs::remove(temporary, ec);
+  sync_directory(parent_of(path));
 }
 }  // namespace
 

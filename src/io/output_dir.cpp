@@ -1,3 +1,4 @@
+#include <furrow/core/atomic_file.h>
 #include <furrow/core/error.h>
 #include <furrow/io/output_dir.h>
 
@@ -208,6 +209,7 @@ std::optional<fs::path> swap_output_dir(const fs::path& staging, const fs::path&
     fs::remove_all(staging, ec);  // furrow's own temporary folder
     throw IoError("cannot move " + staging.string() + " to " + dir.string() + ": " + why + "; " + restored);
   }
+  sync_directory(dir.has_parent_path() ? dir.parent_path() : fs::path("."));  // the rename, durable
   if (aside && !remove_listed(*aside)) return aside;
   return std::nullopt;
 }

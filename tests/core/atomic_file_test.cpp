@@ -1,6 +1,7 @@
 #include <furrow/core/atomic_file.h>
 #include <furrow/core/error.h>
 
+#include "support/expect.h"
 #include "support/test_data.h"
 
 #include <gtest/gtest.h>
@@ -58,6 +59,20 @@ TEST(AtomicFile, FileSizeLimitIsAnIoError) {
                                      [](std::ostream& o) { o.setstate(std::ios::badbit); }),
                IoError);
   EXPECT_TRUE(tmp.entries().empty());
+}
+
+// Durability (fsync of the file, then of its folder) cannot be shown without cutting the power; what
+// can be checked is that the syncs run on the right paths and that a path they cannot open is an
+// IoError naming it, the temporary file removed.
+TEST(AtomicFile, SyncsNameWhatTheyCannotFlush) {
+  test::TempDir tmp;
+  test::write_text(tmp / "a.txt", "x");
+  sync_file(tmp / "a.txt");
+  sync_directory(tmp.path());
+  test::expect_io_error([&] { sync_file(tmp / "missing.txt"); }, "missing.txt");
+  test::expect_io_error([&] { sync_directory(tmp / "a.txt"); }, "a.txt");
+  test::expect_io_error([&] { commit_temporary(tmp / "gone.tmp", tmp / "b.txt"); }, "gone.tmp");
+  EXPECT_EQ(tmp.entries(), std::vector<std::string>{"a.txt"});
 }
 
 }  // namespace
