@@ -155,7 +155,9 @@ void run(const ProceduralCommand& cmd) {
       profiles.push_back({{"region", p.region}, {"fold", p.fold}, {"spacing_mm", p.spacing_mm}, {"width_mm", range(p.width_mm)},
                           {"depth_mm", range(p.depth_mm)}, {"coverage", range(p.coverage)}, {"onset", range(p.onset)},
                           {"full_strain", p.full_strain}, {"darkening", range(p.darkening)}, {"elongation", p.elongation},
-                          {"undulation", p.undulation}, {"unfold_mm", p.unfold_mm}});
+                          {"undulation", p.undulation}, {"unfold_mm", p.unfold_mm},
+                          {"driver", p.driver == FurrowDriver::stretch ? "stretch" : "compression"},
+                          {"overlay", p.overlay}});
     }
     const nlohmann::json j = {
         {"furrow_procedural_furrows", 1},

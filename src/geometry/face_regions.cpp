@@ -1,13 +1,17 @@
 #include <furrow/core/error.h>
 #include <furrow/geometry/displacement.h>
 #include <furrow/geometry/face_regions.h>
+#include <furrow/geometry/topology.h>
 
 #include <Eigen/Geometry>
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <map>
 #include <numbers>
+#include <queue>
 
 namespace furrow {
 namespace {
@@ -16,6 +20,13 @@ using Vec2 = Eigen::Vector2d;
 
 // Margin of every soft constraint, in units of D.
 constexpr double kMargin = 0.03;
+// The lid creases' lines (docs/regions.md), in D: the upper crease's height above the upper lid's
+// margin along the skin (6.7 mm at D = 89 mm; 6.4 +- 1.2 mm measured, Cartwright et al. 1994), the
+// lower crease's distance below the lower lid's margin in the frontal plane (5 to 7 mm), and the
+// half-width of their bands.
+constexpr double kUpperCreaseHeight = 0.075;
+constexpr double kLowerCreaseDrop = 0.06;
+constexpr double kCreaseBand = 0.04;
 
 // 0 below lo, 1 above hi, a cubic smooth step between.
 double smooth(double x, double lo, double hi) {
@@ -51,6 +62,49 @@ Polyline polyline(const std::vector<Vec2>& points) {
   return l;
 }
 
+// Shortest-path distances over the mesh's edges from `sources`, through `allowed` vertices only
+// (infinity where unreached); `parent` (optional) gets each vertex's predecessor (-1 at a source).
+std::vector<double> edge_distances(const Mesh& mesh, const EdgeTopology& topology, const std::vector<char>& allowed,
+                                   const std::vector<Index>& sources, std::vector<Index>* parent = nullptr) {
+  const Index nv = mesh.vertex_count();
+  std::vector<double> dist(static_cast<std::size_t>(nv), std::numeric_limits<double>::infinity());
+  if (parent) parent->assign(static_cast<std::size_t>(nv), -1);
+  using Item = std::pair<double, Index>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  for (Index s : sources) {
+    dist[static_cast<std::size_t>(s)] = 0;
+    queue.push({0.0, s});
+  }
+  while (!queue.empty()) {
+    const auto [d, v] = queue.top();
+    queue.pop();
+    if (d > dist[static_cast<std::size_t>(v)]) continue;
+    for (Index e = topology.offsets[v]; e < topology.offsets[v + 1]; ++e) {
+      const Index u = topology.neighbors[e];
+      if (!allowed[static_cast<std::size_t>(u)]) continue;
+      const double nd = d + (mesh.positions.row(u) - mesh.positions.row(v)).cast<double>().norm();
+      if (nd < dist[static_cast<std::size_t>(u)]) {
+        dist[static_cast<std::size_t>(u)] = nd;
+        if (parent) (*parent)[static_cast<std::size_t>(u)] = v;
+        queue.push({nd, u});
+      }
+    }
+  }
+  return dist;
+}
+
+// The vertices of a shortest edge path from a to b through `allowed` vertices (a alone if b is not
+// reached).
+std::vector<Index> edge_path(const Mesh& mesh, const EdgeTopology& topology, const std::vector<char>& allowed, Index a,
+                             Index b) {
+  std::vector<Index> parent;
+  const std::vector<double> dist = edge_distances(mesh, topology, allowed, {a}, &parent);
+  if (!std::isfinite(dist[static_cast<std::size_t>(b)])) return {a};
+  std::vector<Index> path;
+  for (Index v = b; v >= 0; v = parent[static_cast<std::size_t>(v)]) path.push_back(v);
+  return path;
+}
+
 // Distance from q to the segment ab, and the segment parameter of the closest point (unclamped).
 double segment_distance(const Vec2& q, const Vec2& a, const Vec2& b, double* t_out) {
   const Vec2 ab = b - a;
@@ -70,6 +124,8 @@ const std::map<std::string, std::vector<std::string>>& groups() {
       {"bunny_lines", {"bunny_right", "bunny_left"}},
       {"nasolabial", {"nasolabial_right", "nasolabial_left"}},
       {"marionette", {"marionette_right", "marionette_left"}},
+      {"upper_lid_creases", {"upper_lid_crease_right", "upper_lid_crease_left"}},
+      {"lower_lid_creases", {"lower_lid_crease_right", "lower_lid_crease_left"}},
   };
   return g;
 }
@@ -80,13 +136,15 @@ const std::vector<std::string>& face_region_names() {
   static const std::vector<std::string> n = {
       "forehead",          "glabella",         "crows_feet_right",   "crows_feet_left",  "upper_eyelid_right",
       "upper_eyelid_left", "lower_eyelid_right", "lower_eyelid_left", "bunny_right",      "bunny_left",
-      "nasolabial_right",  "nasolabial_left",  "marionette_right",   "marionette_left"};
+      "nasolabial_right",  "nasolabial_left",  "marionette_right",   "marionette_left",  "upper_lid_crease_right",
+      "upper_lid_crease_left", "lower_lid_crease_right", "lower_lid_crease_left"};
   return n;
 }
 
 const std::vector<std::string>& face_region_groups() {
-  static const std::vector<std::string> g = {"forehead",   "glabella",    "crows_feet", "eyelids",   "upper_eyelids",
-                                             "lower_eyelids", "bunny_lines", "nasolabial", "marionette"};
+  static const std::vector<std::string> g = {"forehead",      "glabella",    "crows_feet", "eyelids",
+                                             "upper_eyelids", "lower_eyelids", "bunny_lines", "nasolabial",
+                                             "marionette",    "upper_lid_creases", "lower_lid_creases"};
   return g;
 }
 
@@ -167,7 +225,7 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
     FaceRegion r;
     r.name = name;
     r.weight.assign(static_cast<std::size_t>(nv), 0.0f);
-    if (name.rfind("nasolabial", 0) == 0 || name.rfind("marionette", 0) == 0)
+    if (name.rfind("nasolabial", 0) == 0 || name.rfind("marionette", 0) == 0 || name.find("_lid_crease_") != std::string::npos)
       r.centerline_distance.assign(static_cast<std::size_t>(nv), 0.0f);
     out.regions.push_back(std::move(r));
   }
@@ -210,6 +268,12 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
       set("lower_eyelid_" + side, between(q.x(), x_lo - 0.03 * D, x_hi + 0.03 * D, m) *
                                       between(q.y(), eye.lower.at(q.x()) - 0.17 * D, eye.lower.at(q.x()), m) *
                                       above(nz, 0.0, 0.2));
+      // The lower lid's crease (infratarsal), as a line kLowerCreaseDrop below W(x); the upper one is
+      // measured along the skin, after this loop.
+      const double dl = std::abs(q.y() - (eye.lower.at(q.x()) - kLowerCreaseDrop * D));
+      FaceRegion& lc = region("lower_lid_crease_" + side);
+      lc.centerline_distance[static_cast<std::size_t>(v)] = static_cast<float>(dl);
+      set(lc.name, between(q.x(), x_lo, x_hi, m) * above(nz, 0.0, 0.2) * below(dl, kCreaseBand * D, m));
     }
     for (const Side& sd : sides) {
       const std::string side = sd.side;
@@ -229,6 +293,43 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
       FaceRegion& mr = region("marionette_" + side);
       mr.centerline_distance[static_cast<std::size_t>(v)] = static_cast<float>(d);
       set(mr.name, below(d, 0.05 * D, m) * between(t, 0.0, 1.0, 0.15) * above(nz, 0.0, 0.2));
+    }
+  }
+
+  // The upper lid's crease lies kUpperCreaseHeight above the lid margin along the skin, not in the
+  // frontal plane: on an open eye the skin between them folds back under the skin above, so a
+  // height in the plane would cross the fold twice. Distances are shortest paths over the mesh's
+  // edges inside the upper lid's region, from the margin (the edge paths joining the lid's
+  // landmarks, e.g. 36-37-38-39).
+  const EdgeTopology topology = build_edge_topology(mesh);
+  for (const Eye& eye : eyes) {
+    const std::string side = eye.side;
+    const FaceRegion& lid = region("upper_eyelid_" + side);
+    FaceRegion& crease = region("upper_lid_crease_" + side);
+    std::vector<char> allowed(static_cast<std::size_t>(nv), 0);
+    for (Index v = 0; v < nv; ++v) allowed[static_cast<std::size_t>(v)] = lid.weight[static_cast<std::size_t>(v)] > 0;
+    const int first = eye.outer < eye.inner ? eye.outer : eye.inner;  // 36..39 or 42..45
+    std::vector<Index> margin;
+    for (int k = first; k < first + 3; ++k) {
+      const Index a = ibug68[static_cast<std::size_t>(k)], b = ibug68[static_cast<std::size_t>(k + 1)];
+      allowed[static_cast<std::size_t>(a)] = allowed[static_cast<std::size_t>(b)] = 1;
+      const std::vector<Index> path = edge_path(mesh, topology, allowed, a, b);
+      margin.insert(margin.end(), path.begin(), path.end());
+    }
+    const std::vector<double> along = edge_distances(mesh, topology, allowed, margin);
+    const double x_lo = std::min(L(eye.outer).x(), L(eye.inner).x());
+    const double x_hi = std::max(L(eye.outer).x(), L(eye.inner).x());
+    for (Index v = 0; v < nv; ++v) {
+      const double g = along[static_cast<std::size_t>(v)];
+      if (!candidate[static_cast<std::size_t>(v)] || !std::isfinite(g)) {
+        crease.centerline_distance[static_cast<std::size_t>(v)] = static_cast<float>(D);
+        continue;
+      }
+      const double d = std::abs(g - kUpperCreaseHeight * D);
+      crease.centerline_distance[static_cast<std::size_t>(v)] = static_cast<float>(d);
+      const double w = between(mesh.positions(v, 0), x_lo, x_hi, m) * above(normals(v, 2), 0.0, 0.2) *
+                       below(d, kCreaseBand * D, m);
+      if (w > 0) crease.weight[static_cast<std::size_t>(v)] = static_cast<float>(w);
     }
   }
   return out;

@@ -107,7 +107,10 @@ void phasor(const Impulses& im, float px, float py, float kx, float ky, float a,
   amplitude = std::sqrt(re * re + im_sum * im_sum) / sigma;
 }
 
-bool is_fold_group(const std::string& region) { return region == "nasolabial" || region == "marionette"; }
+bool is_fold_group(const std::string& region) {
+  return region == "nasolabial" || region == "marionette" || region == "upper_lid_creases" ||
+         region == "lower_lid_creases";
+}
 
 void check_range(const SeverityRange& r, const std::string& what, double lo, double hi, bool lo_open, bool hi_open) {
   for (double v : {r.young, r.deep}) {
@@ -130,6 +133,7 @@ struct Layer {
   double threshold = 0;         // presence: amplitude above sqrt(-ln coverage)
   double onset = 0, full = 0, darkening = 0;
   double undulation = 0;        // share of the buckling amplitude between the lines
+  bool by_stretch = false;      // onset and full are stretches (FurrowDriver::stretch)
   float elongation = 3;
   double cell = 1;              // impulse cell, texels
 };
@@ -155,10 +159,18 @@ std::vector<FurrowProfile> default_furrow_profiles() {
   add("marionette",    true,  0.0,  {3.0, 6.0},  {0.4, 2.5},   {1.0, 1.0},   {0.02, 0.005}, 0.10, {0.10, 0.30}, 1.0, 0.0);
   add("skin",          false, 5.0,  {0.6, 1.4},  {0.05, 0.35}, {0.30, 0.70}, {0.04, 0.015}, 0.12, {0.10, 0.30}, 2.5, 0.5);
   add("microrelief",   false, 1.2,  {0.2, 0.35}, {0.02, 0.08}, {0.80, 1.0},  {0.02, 0.005}, 0.10, {0.03, 0.08}, 2.0, 0.0);
+  // The lid creases, on top of the lids' fine lines (last, so that the other profiles keep their
+  // patterns' seeds). The upper one deepens with the stretch of the closing lid (onset and full are
+  // stretches), the lower one with the lower lid's compression.
+  add("upper_lid_creases", true, 0.0, {0.8, 1.6},  {0.15, 0.6},  {1.0, 1.0},   {0.05, 0.02},  0.30, {0.30, 0.55}, 1.0, 0.0);
+  add("lower_lid_creases", true, 0.0, {1.0, 2.0},  {0.20, 0.8},  {1.0, 1.0},   {0.03, 0.01},  0.12, {0.25, 0.50}, 1.0, 0.0);
   // The upper lid's fold (the supratarsal crease and the skin hanging over it, a few millimetres
   // across) opens flat when the lid closes: its shadow in a scan's albedo goes with it.
-  for (FurrowProfile& q : p)
+  for (FurrowProfile& q : p) {
     if (q.region == "upper_eyelids") q.unfold_mm = 4.0;
+    if (q.region == "upper_lid_creases") q.driver = FurrowDriver::stretch;
+    if (q.region == "upper_lid_creases" || q.region == "lower_lid_creases") q.overlay = true;
+  }
   return p;
 }
 
@@ -196,7 +208,12 @@ void validate(const FurrowOptions& o) {
         throw InvalidInput(w + e.what());
       }
     }
-    require(!p.fold || is_fold_group(p.region), w + "only the nasolabial and marionette regions have a centre line for a fold");
+    require(!p.fold || is_fold_group(p.region),
+            w + "only the nasolabial, marionette and lid-crease regions have a centre line for a fold");
+    require(p.driver == FurrowDriver::compression || p.fold,
+            w + "only a fold can be driven by stretch (a line pattern runs across the compression)");
+    require(!p.overlay || (p.region != "skin" && p.region != "microrelief"),
+            w + "the skin and microrelief profiles cannot be overlays");
     if (!p.fold) require(std::isfinite(p.spacing_mm) && p.spacing_mm > 0, w + "spacing must be > 0 mm");
     check_range(p.width_mm, w + "width (mm)", 0, 1e3, true, false);
     check_range(p.depth_mm, w + "depth (mm)", 0, 1e2, false, false);
@@ -328,8 +345,9 @@ FurrowGenerator::FurrowGenerator(const Mesh& neutral, const ImageF& albedo, cons
     l.full = p.full_strain;
     l.darkening = p.darkening.at(sev);
     l.undulation = p.fold ? 0.0 : p.undulation;
+    l.by_stretch = p.driver == FurrowDriver::stretch;
     m.layers.push_back(l);
-    m.absolute.push_back(p.region == "microrelief");
+    m.absolute.push_back(p.region == "microrelief" || p.overlay);
     if (p.region == "microrelief") {
       m.weight.col(static_cast<Index>(k)).setOnes();
     } else if (p.region == "skin") {
@@ -454,8 +472,13 @@ FurrowMaps FurrowGenerator::generate(PositionsRef positions, std::uint64_t salt)
   const std::uint64_t key = splitmix(o.seed ^ splitmix(salt + 0x51ed27ull));
   std::vector<Impulses> impulses(static_cast<std::size_t>(nl));
   double min_onset = 1.0;
+  std::vector<Index> stretch_layers;  // the folds that stretch deepens
   for (Index k = 0; k < nl; ++k) {
     const Layer& l = m.layers[static_cast<std::size_t>(k)];
+    if (l.by_stretch) {
+      if (m.weight.col(k).maxCoeff() > 0) stretch_layers.push_back(k);
+      continue;
+    }
     min_onset = std::min(min_onset, l.onset);
     if (!l.fold && l.depth_units + l.darkening > 0 && m.weight.col(k).maxCoeff() > 0)
       impulses[static_cast<std::size_t>(k)] =
@@ -479,6 +502,22 @@ FurrowMaps FurrowGenerator::generate(PositionsRef positions, std::uint64_t salt)
           unfold[u].pixels[i] = std::min(1.0f, wu);
         }
       }
+      // Folds deepened by stretch: one crease along their line, no orientation needed.
+      float h_stretch = 0, dark_stretch = 0;
+      for (const Index k : stretch_layers) {
+        const Layer& l = m.layers[static_cast<std::size_t>(k)];
+        const float s = out.stretch.pixels[i];
+        const float wk = b0 * m.weight(v[0], k) + r.b1 * m.weight(v[1], k) + r.b2 * m.weight(v[2], k);
+        if (!(wk > 1e-3f) || !(s > l.onset)) continue;
+        const float f = std::sqrt(std::min(1.0f, static_cast<float>((s - l.onset) / (l.full - l.onset))));
+        const float dist = b0 * m.fold_distance(v[0], k) + r.b1 * m.fold_distance(v[1], k) + r.b2 * m.fold_distance(v[2], k);
+        const float z = dist / static_cast<float>(l.sigma_fold_units);
+        const float c = wk * std::exp(-0.5f * z * z) * f;
+        h_stretch -= c * static_cast<float>(l.depth_units) * m.modulation[i];
+        dark_stretch += c * static_cast<float>(l.darkening);
+      }
+      out.height.pixels[i] = h_stretch;
+      darkening.pixels[i] = std::min(dark_stretch, 0.95f);
       float t6[6];
       for (int j = 0; j < 6; ++j) t6[j] = b0 * tensors(v[0], j) + r.b1 * tensors(v[1], j) + r.b2 * tensors(v[2], j);
       Eigen::Vector3f d;
@@ -495,11 +534,11 @@ FurrowMaps FurrowGenerator::generate(PositionsRef positions, std::uint64_t salt)
       out.orientation.pixels[2 * i + 1] = gx / g;
       for (Index k = 0; k < nl; ++k)
         w[static_cast<std::size_t>(k)] = b0 * m.weight(v[0], k) + r.b1 * m.weight(v[1], k) + r.b2 * m.weight(v[2], k);
-      float h = 0, dark = 0;
+      float h = h_stretch, dark = dark_stretch;
       for (Index k = 0; k < nl; ++k) {
         const float wk = w[static_cast<std::size_t>(k)];
         const Layer& l = m.layers[static_cast<std::size_t>(k)];
-        if (!(wk > 1e-3f) || !(eps > l.onset)) continue;
+        if (l.by_stretch || !(wk > 1e-3f) || !(eps > l.onset)) continue;
         const float f = std::sqrt(std::min(1.0f, static_cast<float>((eps - l.onset) / (l.full - l.onset))));
         float profile = 0, presence = 1, bulge = 0;
         if (l.fold) {

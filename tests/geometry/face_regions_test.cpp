@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <tuple>
 
 namespace furrow {
 namespace {
@@ -90,6 +92,48 @@ TEST(FaceRegions, EachRegionIsWhereTheAnatomyPutsIt) {
     if (fold.weight[v] >= 0.999f) {
       ASSERT_LE(fold.centerline_distance[v], 0.0805 * D);
     }
+  }
+}
+
+// The lid creases: the upper one along the skin 0.075 D above the lid margin, so on the open eye
+// (where the skin between them folds back under the skin above) it lies above the margin and behind
+// the lid's front; the lower one 0.06 D below the lower lid's margin; each one line per eye.
+TEST(FaceRegions, LidCreasesRunAlongTheLidsAtTheirHeight) {
+  const Ict& f = ict();
+  const double D = f.regions.unit;
+  // per eye: its side, an upper lid landmark, the corners and the lower lid landmarks
+  for (const auto& [side, upper_lm, c0, c1, l0, l1] :
+       {std::tuple{"right", 37, 36, 39, 40, 41}, std::tuple{"left", 44, 42, 45, 46, 47}}) {
+    const double corner_y = std::max(f.landmark(c0).y(), f.landmark(c1).y());
+    const double lower_y = std::min(f.landmark(l0).y(), f.landmark(l1).y());
+    const FaceRegion& upper = *f.regions.find(std::string("upper_lid_crease_") + side);
+    const FaceRegion& lower = *f.regions.find(std::string("lower_lid_crease_") + side);
+    const FaceRegion& lid = *f.regions.find(std::string("upper_eyelid_") + side);
+    ASSERT_TRUE(upper.is_line());
+    ASSERT_TRUE(lower.is_line());
+    std::size_t on_upper = 0, on_lower = 0;
+    double lid_front = -1e9;
+    for (Index v = 0; v < f.neutral.vertex_count(); ++v)
+      if (lid.weight[static_cast<std::size_t>(v)] >= 0.999f) lid_front = std::max(lid_front, double(f.neutral.positions(v, 2)));
+    for (Index v = 0; v < f.neutral.vertex_count(); ++v) {
+      const Eigen::Vector3d p = f.neutral.positions.row(v).cast<double>().transpose();
+      const std::size_t i = static_cast<std::size_t>(v);
+      if (upper.weight[i] >= 0.999f && upper.centerline_distance[i] < 0.01 * D) {
+        ++on_upper;
+        EXPECT_GT(p.y(), f.landmark(upper_lm).y()) << side << " upper crease vertex " << v << " is below the lid margin";
+        EXPECT_LT(p.y(), f.landmark(upper_lm).y() + 0.1 * D) << side << " upper crease vertex " << v;
+        EXPECT_LT(p.z(), lid_front) << side << " upper crease vertex " << v << " is the lid's foremost point";
+      }
+      if (lower.weight[i] >= 0.999f && lower.centerline_distance[i] < 0.01 * D) {
+        ++on_lower;
+        EXPECT_LT(p.y(), corner_y - 0.03 * D) << side << " lower crease vertex " << v << " is not below the lid";
+        EXPECT_GT(p.y(), lower_y - 0.09 * D) << side << " lower crease vertex " << v << " is too far below the lid";
+      }
+    }
+    std::printf("[face regions] %s lid creases: %zu vertices on the upper line, %zu on the lower\n", side, on_upper,
+                on_lower);
+    EXPECT_GE(on_upper, 6u) << side;
+    EXPECT_GE(on_lower, 6u) << side;
   }
 }
 

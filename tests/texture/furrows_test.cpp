@@ -321,6 +321,73 @@ TEST(Furrows, UnfoldingLiftsAFoldsShadowAtItsOwnScale) {
   EXPECT_EQ(rest.displacement.pixels, s.displacement.pixels);
 }
 
+// A fold driven by stretch (the closed upper lid's crease): one crease along its region's line,
+// absent at rest and under compression, as deep as the profile at full stretch and by the square
+// root below it; an overlay leaves the partition of the skin, and the skin's own pattern, as it was.
+TEST(Furrows, AStretchDrivenFoldCreasesAlongItsLineWhereTheSkinIsPulledTaut) {
+  const Scene s;
+  const Index nv = s.rest.vertex_count();
+  const float y0 = 0.5f * (s.rest.positions.col(1).minCoeff() + s.rest.positions.col(1).maxCoeff());  // a vertex row
+  FaceRegions regions;
+  regions.unit = 1;
+  FaceRegion line;
+  line.name = "upper_lid_crease_right";
+  line.weight.assign(static_cast<std::size_t>(nv), 1.0f);
+  line.centerline_distance.resize(static_cast<std::size_t>(nv));
+  for (Index v = 0; v < nv; ++v) line.centerline_distance[static_cast<std::size_t>(v)] = std::abs(s.rest.positions(v, 1) - y0);
+  regions.regions = {line};
+  FurrowOptions o = s.options();
+  FurrowProfile crease;
+  crease.region = "upper_lid_creases";
+  crease.fold = true;
+  crease.driver = FurrowDriver::stretch;
+  crease.overlay = true;
+  crease.width_mm = {2.0, 2.0};  // 0.02 units: 2.56 texels at half depth
+  crease.depth_mm = {0.5, 0.5};
+  crease.coverage = {1.0, 1.0};
+  crease.onset = {0.02, 0.02};
+  crease.full_strain = 0.1;
+  crease.darkening = {0.3, 0.3};
+  crease.undulation = 0;
+  o.profiles.push_back(crease);
+  const FurrowGenerator g(s.rest, s.albedo, s.displacement, o, &regions);
+  const Index x = kTileSize / 2;
+  const Index row = static_cast<Index>(std::lround((1.0f - 0.5f) * kTileSize));  // v = 0.5 at the line
+  const auto deepest = [&](const FurrowMaps& f) {
+    float h = 0;
+    for (Index y = 0; y < kTileSize; ++y) h = std::min(h, f.height.at(y, x, 0));
+    return h;
+  };
+  for (const MatrixX3fR& p : {s.rest.positions, s.squeezed(1.0f, 1.01f)}) {
+    const FurrowMaps f = g.generate(p);
+    for (float v : f.height.pixels) ASSERT_EQ(v, 0.0f) << "no stretch above the onset, no crease";
+  }
+  const float depth = 0.5f * 0.01f;
+  const FurrowMaps full = g.generate(s.squeezed(1.0f, 1.15f));
+  EXPECT_NEAR(deepest(full), -depth, 0.12f * depth);
+  EXPECT_NEAR(full.height.at(row, x, 0), deepest(full), 0.12f * depth) << "the crease is on its line";
+  EXPECT_GT(full.height.at(row + 6, x, 0), -0.02f * depth) << "one crease, 2 mm wide: 6 texels away it is gone";
+  EXPECT_GT(full.height.at(row - 6, x, 0), -0.02f * depth);
+  EXPECT_LT(full.albedo.at(row, x, 0), 0.6f * 0.98f) << "the crease darkens";
+  const FurrowMaps half = g.generate(s.squeezed(1.0f, 1.04f));  // sqrt((0.04 - 0.02) / 0.08) = 0.5
+  EXPECT_NEAR(deepest(half) / deepest(full), 0.5, 0.05);
+  // The overlay adds on top of the skin's partition: the skin's compression pattern is as without it.
+  const FurrowGenerator skin_only(s.rest, s.albedo, s.displacement, s.options(), &regions);
+  const MatrixX3fR squeezed = s.squeezed(0.9f, 1.0f);
+  EXPECT_EQ(g.generate(squeezed).height.pixels, skin_only.generate(squeezed).height.pixels);
+  FurrowOptions partitioned = o;
+  partitioned.profiles.back().overlay = false;
+  const FurrowGenerator shared(s.rest, s.albedo, s.displacement, partitioned, &regions);
+  EXPECT_NE(shared.generate(squeezed).height.pixels, skin_only.generate(squeezed).height.pixels)
+      << "not an overlay, the line's region takes its weight from the skin";
+  // a line pattern cannot be driven by stretch
+  FurrowOptions pattern = o;
+  pattern.profiles.back().fold = false;
+  pattern.profiles.back().region = "upper_eyelids";
+  test::expect_invalid([&] { FurrowGenerator(s.rest, s.albedo, s.displacement, pattern, &regions); },
+                       "only a fold can be driven by stretch");
+}
+
 TEST(Furrows, SameSeedSameBytesOtherSeedOtherPattern) {
   const Scene s;
   const MatrixX3fR p = s.squeezed(0.85f, 1.0f);

@@ -24,10 +24,13 @@
 /// | bunny_{right,left} | 0.03 D to 0.16 D from the midline, on its side; from landmark 30 + 0.08 D up to landmark 27 + 0.03 D |
 /// | nasolabial_{right,left} | within 0.08 D of the segment from the alar crease (landmark 31/35 moved 0.09 D out and 0.06 D up) to 0.08 D out and 0.03 D below the mouth corner (48/54) |
 /// | marionette_{right,left} | within 0.05 D of the segment from 0.02 D out and 0.04 D below the mouth corner to 0.28 D further down (0.01 D out) |
+/// | upper_lid_crease_{right,left} | between the eye corners, inside upper_eyelid: within 0.04 D of the line 0.075 D above the lid margin along the skin (shortest edge paths from the margin's edge path through the lid landmarks) |
+/// | lower_lid_crease_{right,left} | between the eye corners: within 0.04 D of the line W(x) - 0.06 D |
 ///
 /// "right" is the subject's right (landmarks 36-41, 17-21, 31, 48: -x). The line regions (nasolabial,
-/// marionette) also carry each vertex's distance to their centre line, in mesh units: a fold is one
-/// crease along that line, not a pattern of lines.
+/// marionette, the lid creases) also carry each vertex's distance to their centre line, in mesh units
+/// (the frontal (x, y) plane's, and along the skin for the upper lid crease): a fold is one crease
+/// along that line, not a pattern of lines.
 
 #include <furrow/core/mesh.h>
 #include <furrow/core/types.h>
@@ -40,8 +43,8 @@ namespace furrow {
 struct FaceRegion {
   std::string name;
   std::vector<float> weight;               ///< #V, in [0, 1]
-  /// #V: distance (mesh units) to the region's centre line in the frontal (x, y) plane; empty for
-  /// area regions.
+  /// #V: distance (mesh units) to the region's centre line (in the frontal (x, y) plane, or along the
+  /// skin for the upper lid crease); empty for area regions.
   std::vector<float> centerline_distance;
   bool is_line() const { return !centerline_distance.empty(); }
 };
@@ -59,7 +62,8 @@ struct FaceRegions {
 /// The region names, in order.
 const std::vector<std::string>& face_region_names();
 /// The groups, both sides together: forehead, glabella, crows_feet, eyelids (upper and lower),
-/// upper_eyelids, lower_eyelids, bunny_lines, nasolabial, marionette.
+/// upper_eyelids, lower_eyelids, bunny_lines, nasolabial, marionette, upper_lid_creases,
+/// lower_lid_creases.
 const std::vector<std::string>& face_region_groups();
 /// The regions of a group. \throws InvalidInput naming the groups for an unknown one.
 const std::vector<std::string>& face_region_group_members(const std::string& group);

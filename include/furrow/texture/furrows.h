@@ -20,8 +20,10 @@
 ///    A > sqrt(-ln coverage), with a soft edge, so `coverage` is the share of the pattern's length
 ///    with lines and lines end where the phase field has its singularities. The window is
 ///    `elongation` times longer along the lines than across them.
-///    A fold (the nasolabial and marionette regions) is one crease along the region's centre line
-///    (geometry/face_regions.h) instead of a pattern.
+///    A fold (the nasolabial, marionette and lid-crease regions) is one crease along the region's
+///    centre line (geometry/face_regions.h) instead of a pattern. The upper lid's crease is driven by
+///    stretch: closing the lid pulls its skin taut and the crease, tied to the levator's fibres, stays
+///    as a line (FurrowDriver::stretch).
 /// 4. Depth: zero below an onset strain; past it `depth x sqrt((eps - onset) / (full_strain - onset))`,
 ///    capped at `depth` (thin-skin buckling's square-root growth). Albedo darkens in the crease by
 ///    `darkening` x the same profile (linear colour, slightly warmer: shadowed skin reads redder).
@@ -63,6 +65,10 @@ struct SeverityRange {
   double at(double severity) const { return young + (deep - young) * severity; }
 };
 
+/// What deepens a profile's creases: the compressive strain eps (expression wrinkles), or the stretch
+/// s (a line the skin keeps while pulled taut around it: the closed upper lid's crease).
+enum class FurrowDriver { compression, stretch };
+
 /// One region's dynamic wrinkles (docs/procedural.md has the sources of every default).
 struct FurrowProfile {
   /// The face-region group it applies to (face_region_groups(): "forehead", "crows_feet", ...);
@@ -84,10 +90,17 @@ struct FurrowProfile {
   /// scale (a fold's shadow baked into a scan's albedo, the fold's own relief in its displacement) is
   /// removed by the stretch rule as the `stretch_blur_mm` detail is; 0 = that detail only.
   double unfold_mm = 0;
+  /// compression: onset and full_strain are compressive strains; stretch (folds only): they are
+  /// stretches s, and the fold deepens as the skin around it is pulled taut.
+  FurrowDriver driver = FurrowDriver::compression;
+  /// false: the profile's weight is part of the partition of the skin between regions (where regions
+  /// overlap their weights are shared); true: it adds on top of the region it lies in, as microrelief.
+  bool overlay = false;
 };
 
 /// The default profiles: forehead, glabella, crows_feet, bunny_lines, upper_eyelids, lower_eyelids,
-/// nasolabial (fold), marionette (fold), skin, microrelief.
+/// nasolabial (fold), marionette (fold), skin, microrelief, upper_lid_creases (fold, stretch,
+/// overlay), lower_lid_creases (fold, overlay).
 std::vector<FurrowProfile> default_furrow_profiles();
 
 struct FurrowOptions {
