@@ -36,3 +36,8 @@ target_link_libraries(dataset_bench PRIVATE furrow_dataset nlohmann_json::nlohma
 target_compile_definitions(dataset_bench PRIVATE FURROW_BENCH_SHARED_DIR="${FURROW_SHARED_DIR}" FURROW_CLI="$<TARGET_FILE:furrow>")
 add_dependencies(dataset_bench furrow)
 furrow_target_defaults(dataset_bench)
+
+# environment and render-scene construction per frame (docs/benchmarks.md#scene-construction)
+add_executable(scene_bench scene_bench.cpp)
+target_link_libraries(scene_bench PRIVATE furrow_core furrow_geometry furrow_io furrow_render benchmark::benchmark)
+furrow_target_defaults(scene_bench)

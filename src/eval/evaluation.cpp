@@ -44,7 +44,7 @@ LandmarkEvaluation evaluate_landmarks(const LandmarkTable& predictions, const La
     (void)ibug68_points(gt, gt_name);
     for (Eigen::Index i = 0; i < gt.rows(); ++i) {
       require(std::isfinite(gt(i, 0)) && std::isfinite(gt(i, 1)),
-              gt_name + ": point " + std::to_string(i) + " has a non-finite coordinate");
+              [&] { return gt_name + ": point " + std::to_string(i) + " has a non-finite coordinate"; });
     }
     const auto p = predictions.find(image);
     if (p != predictions.end()) {
@@ -52,7 +52,7 @@ LandmarkEvaluation evaluate_landmarks(const LandmarkTable& predictions, const La
       (void)ibug68_points(p->second, pred_name);
       for (Eigen::Index i = 0; i < p->second.rows(); ++i) {
         require(std::isfinite(p->second(i, 0)) && std::isfinite(p->second(i, 1)),
-                pred_name + ": point " + std::to_string(i) + " has a non-finite coordinate");
+                [&] { return pred_name + ": point " + std::to_string(i) + " has a non-finite coordinate"; });
       }
     }
     // A zero normaliser or box is a property of the ground truth: excluded from everything, counted.

@@ -258,7 +258,9 @@ double keypoint_pck_auc(const std::vector<Landmarks>& predictions, const std::ve
     for (Eigen::Index k = 0; k < k_count; ++k) {
       if (!masks.empty() && !masks[n][static_cast<std::size_t>(k)]) continue;
       const Eigen::Vector2d d = (predictions[n].row(k) - ground_truths[n].row(k)).transpose() / norm_factor;
-      require(d.allFinite(), "instance " + std::to_string(n) + " keypoint " + std::to_string(k) + " has a non-finite coordinate");
+      require(d.allFinite(), [&] {
+        return "instance " + std::to_string(n) + " keypoint " + std::to_string(k) + " has a non-finite coordinate";
+      });
       distances[n][static_cast<std::size_t>(k)] = d.norm();
     }
   }

@@ -42,7 +42,8 @@ NonrigidIcpResult nonrigid_icp(const Mesh& source, const SurfaceQuery& target, c
           "non-rigid ICP: " + std::to_string(vertex_weights.size()) + " vertex weights for a template of " +
               std::to_string(n) + " vertices");
   for (Eigen::Index i = 0; i < vertex_weights.size(); ++i) {
-    require(vertex_weights[i] >= 0 && vertex_weights[i] <= 1, "non-rigid ICP: vertex weight " + std::to_string(i) + " must be in [0, 1]");
+    require(vertex_weights[i] >= 0 && vertex_weights[i] <= 1,
+            [&] { return "non-rigid ICP: vertex weight " + std::to_string(i) + " must be in [0, 1]"; });
   }
   const std::size_t nl = landmarks.vertices.size();
   require(landmarks.targets.rows() == static_cast<Eigen::Index>(nl),

@@ -42,9 +42,12 @@ Similarity align_similarity(const MatrixX3dR& source, const MatrixX3dR& target, 
   VectorXd w = weights.size() == 0 ? VectorXd::Ones(n) : weights;
   Eigen::Index positive = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
-    require(source.row(i).allFinite(), "alignment: source point " + std::to_string(i) + " is not finite");
-    require(target.row(i).allFinite(), "alignment: target point " + std::to_string(i) + " is not finite");
-    require(std::isfinite(w[i]) && w[i] >= 0, "alignment: weight " + std::to_string(i) + " must be finite and >= 0");
+    require(source.row(i).allFinite(),
+            [&] { return "alignment: source point " + std::to_string(i) + " is not finite"; });
+    require(target.row(i).allFinite(),
+            [&] { return "alignment: target point " + std::to_string(i) + " is not finite"; });
+    require(std::isfinite(w[i]) && w[i] >= 0,
+            [&] { return "alignment: weight " + std::to_string(i) + " must be finite and >= 0"; });
     positive += w[i] > 0;
   }
   require(positive >= 3, "alignment: needs at least 3 points of positive weight, got " + std::to_string(positive));

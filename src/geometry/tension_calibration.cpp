@@ -43,8 +43,10 @@ TensionCalibration calibrate_tension(const Mesh& rest, const std::vector<std::st
   const Index nv = rest.vertex_count();
   for (std::size_t k = 0; k < options.vertices.size(); ++k) {
     const Index v = options.vertices[k];
-    require(v >= 0 && v < nv, "calibration: counted vertex " + std::to_string(k) + " is " + std::to_string(v) +
-                                  "; the mesh has " + std::to_string(nv) + " vertices");
+    require(v >= 0 && v < nv, [&] {
+      return "calibration: counted vertex " + std::to_string(k) + " is " + std::to_string(v) + "; the mesh has " +
+             std::to_string(nv) + " vertices";
+    });
   }
   TensionOptions t = tension;
   t.strength = 1.0;

@@ -118,9 +118,10 @@ std::vector<Index> weld_vertex_mask(const WeldResult& weld, const std::vector<In
   std::vector<char> in(weld.representative.size(), 0);
   for (std::size_t k = 0; k < original_mask.size(); ++k) {
     const Index v = original_mask[k];
-    require(v >= 0 && v < weld.original_vertex_count(),
-            "vertex mask entry " + std::to_string(k) + " is vertex " + std::to_string(v) + "; the mesh has " +
-                std::to_string(weld.original_vertex_count()) + " vertices");
+    require(v >= 0 && v < weld.original_vertex_count(), [&] {
+      return "vertex mask entry " + std::to_string(k) + " is vertex " + std::to_string(v) + "; the mesh has " +
+             std::to_string(weld.original_vertex_count()) + " vertices";
+    });
     in[weld.to_welded[v]] = 1;
   }
   std::vector<Index> out;

@@ -391,12 +391,14 @@ WeightAnimation read_weight_animation(const fs::path& path) {
       require(w.is_array() && !w.empty(), where + ": 'weights' must be a non-empty list of frames");
       a.weights.resize(static_cast<Eigen::Index>(w.size()), static_cast<Eigen::Index>(a.names.size()));
       for (std::size_t f = 0; f < w.size(); ++f) {
-        require(w[f].is_array() && w[f].size() == a.names.size(),
-                where + ": frame " + std::to_string(f) + " has " + std::to_string(w[f].is_array() ? w[f].size() : 0) +
-                    " weights; 'target_names' has " + std::to_string(a.names.size()));
+        require(w[f].is_array() && w[f].size() == a.names.size(), [&] {
+          return where + ": frame " + std::to_string(f) + " has " + std::to_string(w[f].is_array() ? w[f].size() : 0) +
+                 " weights; 'target_names' has " + std::to_string(a.names.size());
+        });
         for (std::size_t t = 0; t < a.names.size(); ++t) {
           const double x = w[f][t].get<double>();
-          require(std::isfinite(x), where + ": frame " + std::to_string(f) + " weight " + a.names[t] + " is not finite");
+          require(std::isfinite(x),
+                  [&] { return where + ": frame " + std::to_string(f) + " weight " + a.names[t] + " is not finite"; });
           a.weights(static_cast<Eigen::Index>(f), static_cast<Eigen::Index>(t)) = static_cast<float>(x);
         }
       }

@@ -380,7 +380,7 @@ MatrixX3fR morph_positions(const GltfMesh& mesh, const VectorXf& weights) {
   MatrixX3fR out = mesh.mesh.positions;
   for (std::size_t t = 0; t < mesh.targets.size(); ++t) {
     const float w = weights[static_cast<Eigen::Index>(t)];
-    require(std::isfinite(w), "morph weight " + std::to_string(t) + " is not finite");
+    require(std::isfinite(w), [&] { return "morph weight " + std::to_string(t) + " is not finite"; });
     if (w != 0.0f) out += w * mesh.targets[t].position_deltas;
   }
   return out;

@@ -287,8 +287,9 @@ void write_identity(const fs::path& dir, const Identity& id, const fs::path& neu
                 std::abs(t.compress_iterations) <= kMaxPropagationIterations,
             "identity tension: propagation iterations must be within +-" + std::to_string(kMaxPropagationIterations));
     for (Index v : t.vertex_mask)
-      require(v >= 0 && v < id.neutral.vertex_count(), "identity tension: vertex mask entry " + std::to_string(v) +
-                                                           " is not a vertex of the neutral mesh");
+      require(v >= 0 && v < id.neutral.vertex_count(), [&] {
+        return "identity tension: vertex mask entry " + std::to_string(v) + " is not a vertex of the neutral mesh";
+      });
   }
   json provenance;
   if (!id.provenance.empty()) {

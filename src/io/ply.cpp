@@ -15,7 +15,8 @@ void write_ply(const std::filesystem::path& path, const Mesh& topology, Position
   require(colors.rows() == nv, "got " + std::to_string(colors.rows()) + " vertex colours for " + std::to_string(nv) +
                                    " vertices");
   for (Index f = 0; f < topology.face_count(); ++f) {
-    require(topology.face_size(f) <= 255, "face " + std::to_string(f) + " has more than 255 corners; PLY lists cannot hold it");
+    require(topology.face_size(f) <= 255,
+            [&] { return "face " + std::to_string(f) + " has more than 255 corners; PLY lists cannot hold it"; });
   }
   write_file_atomically(path, overwrite, [&](std::ostream& out) {
     std::string header = "ply\nformat binary_little_endian 1.0\ncomment written by furrow\n";

@@ -216,8 +216,9 @@ void FaceModel::check_coefficients(CoefficientsRef c, Index expected, const char
                        list);
   }
   for (Index k = 0; k < expected; ++k) {
-    require(std::isfinite(c[k]), std::string(what) + " coefficient " + std::to_string(k) + " (" + names[k] +
-                                     ") is not finite");
+    require(std::isfinite(c[k]), [&] {
+      return std::string(what) + " coefficient " + std::to_string(k) + " (" + names[k] + ") is not finite";
+    });
   }
 }
 

@@ -53,8 +53,10 @@ Environment::Environment(const ImageF& map, float strength, double rotation_deg)
         float v = map.at(y, x, c);
         if (map.color_space == ColorSpace::srgb)
           v = v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
-        require(std::isfinite(v), "environment: pixel (" + std::to_string(x) + ", " + std::to_string(y) +
-                                      ") channel " + std::to_string(c) + " is not finite");
+        require(std::isfinite(v), [&] {
+          return "environment: pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") channel " +
+                 std::to_string(c) + " is not finite";
+        });
         rgb_[(static_cast<std::size_t>(y) * w + x) * 3 + c] = std::max(v, 0.0f) * strength;
       }
 

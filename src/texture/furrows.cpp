@@ -271,8 +271,8 @@ FurrowGenerator::FurrowGenerator(const Mesh& neutral, const ImageF& albedo, cons
           "the neutral albedo must be a 3- or 4-channel sRGB or linear image");
   require(!displacement.empty() && displacement.channels == 1, "the neutral displacement must be a 1-channel image");
   for (std::size_t i = 0; i < displacement.pixels.size(); ++i) {
-    require(std::isfinite(displacement.pixels[i]), "the neutral displacement has a non-finite value at texel " +
-                                                       std::to_string(i));
+    require(std::isfinite(displacement.pixels[i]),
+            [&] { return "the neutral displacement has a non-finite value at texel " + std::to_string(i); });
   }
   if (regions) {
     for (const FaceRegion& r : regions->regions)

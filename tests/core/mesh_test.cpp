@@ -84,5 +84,23 @@ TEST(Mesh, ValidatePositionsChecksCount) {
   EXPECT_NO_THROW(validate_positions(p, 3));
 }
 
+// require's lazy form builds its message only when the check fails.
+TEST(Require, BuildsTheMessageOnlyOnFailure) {
+  int built = 0;
+  const auto message = [&] {
+    ++built;
+    return std::string("element ") + std::to_string(built) + " is bad";
+  };
+  for (int k = 0; k < 1000; ++k) require(k >= 0, message);
+  EXPECT_EQ(built, 0);
+  try {
+    require(false, message);
+    FAIL() << "require(false, ...) must throw";
+  } catch (const InvalidInput& e) {
+    EXPECT_STREQ(e.what(), "element 1 is bad");
+  }
+  EXPECT_EQ(built, 1);
+}
+
 }  // namespace
 }  // namespace furrow

@@ -8,6 +8,8 @@
 
 #include <stdexcept>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 namespace furrow {
 
@@ -25,7 +27,16 @@ public:
 
 /// Throws InvalidInput(message) when `condition` is false. Active in every build type.
 inline void require(bool condition, const std::string& message) {
-  if (!condition) throw InvalidInput(message);
+  if (!condition) [[unlikely]] throw InvalidInput(message);
+}
+
+/// The same with the message built only on failure: `message()` returns it. For checks inside
+/// per-element loops (per pixel, face, frame), where building a string every pass would cost more
+/// than the check: `require(std::isfinite(v), [&] { return "pixel " + std::to_string(i) + " ..."; });`
+template <typename MakeMessage>
+  requires std::is_invocable_r_v<std::string, MakeMessage>
+inline void require(bool condition, MakeMessage&& message) {
+  if (!condition) [[unlikely]] throw InvalidInput(std::forward<MakeMessage>(message)());
 }
 
 }  // namespace furrow
