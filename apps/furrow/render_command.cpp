@@ -385,7 +385,8 @@ void run_render(const RenderCommand& cmd) {
                     {"sampled", cmd.random_pose}};
   j["environment"] = {{"file", env_path.string()}, {"rotation_deg", cmd.env_rotation}, {"strength", cmd.env_strength}};
   j["render"] = {{"seed", cmd.seed}, {"max_samples", cmd.spp}, {"min_samples", cmd.min_spp}, {"noise_target", cmd.noise},
-                 {"max_bounces", cmd.bounces}, {"mean_samples", r.mean_samples}, {"transparent_background", cmd.transparent},
+                 {"max_bounces", cmd.bounces}, {"mean_samples", r.mean_samples},
+                 {"nonfinite_samples", r.nonfinite_samples}, {"transparent_background", cmd.transparent},
                  {"faces", geometry.face_count()}};
   nlohmann::json classes = nlohmann::json::object();
   for (int c : {0, 1, 3, 4, 9}) classes[std::to_string(c)] = segment_class_name(static_cast<SegmentClass>(c));

@@ -122,6 +122,7 @@ void bind_render(py::module_& m) {
             out["dense_visible"] = visible_array(face->dense.visible);
             out["camera"] = camera;
             out["mean_samples"] = face->image.mean_samples;
+            out["nonfinite_samples"] = face->image.nonfinite_samples;
             out["pixel_faces"] = py::array_t<Index>({static_cast<py::ssize_t>(face->image.color.height),
                                                      static_cast<py::ssize_t>(face->image.color.width)},
                                                     face->pixel_faces.data());
@@ -131,7 +132,7 @@ void bind_render(py::module_& m) {
           "Renders the frame with expression `positions` (C-contiguous float32 (#V, 3), read in place). Returns a "
           "dict: color (ImageF H x W x 4, linear RGBA), normals, depth, segmentation (Image8), samples, landmarks "
           "(N, 2) and landmarks_visible (68 iBUG then right and left pupil), dense and dense_visible (every vertex), "
-          "camera, mean_samples, pixel_faces (H, W: the base face each pixel centre's ray hits, -1 none). "
+          "camera, mean_samples, nonfinite_samples, pixel_faces (H, W: the base face each pixel centre's ray hits, -1 none). "
           "Releases the GIL.");
 
   m.def("segment_class_name", [](int c) { return segment_class_name(static_cast<SegmentClass>(c)); }, py::arg("value"),

@@ -526,7 +526,8 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
     j["environment"] = {{"name", c.environments[s.environment]}, {"rotation_deg", s.env_rotation_deg},
                         {"strength", s.env_strength}};
     j["render"] = {{"seed", s.render_seed}, {"max_samples", c.spp}, {"min_samples", c.min_spp},
-                   {"noise_target", c.noise}, {"max_bounces", c.bounces}, {"mean_samples", r.image.mean_samples}};
+                   {"noise_target", c.noise}, {"max_bounces", c.bounces}, {"mean_samples", r.image.mean_samples},
+                   {"nonfinite_samples", r.image.nonfinite_samples}};
     j["geometry"] = {{"subdivision_level", prepared.subdivision_level},
                      {"eyelid_vertices_moved", prepared.eyelid_vertices_moved}};
     json pts = json::array();

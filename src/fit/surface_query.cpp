@@ -4,6 +4,8 @@
 #include <Eigen/Geometry>
 #include <embree3/rtcore.h>
 
+#include "../detail/embree_errors.h"
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -56,6 +58,7 @@ Eigen::Vector3f closest_on_triangle(const Eigen::Vector3f& p, const Eigen::Vecto
 }  // namespace
 
 struct SurfaceQuery::Impl {
+  detail::EmbreeErrors errors;  // before the device: outlives it
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   std::vector<Eigen::Vector3f> vertices;  // float3 copies (Embree wants 16-byte padding at the end)
@@ -98,11 +101,6 @@ static bool point_query_callback(RTCPointQueryFunctionArguments* args) {
     return true;
   }
   return false;
-}
-
-static void embree_error(void*, RTCError code, const char* message) {
-  (void)code;
-  (void)message;  // reported through rtcGetDeviceError where it matters
 }
 
 MatrixX3fR area_weighted_normals(const Mesh& topology, PositionsRef positions) {
@@ -174,7 +172,7 @@ SurfaceQuery::SurfaceQuery(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
 
   m.device = rtcNewDevice("threads=1");  // queries run on the caller's threads; build is small
   if (!m.device) throw IoError("cannot create an Embree device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
-  rtcSetDeviceErrorFunction(m.device, embree_error, nullptr);
+  m.errors.attach(m.device);
   m.scene = rtcNewScene(m.device);
   rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
   RTCGeometry geom = rtcNewGeometry(m.device, RTC_GEOMETRY_TYPE_TRIANGLE);
@@ -187,8 +185,7 @@ SurfaceQuery::SurfaceQuery(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
   rtcAttachGeometry(m.scene, geom);
   rtcReleaseGeometry(geom);
   rtcCommitScene(m.scene);
-  const RTCError err = rtcGetDeviceError(m.device);
-  if (err != RTC_ERROR_NONE) throw IoError("Embree could not build the scene (error " + std::to_string(err) + ")");
+  m.errors.check(m.device, "surface query of " + std::to_string(mesh.face_count()) + " faces");
 }
 
 SurfaceQuery::~SurfaceQuery() = default;

@@ -9,12 +9,15 @@
 #include <tbb/parallel_for.h>
 
 #include <algorithm>
+#include <atomic>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
 #include <string>
+
+#include "../detail/embree_errors.h"
 
 namespace furrow {
 namespace {
@@ -299,6 +302,7 @@ const char* segment_class_name(SegmentClass c) {
 }
 
 struct RenderScene::Impl {
+  detail::EmbreeErrors errors;  // before the device: outlives it
   RTCDevice device = nullptr;
   RTCScene scene = nullptr;
   std::vector<std::array<Index, 3>> tri_vertices;
@@ -362,7 +366,7 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
   for (Index f = 0; f < mesh.face_count(); ++f) {
     const Index mat = mesh.face_materials.empty() ? 0 : mesh.face_materials[f];
     require(mat >= 0 && static_cast<std::size_t>(mat) < s.materials.size(),
-            "render scene: face " + std::to_string(f) + " has material " + std::to_string(mat));
+            [&] { return "render scene: face " + std::to_string(f) + " has material " + std::to_string(mat); });
     if (!s.materials[mat].visible) continue;
     const SegmentClass seg = face_segments.empty() ? s.materials[mat].segment : face_segments[f];
     const Index b = mesh.face_offsets[f], e = mesh.face_offsets[f + 1];
@@ -383,7 +387,10 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
   s.extent = std::max((hi - lo).norm(), 1e-12);
 
   s.device = rtcNewDevice(nullptr);
-  if (!s.device) throw IoError("render scene: Embree could not create a device");
+  if (!s.device)
+    throw IoError("render scene: Embree could not create a device (" +
+                  std::string(detail::EmbreeErrors::name(rtcGetDeviceError(nullptr))) + ")");
+  s.errors.attach(s.device);
   s.scene = rtcNewScene(s.device);
   rtcSetSceneFlags(s.scene, RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(s.scene, RTC_BUILD_QUALITY_HIGH);
@@ -399,6 +406,7 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
   rtcAttachGeometry(s.scene, geom);
   rtcReleaseGeometry(geom);
   rtcCommitScene(s.scene);
+  s.errors.check(s.device, "render scene of " + std::to_string(s.tri_vertices.size()) + " triangles");
 }
 
 RenderScene::~RenderScene() = default;
@@ -593,6 +601,7 @@ RenderResult render(const RenderScene& scene, const Camera& camera, const Enviro
   const Vec3 eye = camera.center();
   const RenderScene::Impl& s = scene.impl();
 
+  std::atomic<std::int64_t> nonfinite_samples{0};
   tbb::parallel_for(tbb::blocked_range2d<Index>(0, h, 16, 0, w, 16), [&](const tbb::blocked_range2d<Index>& range) {
     for (Index y = range.rows().begin(); y != range.rows().end(); ++y) {
       for (Index x = range.cols().begin(); x != range.cols().end(); ++x) {
@@ -612,6 +621,7 @@ RenderResult render(const RenderScene& scene, const Camera& camera, const Enviro
           }
         }
         const PixelScramble scramble(splitmix64(opt.seed ^ splitmix64(pixel)));
+        std::int64_t nonfinite = 0;
         Vec3 sum = Vec3::Zero();
         double lum_sum = 0, lum_sq = 0, hits = 0;
         int n = 0;
@@ -624,7 +634,10 @@ RenderResult render(const RenderScene& scene, const Camera& camera, const Enviro
             const Vec3 d = camera.ray_direction(x + jx, y + jy);
             const PathSample ps = trace_path(scene, env, opt, eye, d, rng);
             Vec3 v = ps.radiance;
-            if (!v.allFinite()) v.setZero();
+            if (!v.allFinite()) {  // counted and reported (RenderResult::nonfinite_samples), not averaged in
+              v.setZero();
+              ++nonfinite;
+            }
             sum += v;
             const double l = luminance(v);
             lum_sum += l;
@@ -640,9 +653,11 @@ RenderResult render(const RenderScene& scene, const Camera& camera, const Enviro
         for (int c = 0; c < 3; ++c) r.color.at(y, x, c) = static_cast<float>(sum[c] / n);
         r.color.at(y, x, 3) = opt.transparent_background ? static_cast<float>(hits / n) : 1.0f;
         r.samples.at(y, x, 0) = static_cast<float>(n);
+        if (nonfinite > 0) nonfinite_samples.fetch_add(nonfinite, std::memory_order_relaxed);
       }
     }
   });
+  r.nonfinite_samples = nonfinite_samples.load();
   double total = 0;
   for (float v : r.samples.pixels) total += v;
   r.mean_samples = total / (static_cast<double>(w) * h);

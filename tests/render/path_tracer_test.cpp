@@ -230,6 +230,23 @@ TEST(PathTracer, SameSeedSameBytesOnAnyThreadCount) {
   EXPECT_NE(a.color.pixels, c.color.pixels);
 }
 
+// A sample whose radiance is not finite is left out of its pixel (as 0) and counted, not hidden:
+// an environment whose radiance overflows float (finite pixels of 1e38 at strength 100) makes every
+// sample infinite.
+TEST(PathTracer, NonFiniteSamplesAreCountedNotHidden) {
+  SphereScene s;
+  s.camera = look_at_camera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 16, 16, 40);
+  RenderOptions o;
+  o.min_samples = o.max_samples = 4;
+  o.noise_target = 0;
+  const RenderScene scene(s.mesh, {diffuse(0.6f)});
+  EXPECT_EQ(render(scene, s.camera, Environment::constant({1, 1, 1}), o).nonfinite_samples, 0);
+  const Environment overflowing(ImageF(8, 16, 3, ColorSpace::linear, 1e38f), 100.0f);
+  const RenderResult r = render(scene, s.camera, overflowing, o);
+  EXPECT_EQ(r.nonfinite_samples, 4 * 16 * 16) << "every sample sees the infinite sky";
+  for (float v : r.color.pixels) ASSERT_TRUE(std::isfinite(v)) << "the image stays finite";
+}
+
 TEST(PathTracer, RejectsBadScenesAndOptions) {
   SphereScene s;
   test::expect_invalid([&] { RenderScene sc(s.mesh, {}); }, "1 material(s), 0 given");

@@ -139,6 +139,9 @@ struct RenderResult {
   /// ray through each pixel's centre hits first; -1 where it hits nothing.
   std::vector<Index> triangles;
   double mean_samples = 0;      ///< over all pixels
+  /// Path samples whose radiance was not finite (NaN or infinite: a degenerate shading frame, a
+  /// broken map); each is left out of its pixel's mean as radiance 0 and counted here. 0 in a sound scene.
+  std::int64_t nonfinite_samples = 0;
   double seconds = 0;           ///< wall time of the render
 };
 
