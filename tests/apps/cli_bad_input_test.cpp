@@ -1,9 +1,11 @@
 // Bad input to `furrow tension`: one `error:` line naming the problem, a non-zero exit, no output file.
 #include "support/test_data.h"
 
+#include <gtest/gtest-spi.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <stdexcept>
 
 namespace furrow {
 namespace {
@@ -86,6 +88,28 @@ INSTANTIATE_TEST_SUITE_P(
         BadCase{"UnknownOutputFormat", kQuad, kQuadMoved, {}, "", 1, "must end in .csv", "out.txt"},
         BadCase{"NonFiniteStrength", kQuad, kQuadMoved, {"--strength", "nan"}, "", 1, "strength must be finite"}),
     [](const auto& info) { return info.param.name; });
+
+// test::expect_ok ends the test on a failed command (it was an ASSERT inside a helper, which returned
+// from the helper only and let the test go on with a missing output).
+TEST(CliOutput, ExpectOkEndsTheTestOnAFailedCommand) {
+  static bool went_on = false;
+  EXPECT_NONFATAL_FAILURE(
+      {
+        try {
+          test::RunResult bad;
+          bad.exit_code = 1;
+          bad.err = "error: boom\n";
+          test::expect_ok(bad);
+          went_on = true;
+        } catch (const std::runtime_error&) {
+        }
+      },
+      "furrow exited with 1");
+  EXPECT_FALSE(went_on);
+  test::RunResult good;
+  good.exit_code = 0;
+  test::expect_ok(good);  // nothing happens
+}
 
 TEST(CliOutput, ExistingOutputNeedsForce) {
   test::TempDir tmp;

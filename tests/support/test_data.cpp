@@ -183,7 +183,13 @@ void write_text(const fs::path& path, const std::string& text) {
   out << text;
 }
 
-void expect_ok(const RunResult& r) { ASSERT_EQ(r.exit_code, 0) << r.err << r.out; }
+void expect_ok(const RunResult& r) {
+  if (r.exit_code == 0) return;
+  ADD_FAILURE() << "furrow exited with " << r.exit_code << "\n" << r.err << r.out;
+  // An ASSERT here would return from this helper only and the test would go on with a missing
+  // output; GoogleTest reports an exception thrown in a test body and ends that test.
+  throw std::runtime_error("a furrow command failed; the test stops here");
+}
 
 void expect_rejected(const std::string& command, const std::vector<std::string>& args, const fs::path& out, int code,
                      const std::string& message) {

@@ -64,7 +64,8 @@ struct RunLimits {
 /// run_furrow under `limits`. exit_code 125 means the limits could not be applied in the child.
 RunResult run_furrow(const std::vector<std::string>& args, const RunLimits& limits);
 
-/// Checks that a CLI run exited 0, printing its stderr and stdout if it did not.
+/// Checks that a CLI run exited 0; if it did not, records a failure with its stderr and stdout and
+/// ends the calling test (by throwing: GoogleTest reports it and goes on with the next test).
 void expect_ok(const RunResult& r);
 
 /// Runs `furrow COMMAND ARGS... -o OUT` and checks the bad-input contract: exit code `code`, exactly one
