@@ -10,13 +10,17 @@
 namespace furrow {
 namespace fs = std::filesystem;
 
+namespace {
+fs::path parent_of(const fs::path& path) { return path.has_parent_path() ? path.parent_path() : fs::path("."); }
+}  // namespace
+
 void check_output_path(const fs::path& path, Overwrite overwrite) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw IoError(path.string() + " is a directory; expected a file path");
   if (overwrite == Overwrite::forbid && fs::exists(path, ec)) {
     throw IoError(path.string() + " already exists; pass --force to overwrite it");
   }
-  const fs::path parent = path.has_parent_path() ? path.parent_path() : fs::path(".");
+  const fs::path parent = parent_of(path);
   if (!fs::is_directory(parent, ec)) throw IoError("output folder " + parent.string() + " does not exist");
 }
 
@@ -45,20 +49,24 @@ void sync_path(const fs::path& p, bool directory) {
     throw IoError("cannot flush " + p.string() + " to disk: " + std::strerror(err));
 }
 
-fs::path parent_of(const fs::path& path) { return path.has_parent_path() ? path.parent_path() : fs::path("."); }
+// Syncs a temporary file before it is committed; removes it if that fails.
+void sync_or_remove(const fs::path& temporary) {
+  try {
+    sync_file(temporary);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove(temporary, ec);
+    throw;
+  }
+}
 }  // namespace
 
 void sync_file(const fs::path& path) { sync_path(path, false); }
 void sync_directory(const fs::path& dir) { sync_path(dir, true); }
 
 void commit_temporary(const fs::path& temporary, const fs::path& path) {
+  sync_or_remove(temporary);
   std::error_code ec;
-  try {
-    sync_file(temporary);
-  } catch (...) {
-    fs::remove(temporary, ec);
-    throw;
-  }
   fs::rename(temporary, path, ec);
   if (ec) {
     fs::remove(temporary, ec);
@@ -70,13 +78,7 @@ void commit_temporary(const fs::path& temporary, const fs::path& path) {
 namespace {
 // Without overwrite, hard-link the temporary to the target (fails if the target appeared meanwhile).
 void commit_no_replace(const fs::path& temporary, const fs::path& path) {
-  try {
-    sync_file(temporary);
-  } catch (...) {
-    std::error_code ec;
-    fs::remove(temporary, ec);
-    throw;
-  }
+  sync_or_remove(temporary);
   if (::link(temporary.c_str(), path.c_str()) != 0) {
     const int err = errno;
     std::error_code ec;

@@ -171,7 +171,9 @@ SurfaceQuery::SurfaceQuery(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
   m.normals = area_weighted_normals(mesh, mesh.positions);
 
   m.device = rtcNewDevice("threads=1");  // queries run on the caller's threads; build is small
-  if (!m.device) throw IoError("cannot create an Embree device (error " + std::to_string(rtcGetDeviceError(nullptr)) + ")");
+  if (!m.device)
+    throw IoError("surface query: Embree could not create a device (" +
+                  std::string(detail::EmbreeErrors::name(rtcGetDeviceError(nullptr))) + ")");
   m.errors.attach(m.device);
   m.scene = rtcNewScene(m.device);
   rtcSetSceneBuildQuality(m.scene, RTC_BUILD_QUALITY_HIGH);
