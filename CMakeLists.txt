@@ -8,6 +8,9 @@ option(FURROW_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(FURROW_BUILD_BENCH "Build the Google Benchmark suite" ON)
 option(FURROW_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(FURROW_FUZZ "Build the libFuzzer targets in fuzz/ (needs clang)" OFF)
+# ThreadSanitizer (scripts/test.sh's third pass): only the test target thread_safety_tests is meant
+# to be built in such a folder (cmake --build DIR --target thread_safety_tests); see tests/CMakeLists.txt.
+option(FURROW_TSAN "Build with ThreadSanitizer (for thread_safety_tests)" OFF)
 # Unity builds: each target compiles its sources in batches of 8 per translation unit. Most of furrow's
 # compile time is the same inline code (CLI11, nlohmann-json, Eigen, GoogleTest) compiled again in
 # every file; batching cuts a clean build by about a quarter here (docs/robustness.md#ci-time).
@@ -25,12 +28,27 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(FurrowDependencies)
 include(FurrowPython)  # FURROW_BUILD_PYTHON: ON when Debian's pybind11-dev is found
+# scripts/test.sh turns these on where scripts/setup.sh has installed pybind11 and Blender, so that
+# the Python tests cannot vanish and a test needing Blender fails instead of skipping.
+option(FURROW_REQUIRE_PYTHON "Stop at configure time when the Python module (and its tests) is not built" OFF)
+option(FURROW_REQUIRE_BLENDER "Tests that need Blender fail, instead of skipping, when it is missing" OFF)
+if(FURROW_REQUIRE_PYTHON AND NOT FURROW_BUILD_PYTHON)
+  message(FATAL_ERROR "FURROW_REQUIRE_PYTHON is ON but the Python module is not built (FURROW_BUILD_PYTHON is OFF "
+                      "or pybind11 was not found), so its tests would not run")
+endif()
 
 if(FURROW_FUZZ)
   # Instrument the library code too, so libFuzzer's coverage sees inside the readers.
   # UBSan findings abort (a crash libFuzzer saves) instead of printing and going on.
   add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(FURROW_TSAN)
+  if(FURROW_SANITIZE OR FURROW_FUZZ)
+    message(FATAL_ERROR "FURROW_TSAN cannot be combined with FURROW_SANITIZE or FURROW_FUZZ (one sanitizer runtime per build)")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 if(FURROW_SANITIZE)
   # UndefinedBehaviorSanitizer without five checks that double the instrumented compile time of

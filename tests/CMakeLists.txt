@@ -9,6 +9,17 @@ target_compile_definitions(furrow_test_support PUBLIC FURROW_TEST_SHARED_DIR="${
                            PRIVATE FURROW_CLI_PATH="$<TARGET_FILE:furrow>")
 furrow_target_defaults(furrow_test_support)
 
+# The ThreadSanitizer build (FURROW_TSAN) runs the evaluators' thread-safety tests alone: the
+# libraries they need (core, geometry), not the suite (docs/robustness.md#sanitizers).
+if(FURROW_TSAN)
+  add_executable(thread_safety_tests geometry/thread_safety_test.cpp)
+  target_link_libraries(thread_safety_tests PRIVATE furrow_core furrow_geometry GTest::gtest_main TBB::tbb)
+  target_compile_definitions(thread_safety_tests PRIVATE FURROW_TSAN)
+  furrow_target_defaults(thread_safety_tests)
+  furrow_add_test_groups(thread_safety_tests)
+  return()
+endif()
+
 # The sanitizer build (FURROW_SANITIZE) runs the library's tests, the CLI's bad-input tests
 # (cli_tests, cli_bad_inputs_tests) and its dataset runs (cli_dataset_tests: generate_dataset is
 # reached only through them); the CLI's other end-to-end suites, blocks under if(NOT FURROW_SANITIZE)
@@ -29,7 +40,7 @@ endfunction()
 furrow_add_test(core_tests core/mesh_test.cpp core/atomic_file_test.cpp core/color_test.cpp)
 furrow_add_test(geometry_tests geometry/topology_test.cpp geometry/tension_test.cpp geometry/tension_calibration_test.cpp geometry/face_regions_test.cpp geometry/eyelid_collision_test.cpp geometry/weld_test.cpp
                 geometry/primitives_test.cpp geometry/strain_test.cpp
-                geometry/subdivision_test.cpp geometry/displacement_test.cpp)
+                geometry/subdivision_test.cpp geometry/displacement_test.cpp geometry/thread_safety_test.cpp)
 furrow_add_test(io_tests io/obj_test.cpp io/gltf_test.cpp io/ply_test.cpp io/vertex_mask_test.cpp
                 io/tension_csv_test.cpp io/image_io_test.cpp io/identity_test.cpp io/output_dir_test.cpp)
 furrow_add_test(render_tests render/preview_test.cpp render/camera_test.cpp render/environment_test.cpp
@@ -84,7 +95,8 @@ add_dependencies(cli_fit_tests furrow)
 furrow_add_test(cli_render_tests apps/cli_render_test.cpp)
 add_dependencies(cli_render_tests furrow)
 target_compile_definitions(cli_render_tests PRIVATE
-                           FURROW_BLENDER_NORMALS_CHECK="${CMAKE_CURRENT_SOURCE_DIR}/apps/blender_normals_check.py")
+                           FURROW_BLENDER_NORMALS_CHECK="${CMAKE_CURRENT_SOURCE_DIR}/apps/blender_normals_check.py"
+                           FURROW_REQUIRE_BLENDER=$<BOOL:${FURROW_REQUIRE_BLENDER}>)
 endif()
 # dataset: configs, sample drawing, shards; `furrow dataset`, `check`, `viz dataset` (docs/dataset.md)
 furrow_add_test(dataset_tests dataset/dataset_config_test.cpp)

@@ -15,6 +15,18 @@ import pytest
 REPO = pathlib.Path(__file__).resolve().parents[2]
 
 
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item, call):
+    """Under FURROW_TESTS_NO_SKIP=1 (CTest sets it where the build requires the Python module, as
+    scripts/test.sh does wherever pybind11 is installed) a skipped test is reported as failed: a suite
+    that skips passes without having checked anything."""
+    outcome = yield
+    report = outcome.get_result()
+    if report.skipped and os.environ.get("FURROW_TESTS_NO_SKIP") == "1" and not hasattr(report, "wasxfail"):
+        report.outcome = "failed"
+        report.longrepr = f"skipped, and this build does not allow skips (FURROW_TESTS_NO_SKIP=1): {report.longrepr}"
+
+
 def shared_dir() -> pathlib.Path:
     """The shared/ folder: $FURROW_SHARED, else $FURROW_TEST_SHARED_DIR (set by CTest), else ../shared."""
     for var in ("FURROW_SHARED", "FURROW_TEST_SHARED_DIR"):

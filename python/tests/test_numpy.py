@@ -1,6 +1,8 @@
 """numpy in and out without copies where promised (checked by pointer), wrong dtypes and shapes raise
 ValueError naming the expected shape and dtype, C++ errors arrive as ValueError / OSError."""
 import gc
+import re
+import sys
 import threading
 
 import numpy as np
@@ -101,7 +103,7 @@ def test_wrong_dtype_shape_layout_raise_value_error(pair, bad, found):
         e.evaluate(bad(deformed.positions))
     message = str(info.value)
     assert "float32" in message and "(1314, 3)" in message, message  # what was expected
-    assert pytest.importorskip("re").search(found, message), message  # what was given
+    assert re.search(found, message), message  # what was given
     assert isinstance(info.value, furrow.InvalidInput)
 
 
@@ -152,7 +154,39 @@ def test_obj_round_trip(tmp_path):
         furrow.write_obj(tmp_path / "a.obj", m)
 
 
-def test_evaluate_releases_the_gil(pair):
+def test_evaluate_releases_the_gil():
+    """While one thread is inside evaluate(), another runs Python: the GIL is released.
+
+    With a switch interval far longer than the test, CPython hands the GIL to another thread only when
+    its holder releases it. The main thread waits in Thread.start() until the worker runs, then needs
+    the GIL: it gets it during the worker's first evaluate() if evaluate() releases the GIL, and only
+    after the worker's last one if it does not."""
+    base = reference_path("mesh-tension/meshes")
+    rest = furrow.read_obj(base / "sphere100k_wave_rest.obj")
+    deformed = furrow.read_obj(base / "sphere100k_wave_deformed.obj").positions
+    e = furrow.TensionEvaluator(rest, furrow.TensionOptions(stretch_iterations=2, compress_iterations=2))
+    calls = 20
+    finished = []
+
+    def work():
+        for _ in range(calls):
+            e.evaluate(deformed)
+            finished.append(1)
+
+    old = sys.getswitchinterval()
+    sys.setswitchinterval(1000.0)
+    try:
+        t = threading.Thread(target=work)
+        t.start()
+        seen = len(finished)  # the first Python the main thread runs after the worker has started
+        t.join()
+    finally:
+        sys.setswitchinterval(old)
+    assert len(finished) == calls
+    assert seen < calls, "the main thread ran only after every evaluate(): evaluate() holds the GIL"
+
+
+def test_threads_sharing_an_evaluator_agree(pair):
     """Threads evaluating one evaluator at the same time get the same results as one thread."""
     rest, deformed = pair
     e = furrow.TensionEvaluator(rest, furrow.TensionOptions(stretch_iterations=2, compress_iterations=2))

@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cstdio>
+
 namespace furrow {
 namespace {
 namespace fs = std::filesystem;
@@ -111,6 +113,44 @@ TEST(CliFit, LeePerrySmithWithDetectedLandmarksAndDisplacement) {
   EXPECT_LT(lo, 0.0f);
   EXPECT_GT(hi, 0.0f);
   EXPECT_LT(hi - lo, 1.0f);
+}
+
+// The accuracy docs/fitting.md#results states (means / 95th percentiles of the scan-to-fit distance,
+// mm, 2026-12-20), at the settings its commands use (the defaults; --previews only draws). A fit
+// more than 10 % away from them, better or worse, means the docs no longer describe furrow fit.
+TEST(CliFit, DocumentedAccuracyAtTheDocumentedSettings) {
+  struct Documented {
+    const char* name;
+    std::vector<std::string> args;
+    double mean_mm, p95_mm;
+  };
+  const std::string model = test::data_path("ict-facekit/FaceXModel").string();
+  const std::vector<Documented> scans = {
+      {"James",
+       {"--scan", test::data_path("james-menpo3d/james.obj").string(), "--landmarks",
+        test::data_path("james-menpo3d/james.ljson").string(), "--texture", test::data_path("james-menpo3d/james.jpg").string(),
+        "--scan-units", "mm"},
+       0.44, 1.44},
+      {"Lee Perry-Smith",
+       {"--scan", test::data_path("lee-perry-smith/derived/LeePerrySmith.obj").string(), "--detect-landmarks", "--texture",
+        test::data_path("lee-perry-smith/Map-COL.jpg").string(), "--flip-texture-v", "--displacement",
+        test::data_path("lee-perry-smith/Infinite-Level_02_Disp_NoSmoothUV-4096.jpg").string(), "--displacement-mid-level",
+        "0.5", "--displacement-scale", "0.02"},
+       1.28, 1.50},
+  };
+  for (const Documented& d : scans) {
+    test::TempDir tmp;
+    std::vector<std::string> args = {"fit", "--model", model};
+    args.insert(args.end(), d.args.begin(), d.args.end());
+    args.insert(args.end(), {"--quiet", "-o", (tmp / "fit").string()});
+    const auto r = test::run_furrow(args);
+    ASSERT_EQ(r.exit_code, 0) << d.name << ": " << r.err;
+    const auto p = nlohmann::json::parse(test::read_text(tmp / "fit" / "identity.json"))["provenance"]["scan_to_fit"]["after"];
+    const double mean = p["mean_mm"].get<double>(), p95 = p["p95_mm"].get<double>();
+    std::printf("[fit accuracy] %s: %.3f / %.3f mm (documented %.2f / %.2f)\n", d.name, mean, p95, d.mean_mm, d.p95_mm);
+    EXPECT_NEAR(mean, d.mean_mm, 0.1 * d.mean_mm) << d.name << ": scan-to-fit mean, mm";
+    EXPECT_NEAR(p95, d.p95_mm, 0.1 * d.p95_mm) << d.name << ": scan-to-fit 95th percentile, mm";
+  }
 }
 
 TEST(CliFit, BadInputWritesNothing) {

@@ -245,6 +245,15 @@ TEST_F(CliRender, CoefficientsOfAFaceModelAndARandomPose) {
 
 bool have_blender() { return std::system("blender --version > /dev/null 2>&1") == 0; }
 
+// Skips the test when Blender is missing, or fails it where the build requires Blender
+// (FURROW_REQUIRE_BLENDER, which scripts/test.sh sets where the package is installed).
+#define FURROW_NEEDS_BLENDER()                                                                          \
+  do {                                                                                                   \
+    if (have_blender()) break;                                                                           \
+    if (FURROW_REQUIRE_BLENDER) FAIL() << "blender is not installed, and this build requires it";       \
+    GTEST_SKIP() << "blender is not installed (scripts/setup.sh installs it)";                           \
+  } while (0)
+
 // PSNR of the sRGB-encoded RGB of two linear EXRs, and their mean colours.
 double psnr_srgb(const fs::path& a, const fs::path& b, Eigen::Vector3d& mean_a, Eigen::Vector3d& mean_b) {
   const ImageF x = read_image(a, ColorSpace::linear), y = read_image(b, ColorSpace::linear);
@@ -289,7 +298,7 @@ TEST_F(CliRender, ExportBlenderWritesTheSceneAndItsFiles) {
 // smooth without setting the normals again turned them by 5 degrees on average, 26 at the 99th
 // percentile (a 47 dB bias against furrow on the grazing highlights).
 TEST_F(CliRender, BlenderShadesTheBakedSceneWithFurrowsNormals) {
-  if (!have_blender()) GTEST_SKIP() << "blender is not installed (scripts/setup.sh installs it)";
+  FURROW_NEEDS_BLENDER();
   test::expect_ok(test::run_furrow({"export-blender", "--baked", "--identity", (*tmp_ / "id").string(), "--expression",
                                     test::ict_path("browInnerUp_L.obj").string(), "--size", "48", "--subdivision", "1",
                                     "--quiet", "-o", (*tmp_ / "nb").string()}));
@@ -315,7 +324,7 @@ TEST_F(CliRender, BlenderShadesTheBakedSceneWithFurrowsNormals) {
 // Cycles on the exported scene sees what furrow renders: the baked geometry gives the same picture up
 // to noise, the modifier set-up nearly so (Blender's Subdivision Surface and Displace differ slightly).
 TEST_F(CliRender, CyclesRendersTheExportedSceneAsFurrowDoes) {
-  if (!have_blender()) GTEST_SKIP() << "blender is not installed (scripts/setup.sh installs it)";
+  FURROW_NEEDS_BLENDER();
   const std::vector<std::string> scene = {"--identity", (*tmp_ / "id").string(), "--expression",
                                           test::ict_path("browInnerUp_L.obj").string(), "--landmarks",
                                           test::ict_path("vertex_indices.json").string(), "--size", "48", "--spp", "128",

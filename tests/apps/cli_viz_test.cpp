@@ -1,10 +1,15 @@
 // `furrow viz tension` draws the deformed mesh coloured by tension: red where compressed, green
-// where stretched, and the demo runs on the built-in example when there is no data.
+// where stretched (checked against where the tension itself compresses and stretches the mesh), and
+// the demo runs on the built-in example when there is no data.
 #include "support/test_data.h"
 
+#include <furrow/geometry/tension.h>
 #include <furrow/io/image_io.h>
+#include <furrow/io/obj.h>
 
 #include <gtest/gtest.h>
+
+#include <algorithm>
 
 namespace furrow {
 namespace {
@@ -43,6 +48,60 @@ TEST(CliViz, BentCylinderShowsCompressionAndStretch) {
   EXPECT_GT(c.red, 256 * 256 / 50) << "red " << c.red;
   EXPECT_GT(c.green, 256 * 256 / 50) << "green " << c.green;
   EXPECT_GT(c.background, 256 * 256 / 10);
+
+  // And each where the tension is. The side view looks along -x with +y up. Where the add-on-exact
+  // tension compresses the bent cylinder (the inside of the bend) and where it stretches it, by height:
+  const Mesh rest = read_obj(root / "cyl_bend_rest.obj"), deformed = read_obj(root / "cyl_bend_deformed.obj");
+  const TensionResult t = TensionEvaluator(rest).evaluate(deformed.positions);
+  double y_compressed = 0, y_stretched = 0, w_compressed = 0, w_stretched = 0;
+  for (Index v = 0; v < deformed.vertex_count(); ++v) {
+    y_compressed += t.w_compress[v] * deformed.positions(v, 1);
+    w_compressed += t.w_compress[v];
+    y_stretched += t.w_stretch[v] * deformed.positions(v, 1);
+    w_stretched += t.w_stretch[v];
+  }
+  ASSERT_GT(w_compressed, 1.0);
+  ASSERT_GT(w_stretched, 1.0);
+  const bool compressed_above = y_compressed / w_compressed > y_stretched / w_stretched;
+  // In every image column across the bend's middle three fifths, the compressed side's edge is red and
+  // the stretched side's green; and the red pixels lie on the compressed side of the green ones.
+  double red_row = 0, green_row = 0;
+  int red = 0, green = 0, columns = 0, ordered = 0;
+  const auto is_red = [&](Index y, Index x) { const int r8 = img.at(y, x, 0), g8 = img.at(y, x, 1), b8 = img.at(y, x, 2);
+                                              return r8 > 40 && 2 * r8 > 3 * g8 && 2 * r8 > 3 * b8; };
+  const auto is_green = [&](Index y, Index x) { const int r8 = img.at(y, x, 0), g8 = img.at(y, x, 1), b8 = img.at(y, x, 2);
+                                                return g8 > 40 && 2 * g8 > 3 * r8 && 2 * g8 > 3 * b8; };
+  Index x_first = img.width, x_last = -1;  // the coloured pixels' horizontal extent
+  for (Index y = 0; y < img.height; ++y)
+    for (Index x = 0; x < img.width; ++x)
+      if (is_red(y, x) || is_green(y, x)) x_first = std::min(x_first, x), x_last = std::max(x_last, x);
+  for (Index x = 0; x < img.width; ++x) {
+    Index first = -1, last = -1;
+    for (Index y = 0; y < img.height; ++y) {
+      if (is_red(y, x)) red_row += static_cast<double>(y), ++red;
+      if (is_green(y, x)) green_row += static_cast<double>(y), ++green;
+      if (is_red(y, x) || is_green(y, x)) {
+        if (first < 0) first = y;
+        last = y;
+      }
+    }
+    if (first < 0 || last - first < 20) continue;
+    if (x < x_first + (x_last - x_first) / 5 || x > x_last - (x_last - x_first) / 5) continue;  // not the caps
+    ++columns;
+    const Index top = first + 2, bottom = last - 2;  // inside the antialiased edge
+    const bool top_red = is_red(top, x), bottom_green = is_green(bottom, x);
+    const bool top_green = is_green(top, x), bottom_red = is_red(bottom, x);
+    ordered += compressed_above ? (top_red && bottom_green) : (top_green && bottom_red);
+  }
+  ASSERT_GT(columns, 80);
+  EXPECT_GT(ordered, columns * 9 / 10) << ordered << " of " << columns << " columns";
+  red_row /= red;
+  green_row /= green;
+  if (compressed_above) {
+    EXPECT_LT(red_row + 20, green_row) << "red is drawn where the bend stretches";
+  } else {
+    EXPECT_GT(red_row, green_row + 20) << "red is drawn where the bend stretches";
+  }
 }
 
 TEST(CliViz, UnknownViewIsAnError) {

@@ -24,7 +24,6 @@
 #include <numbers>
 #include <memory>
 #include <set>
-#include <thread>
 
 namespace furrow {
 namespace {
@@ -342,20 +341,6 @@ TEST(Subdivision, NonManifoldEdgeSubdividesWithoutNaN) {
   EXPECT_EQ(ds.mesh.face_count(), 10 * 4);
   EXPECT_TRUE(ds.mesh.positions.allFinite());
   EXPECT_TRUE(ds.normals.allFinite());
-}
-
-TEST(Subdivision, EvaluateIsThreadSafe) {
-  const Mesh cube = make_cube();
-  const Subdivider sub(cube, level(3));
-  const SubdividedMesh expect = sub.evaluate(cube.positions);
-  std::vector<SubdividedMesh> results(4);
-  std::vector<std::thread> threads;
-  for (int t = 0; t < 4; ++t) threads.emplace_back([&, t] { sub.evaluate(cube.positions, results[t]); });
-  for (auto& t : threads) t.join();
-  for (const SubdividedMesh& r : results) {
-    EXPECT_EQ(r.mesh.positions, expect.mesh.positions);
-    EXPECT_EQ(r.normals, expect.normals);
-  }
 }
 
 TEST(Subdivision, BadInputIsRefused) {

@@ -3,7 +3,6 @@
 #include <furrow/geometry/tension.h>
 
 #include <gtest/gtest.h>
-#include <tbb/parallel_for.h>
 
 #include <Eigen/Geometry>
 
@@ -553,20 +552,6 @@ TEST(Tension, BatchEqualsOneByOne) {
   EXPECT_THROW(ev.evaluate_batch(MatrixXfR::Zero(2, 5)), InvalidInput);
   frames[3].resize(3, 3);
   EXPECT_THROW(ev.evaluate_batch(frames), InvalidInput);
-}
-
-TEST(Tension, EvaluateIsThreadSafeAndReusesBuffers) {
-  const Mesh m = make_uv_sphere(48, 24);
-  const TensionEvaluator ev(m);
-  const MatrixX3fR p = wave(m.positions, 0.1, 3, 0);
-  const TensionResult ref = ev.evaluate(p);
-  std::vector<TensionResult> out(32);
-  tbb::parallel_for(0, 32, [&](int i) { ev.evaluate(p, out[i]); });
-  for (const auto& r : out) EXPECT_EQ(r.merged, ref.merged);
-  TensionResult reused = ev.evaluate(m.positions * 3.0f);
-  ev.evaluate(p, reused);
-  EXPECT_EQ(reused.merged, ref.merged);
-  EXPECT_EQ(reused.in_compress, ref.in_compress);
 }
 
 TEST(Tension, ComputeTensionChecksTopology) {

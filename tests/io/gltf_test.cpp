@@ -7,6 +7,10 @@
 #include "support/test_data.h"
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
 
 namespace furrow {
 namespace {
@@ -33,12 +37,34 @@ TEST(Gltf, FacecapHeadWithMorphTargetsAndAnimation) {
 }
 
 TEST(Gltf, AnimationWeightsMatchTheDerivedJson) {
-  // facecap_animation.json holds the same performance: spot-check keys against it.
+  // facecap_animation.json holds the same performance, decoded independently and rounded to 4
+  // decimals: every key time and every weight of every target, by name, must agree.
   const GltfMesh g = read_gltf(test::data_path("facecap/derived/facecap_decoded.glb"));
-  const std::string json = test::read_text(test::data_path("facecap/derived/facecap_animation.json"));
-  EXPECT_NE(json.find("\"jawOpen\""), std::string::npos);
-  EXPECT_NEAR(g.animations.front().times.front(), 0.0475f, 1e-4f);
-  EXPECT_NEAR(g.animations.front().times.back(), 11.18f, 1e-2f);
+  const nlohmann::json j = nlohmann::json::parse(test::read_text(test::data_path("facecap/derived/facecap_animation.json")));
+  ASSERT_FALSE(g.animations.empty());
+  const MorphAnimation& a = g.animations.front();
+  const auto& names = j.at("target_names");
+  const auto& times = j.at("times");
+  const auto& weights = j.at("weights");
+  ASSERT_EQ(names.size(), g.targets.size());
+  EXPECT_EQ(a.interpolation, j.at("interpolation").get<std::string>());
+  ASSERT_EQ(times.size(), a.times.size());
+  ASSERT_EQ(weights.size(), static_cast<std::size_t>(a.weights.rows()));
+  ASSERT_EQ(static_cast<Index>(a.weights.cols()), static_cast<Index>(g.targets.size()));
+  double worst_time = 0, worst_weight = 0, weight_sum = 0;
+  for (std::size_t k = 0; k < times.size(); ++k) {
+    worst_time = std::max(worst_time, std::abs(a.times[k] - times[k].get<double>()));
+    ASSERT_EQ(weights[k].size(), names.size()) << "key " << k;
+    for (std::size_t c = 0; c < names.size(); ++c) {
+      const Index t = find_morph_target(g, names[c].get<std::string>());
+      const double expected = weights[k][c].get<double>();
+      worst_weight = std::max(worst_weight, std::abs(a.weights(static_cast<Index>(k), t) - expected));
+      weight_sum += expected;
+    }
+  }
+  EXPECT_LT(worst_time, 1e-4) << "seconds";
+  EXPECT_LT(worst_weight, 1e-4) << "the JSON's weights are rounded to 4 decimals";
+  EXPECT_GT(weight_sum, 100.0) << "the performance moves the face";
 }
 
 TEST(Gltf, TargetTensionMatchesTheDerivedObj) {

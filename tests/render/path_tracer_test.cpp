@@ -7,6 +7,7 @@
 #include <tbb/task_arena.h>
 
 #include <cmath>
+#include <cstdio>
 
 namespace furrow {
 namespace {
@@ -55,25 +56,49 @@ TEST(PathTracer, WhiteFurnaceGivesTheAlbedo) {
 }
 
 TEST(PathTracer, GlossyLobeNeverCreatesEnergy) {
+  // White furnace: a white diffuse + glossy sphere under a uniform white sky reflects at most what
+  // falls on it, in every channel, at every roughness and at every angle of view (the glossy lobe's
+  // Fresnel weight grows towards the rim, where a missing shadowing term or a diffuse lobe not
+  // reduced by (1 - F) shows first). Pixels are averaged in rings of equal view angle.
   SphereScene s;
-  SurfaceMaterial m = diffuse(1.0f);
-  m.specular = 1;
-  m.roughness = 0.3f;
-  const RenderScene scene(s.mesh, {m});
-  RenderOptions o;
-  o.min_samples = o.max_samples = 64;
-  o.noise_target = 0;
-  const RenderResult r = render(scene, s.camera, Environment::constant({1, 1, 1}), o);
-  double sum = 0;
-  int n = 0;
-  for (Index y = 0; y < 64; ++y)
-    for (Index x = 0; x < 64; ++x)
-      if (r.segmentation.at(y, x, 0) != 0) {
-        sum += r.color.at(y, x, 0);
-        ++n;
+  const Eigen::Vector3d eye = s.camera.center();
+  constexpr int kRings = 4;  // n.v in [0, 0.25), [0.25, 0.5), [0.5, 0.75), [0.75, 1]
+  for (const float roughness : {0.05f, 0.3f, 0.6f, 1.0f}) {
+    SurfaceMaterial m = diffuse(1.0f);
+    m.specular = 1;
+    m.roughness = roughness;
+    const RenderScene scene(s.mesh, {m});
+    RenderOptions o;
+    o.min_samples = o.max_samples = 128;
+    o.noise_target = 0;
+    const RenderResult r = render(scene, s.camera, Environment::constant({1, 1, 1}), o);
+    double sum[kRings][3] = {};
+    int n[kRings] = {};
+    for (Index y = 0; y < 64; ++y)
+      for (Index x = 0; x < 64; ++x) {
+        if (r.segmentation.at(y, x, 0) == 0) continue;
+        const Eigen::Vector3d d = s.camera.ray_direction(x + 0.5, y + 0.5);
+        const double t = hit_unit_sphere(eye, d);
+        if (t <= 0) continue;
+        const double cos_v = -d.dot((eye + t * d).normalized());
+        const int ring = std::min(kRings - 1, static_cast<int>(cos_v * kRings));
+        for (int c = 0; c < 3; ++c) sum[ring][c] += r.color.at(y, x, c);
+        ++n[ring];
       }
-  EXPECT_LT(sum / n, 1.01);
-  EXPECT_GT(sum / n, 0.85);
+    std::printf("[white furnace] roughness %.2f, mean red by n.v ring:", roughness);
+    for (int ring = 0; ring < kRings; ++ring) std::printf(" %.4f", n[ring] ? sum[ring][0] / n[ring] : 0.0);
+    std::printf("\n");
+    for (int ring = 0; ring < kRings; ++ring) {
+      ASSERT_GT(n[ring], 60) << "ring " << ring;
+      for (int c = 0; c < 3; ++c) {
+        const double mean = sum[ring][c] / n[ring];
+        EXPECT_LT(mean, 1.01) << "roughness " << roughness << ", n.v ring " << ring << ", channel " << c;
+        // GGX loses what it scatters more than once, most at high roughness and grazing views (0.86
+        // at roughness 1 in the outermost ring, 2026-12-21).
+        EXPECT_GT(mean, ring == 0 ? 0.8 : 0.9) << "roughness " << roughness << ", n.v ring " << ring << ", channel " << c;
+      }
+    }
+  }
 }
 
 TEST(PathTracer, NormalsAndDepthMatchTheAnalyticSphere) {

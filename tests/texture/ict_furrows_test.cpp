@@ -5,6 +5,7 @@
 #include "support/test_data.h"
 
 #include <furrow/io/obj.h>
+#include <furrow/geometry/strain.h>
 #include <furrow/io/vertex_mask.h>
 #include <furrow/texture/furrows.h>
 
@@ -154,43 +155,58 @@ TEST(IctFurrows, AnatomyForeheadGlabellaAndNose) {
 }
 
 TEST(IctFurrows, FurrowsRunPerpendicularToTheCompressionEverywhere) {
-  // In 16 x 16 texel blocks with furrows: the generated height's dominant furrow direction (structure
-  // tensor) against the mean direction perpendicular to the compression (the orientation field),
-  // weighted by the block's gradient energy; over every shape applied on both sides.
+  // In 16 x 16 texel blocks with furrows: the generated height's dominant gradient (structure tensor)
+  // against the direction of strongest compression computed here independently of the generator:
+  // each texel's triangle's principal compression from surface_strain (per triangle, not the
+  // generator's per-vertex tensors), carried into texel space through the rest surface's texel
+  // Jacobian (central differences of the texels' positions), the block's mean weighted by the
+  // compressive strain. Blocks weighted by their gradient energy; over every shape applied on both
+  // sides.
   const IctFurrowScene& s = scene();
   double weighted = 0, weight = 0;
   std::vector<double> deviations;
   const std::vector<std::string> shapes = {"browInnerUp", "browDown", "eyeSquint", "noseSneer", "mouthSmile", "cheekSquint"};
   for (std::size_t k = 0; k < shapes.size(); ++k) {
-    const FurrowMaps f = generator().generate(s.both(shapes[k]), 10 + k);
+    const MatrixX3fR deformed = s.both(shapes[k]);
+    const FurrowMaps f = generator().generate(deformed, 10 + k);
+    const SurfaceStrain strain = surface_strain(s.neutral, deformed);
     constexpr Index B = 16;
     for (Index by = 0; by + B <= kIctSize; by += B) {
       for (Index bx = 0; bx + B <= kIctSize; bx += B) {
-        Eigen::Matrix2d st = Eigen::Matrix2d::Zero(), ot = Eigen::Matrix2d::Zero();
+        Eigen::Matrix2d st = Eigen::Matrix2d::Zero(), ct = Eigen::Matrix2d::Zero();
         int n = 0;
         for (Index y = std::max<Index>(by, 1); y < std::min<Index>(by + B, kIctSize - 1); ++y) {
           for (Index x = std::max<Index>(bx, 1); x < std::min<Index>(bx + B, kIctSize - 1); ++x) {
             const std::size_t i = static_cast<std::size_t>(y) * kIctSize + x;
-            const double ox = f.orientation.pixels[2 * i], oy = f.orientation.pixels[2 * i + 1];
-            if (ox == 0 && oy == 0) continue;
-            const double gx = 0.5 * (f.height.pixels[i + 1] - f.height.pixels[i - 1]);
-            const double gy = 0.5 * (f.height.pixels[i + kIctSize] - f.height.pixels[i - kIctSize]);
+            const std::size_t l = i - 1, r = i + 1, u = i - kIctSize, d = i + kIctSize;
+            if (f.orientation.pixels[2 * i] == 0 && f.orientation.pixels[2 * i + 1] == 0) continue;
+            const Index t = s.texels.triangle(i);
+            if (t < 0 || s.texels.triangle(l) < 0 || s.texels.triangle(r) < 0 || s.texels.triangle(u) < 0 ||
+                s.texels.triangle(d) < 0)
+              continue;
+            const double gx = 0.5 * (f.height.pixels[r] - f.height.pixels[l]);
+            const double gy = 0.5 * (f.height.pixels[d] - f.height.pixels[u]);
             st(0, 0) += gx * gx;
             st(1, 1) += gy * gy;
             st(0, 1) += gx * gy;
-            ot(0, 0) += ox * ox;
-            ot(1, 1) += oy * oy;
-            ot(0, 1) += ox * oy;
+            // How fast the position along the compression grows per texel in x and y: the direction
+            // across the furrows in texel space.
+            const Eigen::Vector3d dir = strain.compress_direction.row(t).transpose().cast<double>();
+            const Eigen::Vector3d jx = 0.5 * (s.position(r) - s.position(l)).cast<double>();
+            const Eigen::Vector3d jy = 0.5 * (s.position(d) - s.position(u)).cast<double>();
+            Eigen::Vector2d c(dir.dot(jx), dir.dot(jy));
+            if (!(c.norm() > 0)) continue;
+            c *= std::sqrt(static_cast<double>(strain.compressive_strain(t))) / c.norm();
+            ct += c * c.transpose();
             ++n;
           }
         }
-        if (n < B * B / 2 || st.trace() <= 0) continue;
+        if (n < B * B / 2 || st.trace() <= 0 || ct.trace() <= 0) continue;
         st(1, 0) = st(0, 1);
-        ot(1, 0) = ot(0, 1);
         const Eigen::Vector2d g = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(st).eigenvectors().col(1);
-        const Eigen::Vector2d o = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(ot).eigenvectors().col(1);
-        // Furrows along o means the height's gradient is perpendicular to o.
-        const double dev = std::asin(std::min(1.0, std::abs(g.dot(o)))) * kDeg;
+        const Eigen::Vector2d c = Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(ct).eigenvectors().col(1);
+        // Furrows perpendicular to the compression: the height's gradient along it.
+        const double dev = std::acos(std::min(1.0, std::abs(g.dot(c)))) * kDeg;
         deviations.push_back(dev);
         weighted += st.trace() * dev;
         weight += st.trace();
@@ -200,11 +216,15 @@ TEST(IctFurrows, FurrowsRunPerpendicularToTheCompressionEverywhere) {
   ASSERT_GT(deviations.size(), 100u);
   std::sort(deviations.begin(), deviations.end());
   const double mean = weighted / weight;
+  const double median = deviations[deviations.size() / 2];
   const double p90 = deviations[deviations.size() * 9 / 10];
   std::printf("[ict furrows] %zu blocks: furrows off perpendicular to the compression by %.1f deg (energy-weighted mean), "
               "median %.1f, 90th percentile %.1f\n",
-              deviations.size(), mean, deviations[deviations.size() / 2], p90);
+              deviations.size(), mean, median, p90);
+  // 10.3, 6.0 and 22.9 degrees on 2026-12-21; furrows along a fixed direction instead give 38, 38, 78.
   EXPECT_LT(mean, 15.0);
+  EXPECT_LT(median, 10.0);
+  EXPECT_LT(p90, 30.0);
 }
 
 }  // namespace
