@@ -1,8 +1,11 @@
 // Tension benchmarks next to their baseline: the published Blender add-on's time for the same mesh
 // and parameters (../shared/reference/mesh-tension/timings.json for the spheres; the ICT-FaceKit
-// figures are from issue #2, measured the same way on the same 2-vCPU machine type).
+// figures from blender/bench/published_addon_timing.py, measured the same way on the same 2-vCPU
+// machine type).
 //
-// Each benchmark reports ns per edge, the add-on's time and the speed-up (add-on time / furrow time).
+// Each benchmark reports ns per edge, the add-on's time and the speed-up (add-on time / furrow time):
+// against the add-on's whole evaluation (speedup_vs_addon) and against its computation alone, without
+// the writing of its results through Blender (speedup_vs_addon_compute). Missing data fails the run.
 // Single-threaded runs limit TBB to one thread; batch runs use every core.
 #include <furrow/geometry/tension.h>
 #include <furrow/io/obj.h>
@@ -29,7 +32,6 @@ using furrow::bench::shared_dir;
 struct Pair {
   Mesh rest;
   std::vector<MatrixX3fR> frames;  // frames[0] is the benchmarked one
-  std::string error;
 };
 
 const Pair& load(const std::string& name) {
@@ -54,44 +56,57 @@ const Pair& load(const std::string& name) {
       slot->frames.push_back(read_obj(dir / (name + "_deformed.obj")).positions);
     }
   } catch (const std::exception& e) {
-    slot->error = std::string("missing shared data (set FURROW_SHARED): ") + e.what();
+    furrow::bench::missing_data(e.what());
   }
   return *slot;
 }
 
-// The add-on's perform_tension_operations median, in seconds.
-double addon_seconds(const std::string& mesh, int iterations) {
-  if (mesh == "ict") return iterations == 0 ? 0.30 : (iterations == 1 ? 11.3 : 0.0);  // issue #2
-  try {
-    std::ifstream in(shared_dir() / "reference/mesh-tension/timings.json");
-    const auto j = nlohmann::json::parse(in);
-    for (const auto& run : j.at("runs")) {
-      if (run.at("mesh") == mesh && run.at("stretch_iterations") == iterations &&
-          run.at("compress_iterations") == iterations) {
-        return run.at("perform_tension_operations_s").at(0).get<double>();
-      }
-    }
-  } catch (...) {
+// The add-on's time for a mesh and iteration count, in seconds: its whole per-object evaluation
+// (perform_tension_operations: compute, propagate, write both vertex groups and the corner colours
+// through Blender's API) and its computation alone (that less set_tension_groups_and_map, the
+// writing: difference of the two medians). 0 where the reference did not measure it. The ICT-FaceKit
+// figures are not in the reference: blender/bench/published_addon_timing.py measured them the same way
+// (medians of 3, Blender 3.4.1, 2026-12-21, the 2-vCPU AMD EPYC VM).
+struct AddonTime {
+  double whole = 0, compute = 0;
+};
+
+AddonTime addon_seconds(const std::string& mesh, int iterations) {
+  if (mesh == "ict") {
+    if (iterations == 0) return {0.330, 0.330 - 0.190};
+    if (iterations == 1) return {11.49, 11.49 - 0.183};
+    return {};
   }
-  return 0.0;
+  const fs::path path = furrow::bench::require_path(shared_dir() / "reference/mesh-tension/timings.json");
+  std::ifstream in(path);
+  const auto j = nlohmann::json::parse(in);
+  for (const auto& run : j.at("runs")) {
+    if (run.at("mesh") == mesh && run.at("stretch_iterations") == iterations &&
+        run.at("compress_iterations") == iterations) {
+      const double whole = run.at("perform_tension_operations_s").at(0).get<double>();
+      const double writing = run.at("set_tension_groups_and_map_s").at(0).get<double>();
+      return {whole, whole - writing};
+    }
+  }
+  return {};
 }
 
-void report(benchmark::State& state, double seconds_per_eval, Index edges, double addon) {
+void report(benchmark::State& state, double seconds_per_eval, Index edges, const AddonTime& addon) {
   state.counters["ns_per_edge"] = seconds_per_eval * 1e9 / edges;
   state.counters["edges"] = edges;
-  if (addon > 0) {
-    state.counters["addon_ms"] = addon * 1e3;
-    state.counters["speedup_vs_addon"] = addon / seconds_per_eval;
+  if (addon.whole > 0) {
+    state.counters["addon_ms"] = addon.whole * 1e3;
+    state.counters["speedup_vs_addon"] = addon.whole / seconds_per_eval;
+  }
+  if (addon.compute > 0) {
+    state.counters["addon_compute_ms"] = addon.compute * 1e3;
+    state.counters["speedup_vs_addon_compute"] = addon.compute / seconds_per_eval;
   }
 }
 
 // One frame, evaluator built once (the add-on re-reads rest lengths every frame; furrow keeps them).
 void tension_single(benchmark::State& state, const std::string& mesh, int iterations) {
   const Pair& p = load(mesh);
-  if (!p.error.empty()) {
-    state.SkipWithError(p.error.c_str());
-    return;
-  }
   tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
   TensionOptions o;
   o.stretch_iterations = o.compress_iterations = iterations;
@@ -111,10 +126,6 @@ void tension_single(benchmark::State& state, const std::string& mesh, int iterat
 // Cold: building the evaluator (edges, CSR, rest lengths) plus one evaluation, as a one-shot call.
 void tension_cold(benchmark::State& state, const std::string& mesh, int iterations) {
   const Pair& p = load(mesh);
-  if (!p.error.empty()) {
-    state.SkipWithError(p.error.c_str());
-    return;
-  }
   tbb::global_control one_thread(tbb::global_control::max_allowed_parallelism, 1);
   TensionOptions o;
   o.stretch_iterations = o.compress_iterations = iterations;
@@ -133,10 +144,6 @@ void tension_cold(benchmark::State& state, const std::string& mesh, int iteratio
 // Many frames at once: every ICT expression (53) or copies of the sphere frame, all cores.
 void tension_batch(benchmark::State& state, const std::string& mesh, int iterations, int threads) {
   const Pair& p = load(mesh);
-  if (!p.error.empty()) {
-    state.SkipWithError(p.error.c_str());
-    return;
-  }
   std::unique_ptr<tbb::global_control> limit;
   if (threads > 0) limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, threads);
   TensionOptions o;

@@ -5,11 +5,10 @@
 // displacements), the formats build-maps reads and writes.
 //
 // Meshes: ICT-FaceKit's neutral and its first 20 expression shapes that move skin (the face's UV
-// tile, M_Face), or a 256 x 256 grid squeezed 20 ways where the data is missing. The textures are
+// tile, M_Face); without them the benchmark fails (bench_data.h). The textures are
 // fixtures (make_fixture_expression); the arithmetic does not depend on their content. Four distinct
 // texture pairs are cycled through the 20 expressions so that the benchmark fits in a few GB.
 #include <furrow/core/atomic_file.h>
-#include <furrow/geometry/primitives.h>
 #include <furrow/io/image_io.h>
 #include <furrow/io/obj.h>
 #include <furrow/texture/fixtures.h>
@@ -52,30 +51,18 @@ const Scene& scene() {
     Scene sc;
     const fs::path shared = furrow::bench::shared_dir();
     const fs::path ict = shared / "data/ict-facekit/FaceXModel";
-    std::error_code ec;
-    if (fs::exists(ict / "vertex_indices.json", ec)) {
-      sc.neutral = read_obj(ict / "generic_neutral_mesh.obj");
-      std::ifstream in(ict / "vertex_indices.json");
-      const auto j = nlohmann::json::parse(in);
-      for (const auto& e : j["expressions"]) {
-        const std::string name = e.get<std::string>();
-        if (name.rfind("eyeLook", 0) == 0) continue;  // gaze shapes move the eyeballs, not skin
-        sc.names.push_back(name);
-        sc.expressions.push_back(read_obj(ict / (name + ".obj")).positions);
-        if (static_cast<int>(sc.names.size()) == kExpressions) break;
-      }
-      sc.materials = {"M_Face"};
-      sc.source = "ICT-FaceKit, 20 expressions";
-    } else {
-      sc.neutral = make_grid(256, 256, 2.0f, 2.0f);
-      for (int k = 0; k < kExpressions; ++k) {
-        MatrixX3fR p = sc.neutral.positions;
-        for (Index v = 0; v < p.rows(); ++v) p(v, k % 2) *= 1.0f - 0.01f * static_cast<float>(k + 1);
-        sc.names.push_back("squeeze" + std::to_string(k));
-        sc.expressions.push_back(std::move(p));
-      }
-      sc.source = "grid (no shared data)";
+    sc.neutral = read_obj(furrow::bench::require_path(ict / "generic_neutral_mesh.obj"));
+    std::ifstream in(furrow::bench::require_path(ict / "vertex_indices.json"));
+    const auto j = nlohmann::json::parse(in);
+    for (const auto& e : j["expressions"]) {
+      const std::string name = e.get<std::string>();
+      if (name.rfind("eyeLook", 0) == 0) continue;  // gaze shapes move the eyeballs, not skin
+      sc.names.push_back(name);
+      sc.expressions.push_back(read_obj(ict / (name + ".obj")).positions);
+      if (static_cast<int>(sc.names.size()) == kExpressions) break;
     }
+    sc.materials = {"M_Face"};
+    sc.source = "ICT-FaceKit, 20 expressions";
     sc.neutral_maps = make_fixture_maps(kSize, kSize, 1);
     for (int k = 0; k < kDistinctTextures; ++k) {
       sc.textures.push_back(make_fixture_expression(sc.neutral_maps.albedo_neutral, sc.neutral_maps.displacement_neutral,
@@ -156,7 +143,6 @@ void procedural_maps(benchmark::State& state) {
   const Scene& s = scene();
   FurrowOptions fo;
   fo.texels.materials = s.materials;
-  if (s.materials.empty()) fo.units_per_mm = 0.01;  // the 2-unit grid as 200 mm
   WrinkleMapOptions o;
   o.texels.materials = s.materials;
   o.keep_weights = false;

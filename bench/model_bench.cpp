@@ -5,9 +5,8 @@
 // mean and expressions with 20 identity modes (the 6 real ones and 14 synthetic dense modes made from
 // them, since only identity000-005 are in ../shared: the cost depends only on the sizes). Coefficient
 // sets: every coefficient non-zero (the dense worst case), and a sampled face (the default prior:
-// every identity coefficient plus ~7 active expressions). Without the data: a generated grid of the
-// same size with random deltas.
-#include <furrow/geometry/primitives.h>
+// every identity coefficient plus ~7 active expressions). Without the data the benchmark fails
+// (bench_data.h).
 #include <furrow/io/face_model_io.h>
 #include <furrow/model/face_model.h>
 #include <furrow/model/sampling.h>
@@ -20,7 +19,6 @@
 #include <cstring>
 #include <filesystem>
 #include <memory>
-#include <random>
 
 namespace fs = std::filesystem;
 using namespace furrow;
@@ -48,25 +46,9 @@ const Models& models() {
     Models r;
     const fs::path shared = furrow::bench::shared_dir();
     const fs::path ict = shared / "data/ict-facekit/FaceXModel";
-    std::error_code ec;
-    if (fs::exists(ict / "generic_neutral_mesh.obj", ec)) {
-      r.ict = read_ict_face_model(ict);
-      r.source = "ICT-FaceKit";
-    } else {
-      Mesh g = make_grid(163, 163, 20.0f, 20.0f);  // 164^2 = 26,896 vertices
-      std::mt19937 rng(1);
-      std::normal_distribution<float> n(0.0f, 0.1f);
-      std::vector<MatrixX3fR> ids, exs;
-      std::vector<std::string> in, en;
-      for (int k = 0; k < 59; ++k) {
-        MatrixX3fR d(g.vertex_count(), 3);
-        for (Index i = 0; i < d.size(); ++i) d.data()[i] = n(rng);
-        (k < 6 ? ids : exs).push_back(std::move(d));
-        (k < 6 ? in : en).push_back("shape" + std::to_string(k));
-      }
-      r.ict = FaceModel::from_deltas(g, in, ids, en, exs);
-      r.source = "grid (no shared data)";
-    }
+    furrow::bench::require_path(ict / "generic_neutral_mesh.obj");
+    r.ict = read_ict_face_model(ict);
+    r.source = "ICT-FaceKit";
     std::vector<MatrixX3fR> ids = columns(r.ict.identity_deltas());
     std::vector<std::string> names = r.ict.identity_names();
     for (int k = static_cast<int>(ids.size()); k < 20; ++k) {  // dense synthetic modes: mixes of the real ones

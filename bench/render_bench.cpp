@@ -1,8 +1,10 @@
 // Rendering against its baseline, Blender Cycles, on the same scene in the same run (docs/benchmarks.md):
 // an ICT-FaceKit frame with a fixture identity, subdivided and displaced, exported with
 // `furrow export-blender --baked` so both renderers see the same triangles, normals, albedo, camera,
-// environment, box filter and bounce limit. Each run reports the renderer's own render time (without
-// loading) as the manual time, and the PSNR against a high-sample Cycles reference.
+// environment, box filter and bounce limit. Each run reports the renderer's own render time as the
+// manual time, and the PSNR against a high-sample Cycles reference. The times cover the same work:
+// Cycles' render call (reading the environment, sync, BVH build, render, writing the EXR) and furrow's
+// environment (reading it, its sampling tables), render scene (Embree device and BVH) and tracing.
 //
 // Then the time to equal quality: furrow's samples interpolated to each Cycles run's PSNR, and the
 // ratio of the two renderers' times (`speedup`).
@@ -85,23 +87,18 @@ struct Fixture {
   fs::path dir, scene, reference;
   std::string render_args;
   int size = 128;
-  bool ok = false;
   struct Measured {
     double seconds = 0, psnr = 0;
   };
   std::map<int, Measured> furrow_runs, cycles_runs;  // by samples per pixel, as measured in this run
-  std::string why;
 
   Fixture() {
     if (const char* s = std::getenv("FURROW_BENCH_RENDER_SIZE")) size = std::atoi(s);
     const fs::path ict = bench::shared_dir() / "data/ict-facekit/FaceXModel";
-    if (!fs::exists(ict)) {
-      why = "ICT-FaceKit not found under " + ict.string();
-      return;
-    }
+    bench::require_path(ict);
     if (std::system("blender --version > /dev/null 2>&1") != 0) {
-      why = "blender is not installed (scripts/setup.sh installs it)";
-      return;
+      std::cerr << "error: render_bench's baseline is Cycles: blender is not installed (scripts/setup.sh installs it)\n";
+      std::exit(2);
     }
     dir = fs::temp_directory_path() / ("furrow-render-bench-" + std::to_string(::getpid()));
     fs::remove_all(dir);
@@ -118,7 +115,6 @@ struct Fixture {
     // the reference's own seed: a reference sharing the measured runs' first samples would flatter them
     std::cerr << "render_bench: Cycles reference at 2048 samples per pixel...\n";
     run("blender -b --factory-startup -P " + quote(scene) + " -- --samples 2048 --seed 987654 --output " + quote(reference));
-    ok = true;
   }
   ~Fixture() {
     if (!dir.empty()) fs::remove_all(dir);
@@ -134,7 +130,8 @@ Fixture::Measured render_furrow(Fixture& fx, int spp) {
   const fs::path out = fx.dir / ("furrow_" + std::to_string(spp));
   const Output o = run(quote(FURROW_CLI) + " render" + fx.render_args + " --spp " + std::to_string(spp) +
                        " --min-spp " + std::to_string(spp) + " --noise 0 --exr --force -o " + quote(out));
-  Fixture::Measured m{parse_seconds(o.text, "render: ([0-9.]+) s,"), psnr(out / "image.exr", fx.reference)};
+  // the environment's reading and tables, the scene's BVH and the tracing: what Cycles' render call does
+  Fixture::Measured m{parse_seconds(o.text, "render: ([0-9.]+) s \\(environment"), psnr(out / "image.exr", fx.reference)};
   fx.furrow_runs[spp] = m;
   return m;
 }
@@ -151,7 +148,6 @@ Fixture::Measured render_cycles(Fixture& fx, int spp) {
 // One renderer at state.range(0) samples per pixel: its own render time as the manual time, and PSNR.
 void measure(benchmark::State& state, Fixture::Measured (*render)(Fixture&, int)) {
   Fixture& fx = fixture();
-  if (!fx.ok) return state.SkipWithError(fx.why.c_str());
   Fixture::Measured m;
   for (auto _ : state) {
     m = render(fx, static_cast<int>(state.range(0)));
@@ -171,7 +167,6 @@ void BM_CyclesRender(benchmark::State& state) { measure(state, render_cycles); }
 // nearer render scaled to them. The manual time is furrow's; `speedup` is Cycles' time over it.
 void BM_EqualQuality(benchmark::State& state) {
   Fixture& fx = fixture();
-  if (!fx.ok) return state.SkipWithError(fx.why.c_str());
   const int n = static_cast<int>(state.range(0));
   double spp = 0, seconds = 0, target = 0, cycles_s = 0;
   for (auto _ : state) {
@@ -204,7 +199,6 @@ void BM_EqualQuality(benchmark::State& state) {
 // The furrow CLI end to end per image, with every ground-truth file: the pipeline's real cost.
 void BM_FurrowImageThroughput(benchmark::State& state) {
   Fixture& fx = fixture();
-  if (!fx.ok) return state.SkipWithError(fx.why.c_str());
   const std::string size = std::to_string(state.range(0));
   const fs::path out = fx.dir / ("throughput_" + size);
   std::string args = fx.render_args;

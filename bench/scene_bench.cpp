@@ -9,6 +9,8 @@
 #include <furrow/render/environment.h>
 #include <furrow/render/path_tracer.h>
 
+#include "bench_data.h"
+
 #include <benchmark/benchmark.h>
 
 #include <filesystem>
@@ -18,10 +20,7 @@ namespace {
 const std::filesystem::path kStudio = "/usr/share/blender/datafiles/studiolights/world/studio.exr";
 
 void environment_build(benchmark::State& state) {
-  if (!std::filesystem::exists(kStudio)) {
-    state.SkipWithError(("missing " + kStudio.string() + " (Debian's blender-data)").c_str());
-    return;
-  }
+  if (!std::filesystem::exists(kStudio)) furrow::bench::missing_data(kStudio.string() + " (Debian's blender-data)");
   const furrow::ImageF map = furrow::read_image_float(kStudio).image;
   for (auto _ : state) {
     const furrow::Environment env(map);

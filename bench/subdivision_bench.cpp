@@ -33,7 +33,6 @@ struct Data {
   SubdividedMesh frame;
   ImageF map;
   std::size_t frame_bytes = 0;
-  std::string error;
 };
 
 std::size_t bytes_of(const SubdividedMesh& s) {
@@ -58,7 +57,7 @@ const Data& data() {
         for (Index x = 0; x < 4096; ++x) r.map.at(y, x, 0) = 0.01f * std::sin(0.05f * x) * std::cos(0.07f * y);
       }
     } catch (const std::exception& e) {
-      r.error = std::string("missing shared data (set FURROW_SHARED): ") + e.what();
+      bench::missing_data(e.what());
     }
     return r;
   }();
@@ -67,7 +66,6 @@ const Data& data() {
 
 void memcpy_frame_bytes(benchmark::State& state) {
   const Data& d = data();
-  if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
   std::vector<char> a(d.frame_bytes, 1), b(d.frame_bytes, 0);
   for (auto _ : state) {
     std::memcpy(b.data(), a.data(), d.frame_bytes);
@@ -80,7 +78,6 @@ void memcpy_frame_bytes(benchmark::State& state) {
 
 void subdivide_topology(benchmark::State& state) {
   const Data& d = data();
-  if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
   SubdivisionOptions o;
   o.level = 2;
   for (auto _ : state) {
@@ -91,7 +88,6 @@ void subdivide_topology(benchmark::State& state) {
 
 void subdivide_frame(benchmark::State& state) {
   const Data& d = data();
-  if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
   SubdividedMesh out;
   for (auto _ : state) {
     d.subdivider->evaluate(d.base.positions, out);
@@ -103,7 +99,6 @@ void subdivide_frame(benchmark::State& state) {
 
 void displace_frame(benchmark::State& state) {
   const Data& d = data();
-  if (!d.error.empty()) return state.SkipWithError(d.error.c_str());
   DisplacementOptions o;
   o.materials = {"M_Face"};
   for (auto _ : state) {

@@ -4,9 +4,8 @@
 // "The same number of bytes" = what a frame writes: linear RGB albedo (12 B/texel), displacement
 // (4 B), w_compress and w_expand (8 B) = 24 B per texel. The memcpy copies that many bytes from one
 // buffer to another (so it reads and writes them once, like the synthesis writes its outputs).
-// Mesh: ICT-FaceKit's neutral with jawOpen (the face's UV tile, M_Face), or a 256 x 256 grid where
-// the data is missing.
-#include <furrow/geometry/primitives.h>
+// Mesh: ICT-FaceKit's neutral with jawOpen (the face's UV tile, M_Face); without them the benchmark
+// fails (bench_data.h).
 #include <furrow/io/obj.h>
 #include <furrow/texture/fixtures.h>
 #include <furrow/texture/wrinkle_synthesis.h>
@@ -40,18 +39,10 @@ const Scene& scene() {
     Scene sc;
     const fs::path shared = furrow::bench::shared_dir();
     const fs::path ict = shared / "data/ict-facekit/FaceXModel";
-    std::error_code ec;
-    if (fs::exists(ict / "jawOpen.obj", ec)) {
-      sc.neutral = read_obj(ict / "generic_neutral_mesh.obj");
-      sc.expression = read_obj(ict / "jawOpen.obj").positions;
-      sc.materials = {"M_Face"};
-      sc.source = "ICT-FaceKit jawOpen";
-    } else {
-      sc.neutral = make_grid(256, 256, 2.0f, 2.0f);
-      sc.expression = sc.neutral.positions;
-      for (Index v = 0; v < sc.neutral.vertex_count(); ++v) sc.expression(v, 0) *= sc.expression(v, 0) < 0 ? 0.8f : 1.2f;
-      sc.source = "grid (no shared data)";
-    }
+    sc.neutral = read_obj(furrow::bench::require_path(ict / "generic_neutral_mesh.obj"));
+    sc.expression = read_obj(furrow::bench::require_path(ict / "jawOpen.obj")).positions;
+    sc.materials = {"M_Face"};
+    sc.source = "ICT-FaceKit jawOpen";
     return sc;
   }();
   return s;

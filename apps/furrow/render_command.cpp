@@ -23,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -279,7 +280,9 @@ void run_render(const RenderCommand& cmd) {
                   "; the mesh has " + std::to_string(topology.vertex_count()) + " vertices");
   }
 
+  const auto env_start = std::chrono::steady_clock::now();
   const Environment env = load_environment(env_path, cmd.env_strength, cmd.env_rotation);
+  const double env_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - env_start).count();
 
   // --- head pose ---
   HeadPose pose = given_pose;
@@ -330,8 +333,11 @@ void run_render(const RenderCommand& cmd) {
   const RenderedFace rendered = renderer.render(face, env, ro);
   const RenderResult& r = rendered.image;
   if (!cmd.quiet) {
-    std::cerr << "render: " << std::fixed << std::setprecision(2) << r.seconds << " s, " << std::setprecision(1)
-              << r.mean_samples << " samples per pixel on average\n";
+    // What Cycles' render call does too: read the environment and build its tables, build the scene's
+    // BVH, trace (docs/benchmarks.md#rendering-against-blender-cycles).
+    std::cerr << "render: " << std::fixed << std::setprecision(3) << env_seconds + rendered.scene_seconds + r.seconds
+              << " s (environment " << env_seconds << " s, scene " << rendered.scene_seconds << " s, tracing "
+              << r.seconds << " s), " << std::setprecision(1) << r.mean_samples << " samples per pixel on average\n";
   }
   const std::vector<Index>& sparse = face.sparse_vertices;
   const bool pupils = sparse.size() == 70;

@@ -3,6 +3,7 @@
 #include <furrow/core/error.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numbers>
 #include <string>
@@ -154,8 +155,10 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
 }
 
 RenderedFace FaceRenderer::render(const PreparedFace& f, const Environment& env, const RenderOptions& options) const {
+  const auto start = std::chrono::steady_clock::now();
   const RenderScene scene(f.geometry.mesh, f.materials, f.geometry.normals);
   RenderedFace out;
+  out.scene_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out.image = furrow::render(scene, f.camera, env, options);
   out.pixel_faces.resize(out.image.triangles.size());
   for (std::size_t i = 0; i < out.pixel_faces.size(); ++i) {

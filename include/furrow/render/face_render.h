@@ -69,7 +69,8 @@ struct PreparedFace {
 
 /// A rendered frame and its 2D ground truth.
 struct RenderedFace {
-  RenderResult image;          ///< colour and per-pixel ground truth
+  RenderResult image;          ///< colour and per-pixel ground truth (image.seconds: the tracing alone)
+  double scene_seconds = 0;    ///< wall time of building the render scene (Embree device and BVH), s
   ProjectedPoints landmarks;   ///< the sparse_vertices, projected, with visibility
   ProjectedPoints dense;       ///< every base vertex, projected, with visibility
   /// H x W, row-major: the base face (of PreparedFace::posed) the ray through each pixel's centre
