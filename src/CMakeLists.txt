@@ -82,6 +82,7 @@ add_library(furrow_io
   io/identity.cpp
   io/expression_set.cpp
   io/face_model_io.cpp
+  io/npy.cpp
   io/output_dir.cpp)
 target_link_libraries(furrow_io PUBLIC furrow_core furrow_geometry furrow_texture furrow_model
   PRIVATE TinyGLTF::TinyGLTF PNG::PNG JPEG::JPEG TIFF::TIFF OpenEXR::OpenEXR nlohmann_json::nlohmann_json TBB::tbb)

@@ -42,7 +42,8 @@ furrow_add_test(geometry_tests geometry/topology_test.cpp geometry/tension_test.
                 geometry/primitives_test.cpp geometry/strain_test.cpp
                 geometry/subdivision_test.cpp geometry/displacement_test.cpp geometry/thread_safety_test.cpp)
 furrow_add_test(io_tests io/obj_test.cpp io/gltf_test.cpp io/ply_test.cpp io/vertex_mask_test.cpp
-                io/tension_csv_test.cpp io/image_io_test.cpp io/identity_test.cpp io/output_dir_test.cpp)
+                io/tension_csv_test.cpp io/image_io_test.cpp io/identity_test.cpp io/output_dir_test.cpp
+                io/npy_test.cpp)
 furrow_add_test(render_tests render/preview_test.cpp render/camera_test.cpp render/environment_test.cpp
                 render/path_tracer_test.cpp render/face_scene_test.cpp)
 furrow_add_test(texture_tests texture/texel_map_test.cpp texture/wrinkle_synthesis_test.cpp texture/ict_synthesis_test.cpp

@@ -2,6 +2,7 @@
 
 #include <furrow/core/error.h>
 #include <furrow/geometry/subdivision.h>
+#include <furrow/io/face_model_io.h>
 #include <furrow/io/gltf.h>
 #include <furrow/io/image_io.h>
 #include <furrow/io/obj.h>
@@ -84,6 +85,18 @@ Environment load_environment(const std::filesystem::path& path, double strength,
   ImageF map = read_image_float(path).image;
   map.color_space = ColorSpace::linear;
   return Environment(map, static_cast<float>(strength), rotation_deg);
+}
+
+void add_identity_modes_option(CLI::App& app, std::string& file) {
+  app.add_option("--identity-modes", file,
+                 "ICT-FaceKit: a float32 .npy (modes, vertices, 3) of the identity modes' positions, read instead of "
+                 "identityNNN.obj (../shared/data/ict-facekit/derived/identity_modes_100.npy holds all 100)");
+}
+
+FaceModel read_model(const std::string& model, const std::string& identity_modes_file) {
+  IctModelOptions o;
+  o.identity_modes_file = identity_modes_file;
+  return read_face_model(model, o);
 }
 
 VectorXf expression_weights(const FaceModel& model, const std::string& spec, float weight) {

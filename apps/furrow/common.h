@@ -59,6 +59,12 @@ Environment load_environment(const std::filesystem::path& path, double strength,
 /// (a shape named twice gets it twice). \throws InvalidInput for an empty or unknown shape name.
 VectorXf expression_weights(const FaceModel& model, const std::string& spec, float weight = 1.0f);
 
+/// --identity-modes FILE: ICT-FaceKit's identity modes from an .npy of their positions
+/// (IctModelOptions::identity_modes_file), for the commands that read a face model.
+void add_identity_modes_option(CLI::App& app, std::string& file);
+/// The model at `model`, its ICT-FaceKit identity modes from `identity_modes_file` when not empty.
+FaceModel read_model(const std::string& model, const std::string& identity_modes_file);
+
 /// Inputs naming a rest mesh and its deformed frame: two OBJ/glTF files, or one glTF with
 /// --target NAME or --frame K.
 struct FrameFlags {

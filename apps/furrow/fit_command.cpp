@@ -33,7 +33,7 @@ using nlohmann::json;
 namespace {
 
 struct FitCommand {
-  std::string model, scan, landmarks, texture, displacement, output, name;
+  std::string model, identity_modes, scan, landmarks, texture, displacement, output, name;
   std::string displacement_units = "scan", scan_units = "unknown", stiffness = "50,20,10,5,2.5,1.5";
   std::string preview_expressions = "eyeBlink_L,jawOpen,browInnerUp_L,mouthSmile_L";
   bool detect_landmarks = false, previews = false, flip_texture_v = false, no_nonrigid = false, force = false, quiet = false;
@@ -212,7 +212,7 @@ void run_fit(const FitCommand& cmd) {
       }
     }
   }
-  const FaceModel model = read_face_model(cmd.model);
+  const FaceModel model = read_model(cmd.model, cmd.identity_modes);
   const std::vector<Index> lm_vertices = landmark_vertices(cmd.model, model.vertex_count());
   require(lm_vertices.size() == 68, "the model names " + std::to_string(lm_vertices.size()) +
                                         " landmark vertices in vertex_indices.json; furrow fit needs the 68 iBUG points");
@@ -476,6 +476,7 @@ void add_fit_command(CLI::App& app) {
   CLI::App* sub = app.add_subcommand(
       "fit", "Fit a scan into a face model's topology and move its textures into the model's UV layout (an identity directory)");
   sub->add_option("--model", cmd->model, "ICT-FaceKit model folder (with vertex_indices.json)")->required();
+  add_identity_modes_option(*sub, cmd->identity_modes);
   sub->add_option("--scan", cmd->scan, "scan mesh (.obj, .gltf, .glb), facing +Z with +Y up")->required();
   sub->add_option("--landmarks", cmd->landmarks, "68 3D landmarks of the scan in iBUG order (menpo LJSON or a JSON list)");
   sub->add_flag("--detect-landmarks", cmd->detect_landmarks,

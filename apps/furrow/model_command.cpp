@@ -25,7 +25,7 @@ namespace fs = std::filesystem;
 namespace {
 
 struct SampleCommand {
-  std::string model, output, replay, frames;
+  std::string model, identity_modes, output, replay, frames;
   std::int64_t count = 1, first = 0;
   std::uint64_t seed = 0;
   double identity_scale = 1.0, identity_truncation = 3.0;
@@ -124,7 +124,7 @@ void run_sample(const SampleCommand& cmd) {
   require(replay || !cmd.sample_identity, "--sample-identity needs --replay ANIM");
   prepare_output_dir(cmd.output, cmd.force);
 
-  const FaceModel model = read_face_model(cmd.model);
+  const FaceModel model = read_model(cmd.model, cmd.identity_modes);
   SamplingOptions so;
   so.identity.scale = cmd.identity_scale;
   so.identity.truncation = cmd.identity_truncation;
@@ -249,6 +249,7 @@ void add_model_commands(CLI::App& app) {
       "sample", "Faces drawn from a blendshape model's priors (or a captured animation replayed): OBJ meshes + JSON");
   sub->add_option("--model", cmd->model, "ICT-FaceKit folder, Surrey Face Model (.bin or folder), or glTF with morph targets")
       ->required();
+  add_identity_modes_option(*sub, cmd->identity_modes);
   CLI::Option* count = sub->add_option("--count", cmd->count, "Number of faces (default 1)");
   sub->add_option("--seed", cmd->seed, "Seed (default 0): sample i of a seed is the same on every run and machine");
   sub->add_option("--first", cmd->first, "Index of the first sample (default 0), for shards");

@@ -7,6 +7,7 @@
 #include <furrow/core/color.h>
 #include <furrow/core/error.h>
 #include <furrow/dataset/outputs.h>
+#include <furrow/io/npy.h>
 #include <furrow/geometry/displacement.h>
 #include <furrow/geometry/subdivision.h>
 #include <furrow/io/face_model_io.h>
@@ -36,7 +37,8 @@ namespace fs = std::filesystem;
 namespace {
 
 struct RenderCommand {
-  std::string identity, expression, coeffs, shapes, model, env = "studio", landmarks, output, pose, ablation = "full";
+  std::string identity, expression, coeffs, shapes, model, identity_modes, env = "studio", landmarks, output, pose,
+      ablation = "full";
   double shape_weight = 1.0;
   std::string subdivision = "auto";
   int max_level = 2;
@@ -207,6 +209,7 @@ void run_render(const RenderCommand& cmd) {
           "give exactly one of --expression MESH, --coeffs JSON and --shapes A+B");
   require(cmd.coeffs.empty() || !cmd.model.empty(), "--coeffs needs --model DIR (the model the coefficients belong to)");
   require(cmd.shapes.empty() || !cmd.model.empty(), "--shapes needs --model DIR (the model the shapes belong to)");
+  require(cmd.identity_modes.empty() || !cmd.model.empty(), "--identity-modes needs --model DIR (the model the modes belong to)");
   require(std::isfinite(cmd.shape_weight) && std::abs(cmd.shape_weight) <= 10, "--shape-weight must be within +-10");
   require(cmd.size >= 16 && cmd.size <= 8192, "--size must be 16 to 8192 pixels");
   require(cmd.fov > 1 && cmd.fov < 120, "--fov must be in (1, 120) degrees");
@@ -246,7 +249,7 @@ void run_render(const RenderCommand& cmd) {
     positions = std::move(m.positions);
     frame_record = {{"expression_mesh", cmd.expression}};
   } else {
-    const FaceModel model = read_face_model(cmd.model);
+    const FaceModel model = read_model(cmd.model, cmd.identity_modes);
     require(model.vertex_count() == topology.vertex_count(),
             "--model " + cmd.model + " has " + std::to_string(model.vertex_count()) + " vertices; identity " + id.name +
                 " has " + std::to_string(topology.vertex_count()));
@@ -261,7 +264,7 @@ void run_render(const RenderCommand& cmd) {
     }
     // the identity's own neutral plus the model's offsets for these coefficients
     positions = model.apply_to(topology.positions, beta, psi);
-    frame_record = {{"coefficients", rec}, {"model", cmd.model}, {"identity_coefficients", std::vector<float>(beta.data(), beta.data() + beta.size())},
+    frame_record = {{"coefficients", rec}, {"model", cmd.model}, {"model_source", model.source}, {"identity_coefficients", std::vector<float>(beta.data(), beta.data() + beta.size())},
                     {"expression_coefficients", std::vector<float>(psi.data(), psi.data() + psi.size())}};
   }
   validate_positions(positions, topology.vertex_count(), "the frame");
@@ -420,6 +423,7 @@ void add_frame_flags(CLI::App* sub, const std::shared_ptr<RenderCommand>& cmd) {
   sub->add_option("--shapes", cmd->shapes, "The model's shapes at --shape-weight, A+B (browDown_L+browDown_R); needs --model");
   sub->add_option("--shape-weight", cmd->shape_weight, "Weight of each --shapes shape")->capture_default_str();
   sub->add_option("--model", cmd->model, "The face model of --coeffs (its vertex_indices.json gives the landmarks)");
+  add_identity_modes_option(*sub, cmd->identity_modes);
   sub->add_option("--landmarks", cmd->landmarks, "JSON with idx_to_landmark_verts (68 vertex ids); default: the model's");
   sub->add_option("--env", cmd->env, "Environment: a name in " + std::string(kStudiolights) + " or an .exr/.hdr path")
       ->capture_default_str();

@@ -10,6 +10,7 @@
 #include <pybind11/stl/filesystem.h>
 
 #include <memory>
+#include <optional>
 
 namespace furrow::python {
 namespace {
@@ -73,8 +74,17 @@ void bind_model(py::module_& m) {
       .def_readonly("source", &FaceModel::source)
       .def_readonly("unit", &FaceModel::unit);
 
-  m.def("read_face_model", &read_face_model, py::arg("path"), release(),
-        "An ICT-FaceKit folder, a Surrey Face Model (.bin or its folder), or a glTF with morph targets");
+  m.def(
+      "read_face_model",
+      [](const std::filesystem::path& path, const std::optional<std::filesystem::path>& identity_modes) {
+        IctModelOptions o;
+        if (identity_modes) o.identity_modes_file = *identity_modes;
+        return read_face_model(path, o);
+      },
+      py::arg("path"), py::arg("identity_modes") = py::none(), release(),
+      "An ICT-FaceKit folder, a Surrey Face Model (.bin or its folder), or a glTF with morph targets. "
+      "identity_modes: for an ICT-FaceKit folder, a float32 .npy (modes, vertices, 3) of the identity modes' "
+      "positions read instead of identityNNN.obj (ict-facekit/derived/identity_modes_100.npy holds all 100).");
 
   py::class_<HeadPose>(m, "HeadPose", "Head pose in degrees: R = Ry(yaw) Rx(pitch) Rz(roll), ICT axes")
       .def(py::init<>())

@@ -30,6 +30,19 @@ def test_ict_model_names_and_zero_coefficients_give_the_neutral(ict_model):
                                   furrow.read_obj(str(data_path(ICT + "/jawOpen.obj"))).positions)
 
 
+def test_hundred_identity_modes_from_the_npy():
+    """identity_modes= reads ../shared's 100 modes; mode k at weight 1 is row k of the file."""
+    npy = data_path("ict-facekit/derived/identity_modes_100.npy")
+    m = furrow.read_face_model(str(data_path(ICT)), identity_modes=str(npy))
+    assert m.identity_count() == 100 and m.identity_names[99] == "identity099"
+    rows = np.load(npy)
+    w = np.zeros(100, dtype=np.float32)
+    w[57] = 1
+    np.testing.assert_array_equal(m.evaluate(w, np.zeros(m.expression_count())), rows[57])
+    with pytest.raises(ValueError, match="only for an ICT-FaceKit model folder"):
+        furrow.read_face_model(str(data_path("facecap/derived/facecap_decoded.glb")), identity_modes=str(npy))
+
+
 def test_sampler_equals_furrow_sample(ict_model, tmp_path):
     r = run_cli("sample", "--model", data_path(ICT), "--count", "2", "--seed", "5", "--quiet", "-o", tmp_path / "s")
     assert r.returncode == 0, r.stderr

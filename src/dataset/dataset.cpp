@@ -5,6 +5,7 @@
 #include <furrow/core/atomic_file.h>
 #include <furrow/core/error.h>
 #include <furrow/dataset/outputs.h>
+#include <furrow/io/npy.h>
 #include <furrow/io/face_model_io.h>
 #include <furrow/io/identity.h>
 #include <furrow/io/image_io.h>

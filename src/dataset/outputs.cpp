@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <sstream>
 
 namespace furrow {
 
@@ -34,26 +33,6 @@ Image8 normals_to_rgb8(const ImageF& normals, const Image8& segmentation) {
       }
     }
   return n8;
-}
-
-void write_npy(const std::filesystem::path& path, const std::vector<float>& data, std::size_t rows, std::size_t cols,
-               Overwrite overwrite) {
-  require(data.size() == rows * cols, "write_npy: " + std::to_string(data.size()) + " values for a " +
-                                          std::to_string(rows) + " x " + std::to_string(cols) + " array");
-  std::ostringstream header;
-  header << "{'descr': '<f4', 'fortran_order': False, 'shape': (" << rows << ", " << cols << "), }";
-  std::string h = header.str();
-  const std::size_t total = 10 + h.size() + 1;
-  h.append((64 - total % 64) % 64, ' ');
-  h.push_back('\n');
-  write_file_atomically(path, overwrite, [&](std::ostream& o) {
-    o.write("\x93NUMPY\x01\x00", 8);
-    const auto len = static_cast<std::uint16_t>(h.size());
-    const char le[2] = {static_cast<char>(len & 0xff), static_cast<char>(len >> 8)};
-    o.write(le, 2);
-    o.write(h.data(), static_cast<std::streamsize>(h.size()));
-    o.write(reinterpret_cast<const char*>(data.data()), static_cast<std::streamsize>(data.size() * sizeof(float)));
-  });
 }
 
 }  // namespace furrow

@@ -1,6 +1,7 @@
 #include <furrow/io/face_model_io.h>
 
 #include <furrow/core/error.h>
+#include <furrow/io/npy.h>
 #include <furrow/io/obj.h>
 
 #include <nlohmann/json.hpp>
@@ -53,21 +54,36 @@ FaceModel read_ict_face_model(const fs::path& folder, const IctModelOptions& opt
   const fs::path neutral_path = folder / kIctNeutral;
   require(fs::exists(neutral_path, ec), where + " has no " + kIctNeutral + " (the neutral mesh)");
 
-  // Identity modes: identity000.obj, identity001.obj, ... up to the first gap, which must be the end.
+  // Identity modes: the .npy of their positions when given, else identity000.obj, identity001.obj, ...
+  // up to the first gap, which must be the end.
+  const bool from_npy = !options.identity_modes_file.empty();
+  NpyArray npy;
   Index found = 0;
-  while (fs::exists(folder / identity_file(found), ec)) ++found;
-  for (const auto& e : fs::directory_iterator(folder, ec)) {
-    const std::string name = e.path().filename().string();
-    if (!is_identity_file(name)) continue;
-    const Index k = std::stoi(name.substr(8, 3));
-    require(k < found, where + ": " + name + " exists but " + identity_file(found) +
-                           " is missing; identity modes must be numbered from 000 without gaps");
+  if (from_npy) {
+    npy = read_npy(options.identity_modes_file);
+    require(npy.shape.size() == 3 && npy.shape[2] == 3, [&] {
+      std::string shape;
+      for (std::size_t d : npy.shape) shape += (shape.empty() ? "" : ", ") + std::to_string(d);
+      return options.identity_modes_file.string() + ": shape (" + shape +
+             "); expected (modes, vertices, 3): each identity mode's vertex positions";
+    });
+    found = static_cast<Index>(npy.shape[0]);
+  } else {
+    while (fs::exists(folder / identity_file(found), ec)) ++found;
+    for (const auto& e : fs::directory_iterator(folder, ec)) {
+      const std::string name = e.path().filename().string();
+      if (!is_identity_file(name)) continue;
+      const Index k = std::stoi(name.substr(8, 3));
+      require(k < found, where + ": " + name + " exists but " + identity_file(found) +
+                             " is missing; identity modes must be numbered from 000 without gaps");
+    }
   }
+  const std::string modes_source = from_npy ? options.identity_modes_file.string() : where;
   Index modes = found;
   if (options.identity_modes >= 0) {
-    require(options.identity_modes <= found, where + " has " + std::to_string(found) + " identity modes (" +
-                                                 identity_file(0) + " ...); asked for " +
-                                                 std::to_string(options.identity_modes));
+    require(options.identity_modes <= found, modes_source + " has " + std::to_string(found) + " identity modes" +
+                                                 (from_npy ? std::string() : " (" + identity_file(0) + " ...)") +
+                                                 "; asked for " + std::to_string(options.identity_modes));
     modes = options.identity_modes;
   }
 
@@ -105,9 +121,10 @@ FaceModel read_ict_face_model(const fs::path& folder, const IctModelOptions& opt
   std::vector<fs::path> paths = {neutral_path};
   std::vector<std::string> identity_names;
   for (Index k = 0; k < modes; ++k) {
-    paths.push_back(folder / identity_file(k));
+    if (!from_npy) paths.push_back(folder / identity_file(k));
     identity_names.push_back(identity_file(k).substr(0, 11));
   }
+  const Index obj_modes = from_npy ? 0 : modes;
   for (const std::string& x : expressions) paths.push_back(folder / (x + ".obj"));
   std::vector<Mesh> meshes(paths.size());
   std::exception_ptr error;
@@ -135,12 +152,30 @@ FaceModel read_ict_face_model(const fs::path& folder, const IctModelOptions& opt
                          " vertices; the neutral " + kIctNeutral + " has " + std::to_string(neutral.vertex_count()));
     }
     require_same_faces(neutral, meshes[i], kIctNeutral, name);
-    (i <= static_cast<std::size_t>(modes) ? id_shapes : ex_shapes).push_back(std::move(meshes[i].positions));
+    (i <= static_cast<std::size_t>(obj_modes) ? id_shapes : ex_shapes).push_back(std::move(meshes[i].positions));
     meshes[i] = Mesh();
   }
+  if (from_npy) {
+    const Index nv = neutral.vertex_count();
+    require(static_cast<Index>(npy.shape[1]) == nv, [&] {
+      return options.identity_modes_file.string() + " holds modes of " + std::to_string(npy.shape[1]) +
+             " vertices; the neutral " + kIctNeutral + " has " + std::to_string(nv);
+    });
+    for (Index k = 0; k < modes; ++k) {
+      MatrixX3fR shape(nv, 3);
+      std::memcpy(shape.data(), npy.data.data() + static_cast<std::size_t>(k) * static_cast<std::size_t>(nv) * 3,
+                  sizeof(float) * static_cast<std::size_t>(nv) * 3);
+      require(shape.allFinite(), [&] {
+        return options.identity_modes_file.string() + ": identity mode " + std::to_string(k) + " has a non-finite coordinate";
+      });
+      id_shapes.push_back(std::move(shape));
+    }
+    npy = NpyArray();
+  }
   FaceModel m = FaceModel::from_shapes(std::move(meshes[0]), identity_names, id_shapes, expressions, ex_shapes);
-  m.source = where + " (" + std::to_string(modes) + " identity modes, " + std::to_string(expressions.size()) +
-             " expressions)";
+  m.source = where + " (" + std::to_string(modes) + " identity modes" +
+             (from_npy ? " from " + options.identity_modes_file.string() : std::string()) + ", " +
+             std::to_string(expressions.size()) + " expressions)";
   m.unit = "cm";
   return m;
 }
@@ -338,11 +373,16 @@ FaceModel read_sfm_face_model(const fs::path& shape_model, const fs::path& blend
   return model;
 }
 
-FaceModel read_face_model(const fs::path& path) {
+FaceModel read_face_model(const fs::path& path, const IctModelOptions& ict) {
   std::error_code ec;
   if (!fs::exists(path, ec)) throw IoError("face model " + path.string() + " does not exist");
+  const bool is_ict = fs::is_directory(path, ec) && fs::exists(path / kIctNeutral, ec);
+  require(is_ict || ict.identity_modes_file.empty(), [&] {
+    return "identity modes file " + ict.identity_modes_file.string() + ": only for an ICT-FaceKit model folder; " +
+           path.string() + " is not one";
+  });
   if (fs::is_directory(path, ec)) {
-    if (fs::exists(path / kIctNeutral, ec)) return read_ict_face_model(path);
+    if (is_ict) return read_ict_face_model(path, ict);
     std::vector<fs::path> shapes;
     for (const auto& e : fs::directory_iterator(path, ec)) {
       const std::string n = e.path().filename().string();

@@ -173,5 +173,31 @@ TEST(CliSample, IctFaceKitSamplesAndFacecapReplay) {
   EXPECT_GT((fr.positions - neutral.positions).cwiseAbs().maxCoeff(), 1.0f);
 }
 
+// All 100 identity modes (../shared's derived .npy): every sample draws 100 identity coefficients,
+// and the model's 100 modes are named in the output.
+TEST(CliSample, IctFaceKitWithTheHundredModeFile) {
+  test::TempDir tmp;
+  const fs::path ict = test::data_path("ict-facekit/FaceXModel");
+  const fs::path modes = test::data_path("ict-facekit/derived/identity_modes_100.npy");
+  auto r = test::run_furrow({"sample", "--model", ict.string(), "--identity-modes", modes.string(), "--count", "2",
+                             "--seed", "5", "--quiet", "-o", (tmp / "s").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(test::read_text(tmp / "s" / "samples.json"));
+  EXPECT_EQ(j["model"]["identity_names"].size(), 100u);
+  EXPECT_NE(j["model"]["source"].get<std::string>().find("100 identity modes from"), std::string::npos);
+  ASSERT_EQ(j["samples"].size(), 2u);
+  const auto& beta = j["samples"][0]["identity"];
+  ASSERT_EQ(beta.size(), 100u);
+  int nonzero = 0;
+  for (const auto& b : beta) nonzero += b.get<double>() != 0.0;
+  EXPECT_GT(nonzero, 90) << "N(0, 1) per mode";
+  // Only for an ICT-FaceKit folder; a file of another mesh is named.
+  r = test::run_furrow({"sample", "--model", test::data_path("facecap/derived/facecap_decoded.glb").string(),
+                        "--identity-modes", modes.string(), "-o", (tmp / "g").string()});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("only for an ICT-FaceKit model folder"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(tmp / "g"));
+}
+
 }  // namespace
 }  // namespace furrow

@@ -4,6 +4,7 @@
 #include <furrow/geometry/primitives.h>
 #include <furrow/io/face_model_io.h>
 #include <furrow/io/gltf.h>
+#include <furrow/io/npy.h>
 #include <furrow/io/obj.h>
 #include <furrow/model/face_model.h>
 
@@ -156,6 +157,60 @@ TEST(IctFaceModel, ZeroIsTheNeutralAndUnitWeightsAreTheFilesExactly) {
     const MatrixX3fR file = read_obj(ict_dir() / (m.identity_names()[k] + ".obj")).positions;
     EXPECT_EQ((m.evaluate(w, ze).array() != file.array()).count(), 0) << m.identity_names()[k];
   }
+}
+
+// All 100 identity modes from ../shared's derived .npy: rows 0-5 are the six identityNNN.obj bit for
+// bit, and every row is what the model evaluates for that mode at weight 1.
+TEST(IctFaceModel, HundredIdentityModesFromTheNpyAndTheFirstSixAreTheObjs) {
+  IctModelOptions o;
+  o.identity_modes_file = test::data_path("ict-facekit/derived/identity_modes_100.npy");
+  o.expressions = {"jawOpen"};
+  const FaceModel m = read_ict_face_model(ict_dir(), o);
+  ASSERT_EQ(m.identity_count(), 100);
+  EXPECT_EQ(m.identity_names()[0], "identity000");
+  EXPECT_EQ(m.identity_names()[99], "identity099");
+  EXPECT_NE(m.source.find("identity_modes_100.npy"), std::string::npos) << m.source;
+  const NpyArray rows = read_npy(o.identity_modes_file);
+  ASSERT_EQ(rows.shape, (std::vector<std::size_t>{100, 26719, 3}));
+  const VectorXf ze = VectorXf::Zero(m.expression_count());
+  for (Index k = 0; k < 100; ++k) {
+    VectorXf w = VectorXf::Zero(100);
+    w[k] = 1.0f;
+    const MatrixX3fR v = m.evaluate(w, ze);
+    const Eigen::Map<const MatrixX3fR> row(rows.data.data() + static_cast<std::size_t>(k) * 26719 * 3, 26719, 3);
+    EXPECT_EQ((v.array() != row.array()).count(), 0) << "mode " << k;
+    if (k < 6) {
+      const MatrixX3fR file = read_obj(ict_dir() / (m.identity_names()[k] + ".obj")).positions;
+      EXPECT_EQ((row.array() != file.array()).count(), 0) << m.identity_names()[k] << ".obj";
+    }
+  }
+  // The modes beyond the six differ from them and from the mean.
+  EXPECT_GT((m.identity_deltas().col(99).array().abs() > 1e-3f).count(), 1000);
+  // identity_modes picks the first N of the file; more than it holds is an error naming both.
+  o.identity_modes = 20;
+  EXPECT_EQ(read_ict_face_model(ict_dir(), o).identity_count(), 20);
+  o.identity_modes = 101;
+  test::expect_invalid([&] { read_ict_face_model(ict_dir(), o); }, "has 100 identity modes; asked for 101");
+}
+
+TEST(IctFaceModel, IdentityModesFileOfAnotherMeshIsRefused) {
+  test::TempDir tmp;
+  IctModelOptions o;
+  o.expressions = {"jawOpen"};
+  o.identity_modes_file = tmp / "modes.npy";
+  write_npy(o.identity_modes_file, std::vector<float>(2 * 12, 0.0f), 2, 12);  // 2-D: not (modes, vertices, 3)
+  test::expect_invalid([&] { read_ict_face_model(ict_dir(), o); }, "expected (modes, vertices, 3)");
+  // (2, 4, 3) written by hand: four vertices where the neutral has 26719
+  const std::string header = "{'descr': '<f4', 'fortran_order': False, 'shape': (2, 4, 3), }";
+  std::string bytes = std::string("\x93NUMPY\x01\x00", 8) + static_cast<char>(header.size() + 1) + '\0' + header + "\n";
+  bytes.append(2 * 4 * 3 * sizeof(float), '\0');
+  const fs::path small = tmp / "small.npy";
+  std::ofstream(small, std::ios::binary) << bytes;
+  o.identity_modes_file = small;
+  test::expect_invalid([&] { read_ict_face_model(ict_dir(), o); }, "holds modes of 4 vertices; the neutral generic_neutral_mesh.obj has 26719");
+  // Only ICT-FaceKit folders take one.
+  test::expect_invalid([&] { read_face_model(test::data_path("facecap/derived/facecap_decoded.glb"), o); },
+                       "only for an ICT-FaceKit model folder");
 }
 
 TEST(IctFaceModel, MixedCoefficientsFollowUpstreamsFormulaAndAreLinear) {

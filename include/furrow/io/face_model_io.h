@@ -5,7 +5,8 @@
 /// Formats:
 /// - **ICT-FaceKit** folder: `generic_neutral_mesh.obj` (the mean), identity modes
 ///   `identity000.obj`, `identity001.obj`, ... (every contiguous file from 000: the model has as
-///   many modes as there are files; `../shared/data` holds 6 of upstream's 100), and the expression
+///   many modes as there are files; `../shared/data` holds 6 of upstream's 100), or all 100 from
+///   an `.npy` of their positions (IctModelOptions::identity_modes_file), and the expression
 ///   OBJs named in `vertex_indices.json`'s `expressions` list (53), or, without that file, every
 ///   other OBJ of the folder in name order. All absolute meshes with the neutral's topology; cm.
 /// - **glTF** (.glb / .gltf): the base mesh and its morph targets as expressions; no identity modes.
@@ -25,9 +26,14 @@ namespace furrow {
 
 /// What to read from an ICT-FaceKit folder.
 struct IctModelOptions {
-  /// Identity modes to read: -1 reads every contiguous `identityNNN.obj` from 000; N >= 0 reads the
-  /// first N (an error when fewer exist).
+  /// Identity modes to read: -1 reads every one (every contiguous `identityNNN.obj` from 000, or
+  /// every row of `identity_modes_file`); N >= 0 reads the first N (an error when fewer exist).
   Index identity_modes = -1;
+  /// A float32 `.npy` of shape (modes, #V, 3) holding each identity mode's absolute vertex positions
+  /// (row k = upstream `identity{k:03d}.obj`, cm), read instead of the folder's `identityNNN.obj`:
+  /// `../shared/data/ict-facekit/derived/identity_modes_100.npy` holds all 100 of upstream's modes.
+  /// Empty = the OBJs.
+  std::filesystem::path identity_modes_file;
   /// Expressions to read, by name; empty reads the model's full list (vertex_indices.json, else
   /// every other OBJ of the folder).
   std::vector<std::string> expressions;
@@ -50,10 +56,11 @@ FaceModel read_gltf_face_model(const std::filesystem::path& path, const GltfRead
 FaceModel read_sfm_face_model(const std::filesystem::path& shape_model,
                               const std::filesystem::path& blendshapes = {});
 
-/// Reads any of the above by what `path` is: a folder with `generic_neutral_mesh.obj` (ICT-FaceKit),
-/// a folder with `sfm_shape_*.bin` (SFM, with its `expression_blendshapes_*.bin` when present), a
-/// `.bin` (SFM), a `.glb` / `.gltf`. \throws InvalidInput if it is none of these.
-FaceModel read_face_model(const std::filesystem::path& path);
+/// Reads any of the above by what `path` is: a folder with `generic_neutral_mesh.obj` (ICT-FaceKit,
+/// read with `ict`), a folder with `sfm_shape_*.bin` (SFM, with its `expression_blendshapes_*.bin`
+/// when present), a `.bin` (SFM), a `.glb` / `.gltf`. \throws InvalidInput if it is none of these,
+/// or if `ict` names an identity-modes file for a model that is not an ICT-FaceKit folder.
+FaceModel read_face_model(const std::filesystem::path& path, const IctModelOptions& ict = {});
 
 /// A captured sequence of blendshape weights (e.g. an iPhone ARKit capture).
 struct WeightAnimation {
