@@ -92,7 +92,8 @@ void run_dataset(const DatasetCommand& cmd) {
   const GenerateResult r = generate_dataset(config, cmd.out, o);
   if (!cmd.quiet) {
     std::cout << "dataset " << cmd.out << ": shard " << cmd.shard << " rendered " << r.rendered << ", skipped "
-              << r.skipped << " finished" << (r.manifest_written ? "; wrote manifest.json" : "") << "\n";
+              << r.skipped << " finished; " << r.identities << " identities wearing " << r.texture_sources
+              << " texture sources" << (r.manifest_written ? "; wrote manifest.json" : "") << "\n";
   }
 }
 

@@ -27,12 +27,15 @@
 #include <cstdio>
 #include <exception>
 #include <fstream>
+#include <functional>
 #include <future>
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <sstream>
 #include <thread>
+#include <tuple>
 
 namespace furrow {
 namespace fs = std::filesystem;
@@ -49,6 +52,8 @@ constexpr std::uint64_t kStreamCapture = 0x63617074;  // "capt"
 constexpr std::uint64_t kStreamNeutral = 0x6e657574;  // "neut"
 constexpr std::uint64_t kStreamTension = 0x74656e73;  // "tens"
 constexpr std::uint64_t kStreamSeverity = 0x73657672;  // "sevr"
+constexpr std::uint64_t kStreamShape = 0x73686170;     // "shap"
+constexpr std::uint64_t kStreamTexture = 0x74657874;   // "text"
 
 std::string id6(std::int64_t i) {
   char b[32];
@@ -99,17 +104,27 @@ std::string dataset_json_text(const DatasetConfig& config, bool pairs) {
   return j.dump(2) + "\n";
 }
 
-// The face model as the dataset reads it: an ICT-FaceKit folder without identity modes (identities
-// come from the library) and with the config's shapes; anything else through read_face_model.
+// The face model as the dataset reads it: an ICT-FaceKit folder with the config's shapes, and with
+// identity modes only when shapes are drawn from it ("shape": "model"; else identities are the
+// library's own); anything else through read_face_model.
 FaceModel load_model(const DatasetConfig& c) {
   const fs::path p(c.model);
+  const bool drawn = c.shape.source == DatasetShape::Source::model;
   if (fs::is_directory(p) && fs::exists(p / "generic_neutral_mesh.obj")) {
     IctModelOptions o;
-    o.identity_modes = 0;
+    o.identity_modes = drawn ? c.shape.modes : 0;
+    o.identity_modes_file = drawn ? c.shape.identity_modes : std::string();
     o.expressions = c.shapes;
-    return read_ict_face_model(p, o);
+    try {
+      return read_ict_face_model(p, o);
+    } catch (const InvalidInput& e) {
+      if (!drawn) throw;
+      throw InvalidInput(std::string("shape: ") + e.what());
+    }
   }
   require(c.shapes.empty(), "expression.shapes: only for an ICT-FaceKit model folder (" + c.model + ")");
+  require(!drawn || (c.shape.identity_modes.empty() && c.shape.modes < 0),
+          "shape.identity_modes and shape.modes: only for an ICT-FaceKit model folder (" + c.model + ")");
   return read_face_model(p);
 }
 
@@ -229,11 +244,15 @@ SamplingOptions sampling_options(const DatasetConfig& c) {
 }  // namespace
 
 SampleDrawer::SampleDrawer(const DatasetConfig& config, const std::vector<std::string>& expression_names,
-                           std::vector<MatrixXfR> captures)
+                           std::vector<MatrixXfR> captures, Index identity_modes)
     : config_(config),
       expression_count_(static_cast<Index>(expression_names.size())),
+      identity_modes_(identity_modes),
       sampler_(expression_names, 0, sampling_options(config)),
       captures_(std::move(captures)) {
+  require(config_.shape.source != DatasetShape::Source::model || identity_modes_ > 0,
+          "shape.source: \"model\" draws each identity's shape from the model's identity modes; model " +
+              config_.model + " has none (ICT-FaceKit: its identityNNN.obj, or shape.identity_modes)");
   if (config_.expression_source == DatasetConfig::ExpressionSource::capture) {
     require(!captures_.empty(), "expression.captures: no capture given");
     for (const MatrixXfR& m : captures_) {
@@ -244,12 +263,29 @@ SampleDrawer::SampleDrawer(const DatasetConfig& config, const std::vector<std::s
   }
 }
 
+std::int64_t SampleDrawer::identity_of(std::int64_t index) const {
+  const std::int64_t identity = index / config_.samples_per_identity;
+  return config_.identity_count > 0 ? identity % config_.identity_count : identity;
+}
+
 SampleSpec SampleDrawer::draw(std::int64_t index) const {
   const DatasetConfig& c = config_;
   SampleSpec s;
   s.index = index;
-  s.identity = index / c.samples_per_identity;
-  s.library_entry = static_cast<std::size_t>(s.identity % static_cast<std::int64_t>(c.identities.size()));
+  s.identity = identity_of(index);
+  const auto n_sources = static_cast<std::int64_t>(c.identities.size());
+  if (c.shape.source == DatasetShape::Source::model) {
+    // The paper's identities: a shape from the model's prior and, independently, a texture source
+    // from the library, both per dataset identity.
+    Rng shape = Rng::for_stream(c.seed, kStreamShape, static_cast<std::uint64_t>(s.identity));
+    s.shape.resize(identity_modes_);
+    for (Index k = 0; k < identity_modes_; ++k)
+      s.shape[k] = static_cast<float>(c.shape.scale * shape.truncated_normal(1.0, c.shape.truncation));
+    const double u = Rng::for_stream(c.seed, kStreamTexture, static_cast<std::uint64_t>(s.identity)).uniform();
+    s.library_entry = static_cast<std::size_t>(std::min<std::int64_t>(n_sources - 1, static_cast<std::int64_t>(u * static_cast<double>(n_sources))));
+  } else {
+    s.library_entry = static_cast<std::size_t>(s.identity % n_sources);
+  }
   const FaceSample f = sampler_.sample(c.seed, index);
   s.pose = f.pose;
   if (c.expression_source == DatasetConfig::ExpressionSource::prior) {
@@ -309,11 +345,63 @@ namespace {
 
 struct IdentityRenderer {
   FaceRenderer renderer;
-  MatrixX3fR neutral;  ///< the identity's rest positions as loaded
+  MatrixX3fR neutral;  ///< the identity's rest positions: its texture source's, or its drawn shape
   std::string name;
   bool has_tension = false;  ///< its manifest records tension settings (or procedural maps were built)
   TensionOptions tension;    ///< the recorded ones (the add-on's defaults without)
   bool procedural = false;   ///< its wrinkle maps were built here from procedural creases
+};
+
+// Things built once and shared by the jobs: the first job that asks builds, the others wait for it;
+// the most recent `keep` are kept.
+template <typename K, typename V>
+class BuildCache {
+public:
+  explicit BuildCache(std::size_t keep) : keep_(keep) {}
+  void set_keep(std::size_t keep) { keep_ = keep; }
+  std::shared_ptr<const V> get(const K& key, const std::function<std::shared_ptr<const V>()>& build) {
+    std::promise<std::shared_ptr<const V>> promise;
+    std::shared_future<std::shared_ptr<const V>> future;
+    bool building = false;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      auto it = items_.find(key);
+      if (it != items_.end()) {
+        future = it->second;
+      } else {
+        future = promise.get_future().share();
+        items_[key] = future;
+        order_.push_back(key);
+        while (order_.size() > keep_) {
+          items_.erase(order_.front());
+          order_.erase(order_.begin());
+        }
+        building = true;
+      }
+    }
+    if (building) {
+      try {
+        promise.set_value(build());
+      } catch (...) {
+        promise.set_exception(std::current_exception());
+        std::lock_guard<std::mutex> lock(mutex_);
+        items_.erase(key);
+      }
+    }
+    return future.get();
+  }
+
+private:
+  std::mutex mutex_;
+  std::map<K, std::shared_future<std::shared_ptr<const V>>> items_;
+  std::vector<K> order_;
+  std::size_t keep_;
+};
+
+// A library entry as the renderers use it: its maps, procedural ones built in when configured.
+struct TextureSource {
+  Identity identity;
+  bool procedural = false;  ///< its wrinkle maps were built here from procedural creases
 };
 
 struct Shared {
@@ -330,88 +418,84 @@ struct Shared {
   std::vector<std::string> procedural_names;
   std::vector<VectorXf> procedural_weights;
 
-  // identity renderers, built once per (library entry, severity key) and shared by the jobs; a few
-  // recent ones are kept
-  using Key = std::pair<std::size_t, std::int64_t>;
-  std::mutex mutex;
-  std::map<Key, std::shared_future<std::shared_ptr<const IdentityRenderer>>> renderers;
-  std::vector<Key> order;
-  std::size_t keep = 4;
+  // Texture sources, once per (library entry, severity key); identity renderers, once per (library
+  // entry, severity key, dataset identity: -1 when the shape is the source's own).
+  using SourceKey = std::pair<std::size_t, std::int64_t>;
+  using RendererKey = std::tuple<std::size_t, std::int64_t, std::int64_t>;
+  BuildCache<SourceKey, TextureSource> sources{4};
+  BuildCache<RendererKey, IdentityRenderer> renderers{4};
 
   explicit Shared(const DatasetConfig& c) : config(c) {}
 
-  std::shared_ptr<const IdentityRenderer> renderer(const SampleSpec& spec) {
+  // Procedural builds differ per severity: one per level, or per identity without levels.
+  std::int64_t severity_key(const SampleSpec& spec) const {
+    return !config.procedural.enabled ? -1 : spec.severity_level >= 0 ? spec.severity_level : spec.identity;
+  }
+
+  std::shared_ptr<const TextureSource> source(const SampleSpec& spec) {
     const std::size_t entry = spec.library_entry;
-    // Procedural builds differ per severity: one per level, or per identity without levels.
-    const Key key{entry, !config.procedural.enabled ? -1 : spec.severity_level >= 0 ? spec.severity_level : spec.identity};
-    std::promise<std::shared_ptr<const IdentityRenderer>> promise;
-    std::shared_future<std::shared_ptr<const IdentityRenderer>> future;
-    bool build = false;
-    {
-      std::lock_guard<std::mutex> lock(mutex);
-      auto it = renderers.find(key);
-      if (it != renderers.end()) {
-        future = it->second;
-      } else {
-        future = promise.get_future().share();
-        renderers[key] = future;
-        order.push_back(key);
-        while (order.size() > keep) {
-          renderers.erase(order.front());
-          order.erase(order.begin());
-        }
-        build = true;
+    const SourceKey key{entry, severity_key(spec)};
+    return sources.get(key, [&]() -> std::shared_ptr<const TextureSource> {
+      // Jobs that need different identities read them at the same time (image reads touch nothing
+      // process-wide: io/image_io.h).
+      auto src = std::make_shared<TextureSource>();
+      Identity& id = src->identity;
+      id = load_identity(config.identities[entry]);
+      if (config.procedural.enabled && !id.has_wrinkle_maps) {
+        // Procedural creases at this identity's severity, built in memory (docs/procedural.md), on
+        // the source's own neutral: its maps are in UV space, worn by any shape of the topology.
+        require(procedural_model.vertex_count() == id.neutral.vertex_count(),
+                "identities[" + std::to_string(entry) + "]: " + std::to_string(id.neutral.vertex_count()) +
+                    " vertices; the model has " + std::to_string(procedural_model.vertex_count()) +
+                    " (wrinkles.procedural needs identities in the model's topology)");
+        FaceRegionOptions fr;
+        fr.materials = id.uv_materials;
+        const FaceRegions regions = face_regions(id.neutral, ibug68, fr);
+        std::vector<MatrixX3fR> meshes;
+        const VectorXf beta = VectorXf::Zero(procedural_model.identity_count());
+        for (const VectorXf& w : procedural_weights) meshes.push_back(procedural_model.apply_to(id.neutral.positions, beta, w));
+        ProceduralMapsOptions po;
+        po.furrows.severity = spec.severity;
+        po.furrows.seed = Rng::for_stream(config.seed, kStreamSeverity, (static_cast<std::uint64_t>(entry) << 32) ^
+                                                                            static_cast<std::uint64_t>(key.second + 1))
+                              .next();
+        po.furrows.texels.materials = id.uv_materials;
+        const ProceduralMaps built = build_procedural_maps(id.neutral, id.maps.albedo_neutral, id.maps.displacement_neutral,
+                                                           procedural_names, meshes, &regions, po);
+        id.maps = built.maps;
+        id.has_tension = true;
+        id.tension = built.tension;
+        src->procedural = true;
       }
-    }
-    if (build) {
-      try {
-        // Jobs that need different identities read them at the same time (image reads touch nothing
-        // process-wide: io/image_io.h).
-        Identity id = load_identity(config.identities[entry]);
-        FaceRendererOptions o;
-        o.subdivision_level = config.subdivision;
-        o.max_auto_level = config.max_level;
-        o.uv_materials = id.uv_materials;
-        o.landmark_vertices = ibug68;
-        o.synthesis.tension = id.tension;
-        bool procedural = false;
-        if (config.procedural.enabled && !id.has_wrinkle_maps) {
-          // Procedural creases at this identity's severity, built in memory (docs/procedural.md).
-          require(procedural_model.vertex_count() == id.neutral.vertex_count(),
-                  "identities[" + std::to_string(entry) + "]: " + std::to_string(id.neutral.vertex_count()) +
-                      " vertices; the model has " + std::to_string(procedural_model.vertex_count()) +
-                      " (wrinkles.procedural needs identities in the model's topology)");
-          FaceRegionOptions fr;
-          fr.materials = id.uv_materials;
-          const FaceRegions regions = face_regions(id.neutral, ibug68, fr);
-          std::vector<MatrixX3fR> meshes;
-          const VectorXf beta = VectorXf::Zero(procedural_model.identity_count());
-          for (const VectorXf& w : procedural_weights) meshes.push_back(procedural_model.apply_to(id.neutral.positions, beta, w));
-          ProceduralMapsOptions po;
-          po.furrows.severity = spec.severity;
-          po.furrows.seed = Rng::for_stream(config.seed, kStreamSeverity, (static_cast<std::uint64_t>(entry) << 32) ^
-                                                                              static_cast<std::uint64_t>(key.second + 1))
-                                .next();
-          po.furrows.texels.materials = id.uv_materials;
-          const ProceduralMaps built = build_procedural_maps(id.neutral, id.maps.albedo_neutral, id.maps.displacement_neutral,
-                                                             procedural_names, meshes, &regions, po);
-          id.maps = built.maps;
-          id.has_tension = true;
-          id.tension = built.tension;
-          o.synthesis.tension = built.tension;
-          procedural = true;
-        }
-        auto r = std::make_shared<IdentityRenderer>(IdentityRenderer{
-            FaceRenderer(id.neutral, id.maps, o), id.neutral.positions, id.name, id.has_tension, id.tension});
-        r->procedural = procedural;
-        promise.set_value(r);
-      } catch (...) {
-        promise.set_exception(std::current_exception());
-        std::lock_guard<std::mutex> lock(mutex);
-        renderers.erase(key);
+      return src;
+    });
+  }
+
+  std::shared_ptr<const IdentityRenderer> renderer(const SampleSpec& spec) {
+    const bool drawn = config.shape.source == DatasetShape::Source::model;
+    const RendererKey key{spec.library_entry, severity_key(spec), drawn ? spec.identity : -1};
+    return renderers.get(key, [&]() -> std::shared_ptr<const IdentityRenderer> {
+      const std::shared_ptr<const TextureSource> src = source(spec);
+      const Identity& id = src->identity;
+      Mesh neutral = id.neutral;
+      if (drawn) {
+        // The drawn shape wears the source's maps in UV space (the source's displacement stays as detail).
+        require(model.vertex_count() == neutral.vertex_count(),
+                "shape: model " + config.model + " has " + std::to_string(model.vertex_count()) + " vertices; identity " +
+                    config.identities[spec.library_entry] + " has " + std::to_string(neutral.vertex_count()));
+        neutral.positions = model.evaluate(spec.shape, VectorXf::Zero(model.expression_count()));
       }
-    }
-    return future.get();
+      FaceRendererOptions o;
+      o.subdivision_level = config.subdivision;
+      o.max_auto_level = config.max_level;
+      o.uv_materials = id.uv_materials;
+      o.landmark_vertices = ibug68;
+      o.synthesis.tension = id.tension;
+      auto r = std::make_shared<IdentityRenderer>(
+          IdentityRenderer{FaceRenderer(neutral, id.maps, o), neutral.positions, id.name, id.has_tension, id.tension});
+      r->procedural = src->procedural;
+      return r;
+    });
   }
 };
 
@@ -511,6 +595,13 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
     j["wrinkles"]["ablation"] = ablation_name(view.ablation);
     j["identity"] = {{"number", s.identity}, {"library_entry", s.library_entry},
                      {"name", identity->name}, {"dir", c.identities[s.library_entry]}};
+    if (c.shape.source == DatasetShape::Source::model) {
+      j["identity"]["shape"] = {{"source", "model"}, {"model", sh.model.source},
+                                {"coefficients", std::vector<float>(s.shape.data(), s.shape.data() + s.shape.size())}};
+      j["identity"]["texture_source"] = "library entry drawn per identity (its maps in UV space on the drawn shape)";
+    } else {
+      j["identity"]["shape"] = {{"source", "library"}};
+    }
     json expr = {{"source", c.expression_source == DatasetConfig::ExpressionSource::prior ? "prior" : "capture"},
                  {"coefficients", std::vector<float>(s.expression.data(), s.expression.data() + s.expression.size())},
                  {"names", sh.model.expression_names()}};
@@ -592,7 +683,8 @@ GenerateResult generate_dataset(const DatasetConfig& config, const fs::path& out
     for (Index f = 0; f < a.weights.rows(); ++f) w.row(f) = m.apply(a.weights.row(f).transpose()).transpose();
     captures.push_back(std::move(w));
   }
-  sh.drawer = std::make_unique<SampleDrawer>(config, sh.model.expression_names(), std::move(captures));
+  sh.drawer = std::make_unique<SampleDrawer>(config, sh.model.expression_names(), std::move(captures),
+                                             config.shape.source == DatasetShape::Source::model ? sh.model.identity_count() : 0);
   if (config.procedural.enabled) {
     sh.procedural_names = config.procedural.expressions.empty() ? default_procedural_expressions() : config.procedural.expressions;
     std::vector<std::string> shapes;
@@ -701,7 +793,8 @@ GenerateResult generate_dataset(const DatasetConfig& config, const fs::path& out
   // --- render: `jobs` samples at once, each in its own arena ---
   const int cores = std::max(1, tbb::info::default_concurrency());
   const int jobs = static_cast<int>(std::min<std::int64_t>(options.jobs, std::max<std::size_t>(todo.size(), 1)));
-  sh.keep = static_cast<std::size_t>(2 * jobs + 2);
+  sh.sources.set_keep(static_cast<std::size_t>(2 * jobs + 2));
+  sh.renderers.set_keep(static_cast<std::size_t>(2 * jobs + 2));
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
@@ -738,6 +831,15 @@ GenerateResult generate_dataset(const DatasetConfig& config, const fs::path& out
   }
   if (error) std::rethrow_exception(error);
   result.rendered = progress.done;
+  {
+    // What the shard shows: its distinct identities and the texture sources they wear.
+    std::set<std::int64_t> identities;
+    std::set<std::size_t> sources;
+    for (std::int64_t i = lo; i < hi; ++i)
+      if (identities.insert(sh.drawer->identity_of(i)).second) sources.insert(sh.drawer->draw(i).library_entry);
+    result.identities = static_cast<std::int64_t>(identities.size());
+    result.texture_sources = static_cast<std::int64_t>(sources.size());
+  }
 
   // --- this shard is done; the last one to finish writes the manifest ---
   if (!fs::exists(out / "manifest.json") || result.rendered > 0) {

@@ -184,9 +184,29 @@ DatasetConfig parse_dataset_config(std::string_view text, const std::string& sou
   }
   c.count = root.integer("count", 0, 1, 1'000'000'000, true);
   c.samples_per_identity = root.integer("samples_per_identity", 1, 1, 1'000'000);
+  c.identity_count = root.integer("identity_count", 0, 1, 1'000'000'000);
   for (const std::string& id : root.strings("identities", {}, true)) c.identities.push_back(resolve(base_dir, id));
   c.model = resolve(base_dir, root.string("model", "", true));
   if (root.has("landmarks")) c.landmarks = resolve(base_dir, root.string("landmarks", ""));
+  if (root.has("shape")) {
+    Section sh = root.child("shape");
+    DatasetShape& s = c.shape;
+    const std::string src = sh.string("source", "library");
+    if (src == "model") {
+      s.source = DatasetShape::Source::model;
+      if (sh.has("identity_modes")) s.identity_modes = resolve(base_dir, sh.string("identity_modes", ""));
+      s.modes = sh.integer("modes", -1, 1, 100'000);
+      s.scale = sh.number("scale", 1.0, 0.0, 100.0);
+      s.truncation = sh.number("truncation", 3.0, 0.0, 100.0, true);
+    } else if (src == "library") {
+      for (const char* k : {"identity_modes", "modes", "scale", "truncation"})
+        if (sh.has(k)) sh.fail(sh.key(k), "only with \"source\": \"model\"");
+    } else {
+      sh.fail(sh.key("source"), "\"" + src + "\": expected \"library\" (each texture source's own shape) or \"model\" "
+                                "(drawn from the model's identity prior)");
+    }
+    sh.finish();
+  }
 
   {
     Section e = root.child("expression");
@@ -314,9 +334,16 @@ std::string canonical_json(const DatasetConfig& c) {
   j["seed"] = c.seed;
   j["count"] = c.count;
   j["samples_per_identity"] = c.samples_per_identity;
+  if (c.identity_count > 0) j["identity_count"] = c.identity_count;
   j["identities"] = c.identities;
   j["model"] = c.model;
   if (!c.landmarks.empty()) j["landmarks"] = c.landmarks;
+  // "shape" only when drawn from the model: a library config's text is what it was before the key.
+  if (c.shape.source == DatasetShape::Source::model) {
+    j["shape"] = {{"source", "model"}, {"scale", c.shape.scale}, {"truncation", c.shape.truncation}};
+    if (!c.shape.identity_modes.empty()) j["shape"]["identity_modes"] = c.shape.identity_modes;
+    if (c.shape.modes > 0) j["shape"]["modes"] = c.shape.modes;
+  }
   if (c.expression_source == DatasetConfig::ExpressionSource::prior) {
     j["expression"] = {{"source", "prior"}, {"neutral_share", c.neutral_share}};
     if (!c.shapes.empty()) j["expression"]["shapes"] = c.shapes;

@@ -435,6 +435,54 @@ TEST_F(CliDataset, ProceduralCreasesWithASeverityDrawnPerIdentity) {
   test::expect_ok(test::run_furrow({"check", (*tmp_ / "proc").string()}));
 }
 
+TEST_F(CliDataset, ShapesDrawnFromTheModelWearTheLibrarysTextures) {
+  // "shape": "model" with all 100 ICT-FaceKit modes: each dataset identity is a drawn shape wearing a
+  // drawn texture source; its samples share both, and the samples say which.
+  json c = json::parse(test::read_text(*tmp_ / "cfg.json"));
+  c["count"] = 4;
+  c["samples_per_identity"] = 2;
+  c["identities"] = {"id5"};
+  c["shape"] = {{"source", "model"},
+                {"identity_modes", test::data_path("ict-facekit/derived/identity_modes_100.npy").string()}};
+  test::write_text(*tmp_ / "shaped.json", c.dump());
+  const test::RunResult r = test::run_furrow({"dataset", "--config", (*tmp_ / "shaped.json").string(), "--out",
+                                              (*tmp_ / "shaped").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("2 identities wearing 1 texture sources"), std::string::npos) << r.out;
+  std::vector<json> meta;
+  for (int i = 0; i < 4; ++i)
+    meta.push_back(json::parse(test::read_text(*tmp_ / "shaped" / ("00000" + std::to_string(i) + "_meta.json"))));
+  for (const json& m : meta) {
+    EXPECT_EQ(m["identity"]["shape"]["source"], "model");
+    EXPECT_EQ(m["identity"]["shape"]["coefficients"].size(), 100u);
+    EXPECT_EQ(m["identity"]["dir"], (*tmp_ / "id5").string());
+    EXPECT_NE(m["identity"]["shape"]["model"].get<std::string>().find("100 identity modes"), std::string::npos);
+  }
+  EXPECT_EQ(meta[0]["identity"]["shape"]["coefficients"], meta[1]["identity"]["shape"]["coefficients"]);
+  EXPECT_NE(meta[0]["identity"]["shape"]["coefficients"], meta[2]["identity"]["shape"]["coefficients"]);
+  // The two identities are different heads: their dense landmarks' pixels differ, and differ from
+  // the library identity's own shape rendered with the same draws.
+  const std::string d0 = test::read_text(*tmp_ / "shaped" / "000000_dense_ldmks.npy");
+  const std::string d2 = test::read_text(*tmp_ / "shaped" / "000002_dense_ldmks.npy");
+  EXPECT_NE(d0, d2);
+  json lib = c;
+  lib.erase("shape");
+  test::write_text(*tmp_ / "unshaped.json", lib.dump());
+  test::expect_ok(run({"--out", (*tmp_ / "unshaped").string()}, "unshaped.json"));
+  EXPECT_NE(d0, test::read_text(*tmp_ / "unshaped" / "000000_dense_ldmks.npy"));
+  EXPECT_EQ(json::parse(test::read_text(*tmp_ / "unshaped" / "000000_meta.json"))["identity"]["shape"]["source"], "library");
+  test::expect_ok(test::run_furrow({"check", (*tmp_ / "shaped").string()}));
+  // A model without identity modes cannot draw shapes: refused before anything is rendered.
+  c["model"] = test::data_path("facecap/derived/facecap_decoded.glb").string();
+  c["shape"] = {{"source", "model"}};
+  c["expression"] = json::object();
+  test::write_text(*tmp_ / "nomodes.json", c.dump());
+  const test::RunResult bad = run({"--out", (*tmp_ / "nomodes").string()}, "nomodes.json");
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("shape.source"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(*tmp_ / "nomodes"));
+}
+
 // --force replaces a dataset folder only as far as its files are the dataset's: a user's file inside
 // is named and the run refused before anything is deleted; without it the folder is rebuilt, the
 // same bytes as the reference.

@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <set>
 
 namespace furrow {
@@ -383,6 +385,102 @@ TEST(SampleDrawer, WrinkleTensionIsDrawnPerIdentityOrPerSample) {
   k["samples_per_identity"] = 4;
   EXPECT_EQ(SampleDrawer(parse(k), names).draw(9).render_seed, per_identity.draw(9).render_seed);
   EXPECT_EQ(SampleDrawer(parse(k), names).draw(9).pose.yaw_deg, per_identity.draw(9).pose.yaw_deg);
+}
+
+TEST(DatasetConfig, ShapeFromTheModelIsCheckedAndRoundTrips) {
+  json j = minimal();
+  j["identity_count"] = 20000;
+  j["shape"] = {{"source", "model"}, {"identity_modes", "modes.npy"}, {"modes", 50}, {"truncation", 2.5}};
+  const DatasetConfig c = parse(j);
+  EXPECT_EQ(c.shape.source, DatasetShape::Source::model);
+  EXPECT_EQ(c.shape.identity_modes, "/base/modes.npy");
+  EXPECT_EQ(c.shape.modes, 50);
+  EXPECT_DOUBLE_EQ(c.shape.truncation, 2.5);
+  EXPECT_DOUBLE_EQ(c.shape.scale, 1.0);
+  EXPECT_EQ(c.identity_count, 20000);
+  const std::string text = canonical_json(c);
+  EXPECT_EQ(canonical_json(parse_dataset_config(text, "canonical")), text);
+  // A library config's canonical text has neither key: datasets made before them resume.
+  const std::string library = canonical_json(parse(minimal()));
+  EXPECT_EQ(library.find("\"shape\""), std::string::npos);
+  EXPECT_EQ(library.find("identity_count"), std::string::npos);
+  EXPECT_EQ(parse(minimal()).shape.source, DatasetShape::Source::library);
+  for (const auto& [patch, key] : std::vector<std::pair<json, std::string>>{
+           {{{"source", "scan"}}, "shape.source"},
+           {{{"source", "library"}, {"modes", 10}}, "shape.modes"},
+           {{{"source", "model"}, {"modes", 0}}, "shape.modes"},
+           {{{"source", "model"}, {"truncation", 0}}, "shape.truncation"},
+           {{{"source", "model"}, {"scale", -1}}, "shape.scale"},
+           {{{"source", "model"}, {"identity_modes", 3}}, "shape.identity_modes"},
+           {{{"source", "model"}, {"mode", 3}}, "shape.mode"}}) {
+    json k = minimal();
+    k["shape"] = patch;
+    SCOPED_TRACE(k.dump());
+    expect_rejected(k, key);
+  }
+  json k = minimal();
+  k["identity_count"] = 0;
+  expect_rejected(k, "identity_count");
+}
+
+// The paper's identities: per dataset identity, a shape drawn from the model's prior and,
+// independently, a texture source from the library.
+TEST(SampleDrawer, ShapesAndTextureSourcesAreDrawnPerIdentityIndependently) {
+  json j = minimal();
+  j["seed"] = 4;
+  j["count"] = 100000;
+  j["samples_per_identity"] = 5;
+  j["identities"] = {"a", "b", "c", "d"};
+  j["shape"] = {{"source", "model"}};
+  const DatasetConfig c = parse(j);
+  const SampleDrawer d(c, {"jawOpen"}, {}, 100);
+  constexpr int kIdentities = 4000;
+  std::vector<double> sum(100, 0.0), sum2(100, 0.0);
+  std::vector<int> per_source(4, 0);
+  double cross = 0;  // the first coefficient against the source index: independent draws
+  for (int i = 0; i < kIdentities; ++i) {
+    const SampleSpec s = d.draw(5 * i + 2);
+    ASSERT_EQ(s.identity, i);
+    ASSERT_EQ(s.shape.size(), 100);
+    const SampleSpec first = d.draw(5 * i);
+    EXPECT_EQ(first.shape, s.shape) << "an identity's samples share its shape";
+    EXPECT_EQ(first.library_entry, s.library_entry) << "and its texture source";
+    for (int k = 0; k < 100; ++k) {
+      ASSERT_LE(std::abs(s.shape[k]), 3.0f) << "truncated at 3";
+      sum[k] += s.shape[k];
+      sum2[k] += double(s.shape[k]) * s.shape[k];
+    }
+    ++per_source[s.library_entry];
+    cross += s.shape[0] * (static_cast<double>(s.library_entry) - 1.5);
+  }
+  // N(0, 1) truncated at 3 sigma: mean 0, variance 0.9733; over 4000 draws the standard errors are
+  // 0.016 (mean) and 0.022 (variance).
+  double worst_mean = 0, worst_var = 0;
+  for (int k = 0; k < 100; ++k) {
+    worst_mean = std::max(worst_mean, std::abs(sum[k] / kIdentities));
+    worst_var = std::max(worst_var, std::abs(sum2[k] / kIdentities - 0.9733));
+  }
+  EXPECT_LT(worst_mean, 0.07);
+  EXPECT_LT(worst_var, 0.1);
+  for (int n : per_source) EXPECT_NEAR(n, kIdentities / 4, 120) << "sources drawn uniformly";
+  EXPECT_LT(std::abs(cross / kIdentities), 0.06) << "shape and source are independent";
+  // Different identities, different shapes; the library order does not decide the source.
+  EXPECT_NE(d.draw(0).shape, d.draw(5).shape);
+  int cyclic = 0;
+  for (int i = 0; i < 400; ++i) cyclic += d.draw(5 * i).library_entry == static_cast<std::size_t>(i % 4);
+  EXPECT_LT(cyclic, 160);
+  // identity_count: identities repeat after that many.
+  j["identity_count"] = 7;
+  const SampleDrawer r(parse(j), {"jawOpen"}, {}, 100);
+  EXPECT_EQ(r.draw(5 * 7 + 1).identity, 0);
+  EXPECT_EQ(r.draw(5 * 7 + 1).shape, r.draw(0).shape);
+  EXPECT_EQ(r.draw(5 * 9).identity, 2);
+  // Without identity modes there is nothing to draw from.
+  EXPECT_THROW(SampleDrawer(c, {"jawOpen"}), InvalidInput);
+  // The library source (default) keeps the cyclic texture sources and no shape coefficients.
+  const SampleSpec lib = SampleDrawer(parse(minimal()), {"jawOpen"}).draw(3);
+  EXPECT_EQ(lib.library_entry, 1u);
+  EXPECT_EQ(lib.shape.size(), 0);
 }
 
 }  // namespace

@@ -33,8 +33,14 @@ namespace furrow {
 /// What sample `index` is: a pure function of (config, index).
 struct SampleSpec {
   std::int64_t index = 0;
-  std::int64_t identity = 0;        ///< the dataset's identity number: index / samples_per_identity
-  std::size_t library_entry = 0;    ///< which of config.identities: identity mod their count
+  /// The dataset's identity number: index / samples_per_identity, modulo identity_count when set.
+  std::int64_t identity = 0;
+  /// The texture source, which of config.identities: identity mod their count ("shape": "library"),
+  /// or drawn uniformly per identity, independently of its shape ("shape": "model").
+  std::size_t library_entry = 0;
+  /// "shape": "model": the identity's shape coefficients (one per identity mode), drawn per identity
+  /// from N(0, scale^2) truncated at truncation x scale; empty with "library".
+  VectorXf shape;
   VectorXf expression;              ///< prior: drawn; capture: mapped from the captured frame
   std::size_t capture = 0;          ///< capture source only: which file and frame
   std::int64_t capture_frame = -1;
@@ -84,20 +90,27 @@ struct GenerateOptions {
 
 struct GenerateResult {
   std::int64_t rendered = 0, skipped = 0;
+  std::int64_t identities = 0;       ///< distinct dataset identities among this run's shard
+  std::int64_t texture_sources = 0;  ///< distinct library entries (texture sources) they wear
   bool manifest_written = false;  ///< this run found every shard done and wrote manifest.json
 };
 
 /// Draws the sample (no files are read: counts come from the arguments). `expression_names` are the
-/// model's shapes as read; `captures` the mapped capture frames (capture source), one matrix per file.
+/// model's shapes as read; `captures` the mapped capture frames (capture source), one matrix per file;
+/// `identity_modes` the model's identity modes ("shape": "model" draws that many coefficients).
+/// \throws InvalidInput for captures that do not fit the model, or "shape": "model" with no modes.
 class SampleDrawer {
 public:
   SampleDrawer(const DatasetConfig& config, const std::vector<std::string>& expression_names,
-               std::vector<MatrixXfR> captures = {});
+               std::vector<MatrixXfR> captures = {}, Index identity_modes = 0);
   SampleSpec draw(std::int64_t index) const;
+  /// The dataset's identity number of sample `index`.
+  std::int64_t identity_of(std::int64_t index) const;
 
 private:
   DatasetConfig config_;
   Index expression_count_ = 0;
+  Index identity_modes_ = 0;
   FaceSampler sampler_;
   std::vector<MatrixXfR> captures_;
 };

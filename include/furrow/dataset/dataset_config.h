@@ -9,8 +9,11 @@
 ///       "seed": 7,
 ///       "count": 100000,
 ///       "samples_per_identity": 5,
+///       "identity_count": 20000,                         (optional; default count / samples_per_identity)
 ///       "identities": ["ids/0000", "ids/0001"],          identity directories (fitted, built or grafted)
 ///       "model": "/data/ict-facekit/FaceXModel",           face model (furrow/io/face_model_io.h)
+///       "shape": {"source": "model", "identity_modes": "identity_modes_100.npy", "modes": 100,
+///                 "scale": 1, "truncation": 3},           (optional; default {"source": "library"})
 ///       "landmarks": "vertex_indices.json",                (optional; default MODEL/vertex_indices.json)
 ///       "expression": {"source": "prior", "shapes": [...], "neutral_share": 0.1}
 ///                  or {"source": "capture", "captures": ["capture.json", ...]},
@@ -95,6 +98,19 @@ struct DatasetProcedural {
   std::vector<std::string> expressions;  ///< the model's shapes, A+B combined; empty = the default seven
 };
 
+/// "shape": where a dataset identity's head shape comes from. "library" (the default): each texture
+/// source's own neutral (a fitted scan's shape). "model": drawn from the face model's identity prior
+/// per dataset identity, independently of its texture source, which is drawn from the library (the
+/// paper's identities: a sampled shape wearing a scanned texture in UV space).
+struct DatasetShape {
+  enum class Source { library, model };
+  Source source = Source::library;
+  std::string identity_modes;  ///< model: a float32 .npy of the model's identity modes (ICT-FaceKit), resolved; empty = the folder's
+  std::int64_t modes = -1;     ///< model: the first N modes; -1 = every mode the model has
+  double scale = 1.0;          ///< model: standard deviation of the coefficients
+  double truncation = 3.0;     ///< model: |z| <= truncation before scaling
+};
+
 /// The seven expressions procedural maps are built from by default: brow raise, frown, squint, nose
 /// wrinkle, smile, blink (both sides each) and jaw open.
 const std::vector<std::string>& default_procedural_expressions();
@@ -108,9 +124,13 @@ struct DatasetConfig {
   std::uint64_t seed = 0;
   std::int64_t count = 0;                ///< samples, >= 1
   std::int64_t samples_per_identity = 1; ///< consecutive samples sharing an identity
+  /// Distinct dataset identities: sample i shows identity (i / samples_per_identity) mod this; 0 = as
+  /// many as the samples need (count / samples_per_identity, rounded up).
+  std::int64_t identity_count = 0;
   std::vector<std::string> identities;   ///< identity directories, resolved against the config's folder
   std::string model;                     ///< face model path, resolved
   std::string landmarks;                 ///< JSON with idx_to_landmark_verts, resolved; empty = MODEL/vertex_indices.json
+  DatasetShape shape;
 
   enum class ExpressionSource { prior, capture };
   ExpressionSource expression_source = ExpressionSource::prior;
