@@ -3,11 +3,15 @@
 // dense landmarks, metadata), and the projected core-hours of the paper's 100k images.
 //
 //   build/bench/dataset_bench [--count N] [--jobs J] [--sizes 256,512] [--spp 64] [--subdivision auto]
-//                             [--identity-size 1024]
+//                             [--identity-size 1024] [--shape library|model]
 //
 // Identities are fixture identities (`furrow make-fixture-identity`, maps of --identity-size texels)
-// on ICT-FaceKit with its 53 expressions; the rest is the config defaults of docs/dataset.md. The time
-// is that of rendering and writing (the generator's own clock), not of loading the model.
+// on ICT-FaceKit with its 53 expressions, 5 samples each; the rest is the config defaults of
+// docs/dataset.md. `--shape model` draws every dataset identity's shape from all 100 ICT-FaceKit
+// identity modes (ict-facekit/derived/identity_modes_100.npy), so each identity's renderer is built
+// for its own shape; `library` (default) renders the two fixture identities' own shape. The time is
+// that of rendering and writing, identity preparation included (the generator's own clock), not of
+// loading the model.
 #include <furrow/dataset/dataset.h>
 
 #include <nlohmann/json.hpp>
@@ -25,7 +29,7 @@ namespace fs = std::filesystem;
 
 int main(int argc, char** argv) {
   int count = 6, jobs = 1, spp = 64, identity_size = 1024;
-  std::string sizes = "256,512", subdivision = "auto";
+  std::string sizes = "256,512", subdivision = "auto", shape = "library";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--count") count = std::stoi(v);
@@ -34,6 +38,7 @@ int main(int argc, char** argv) {
     else if (a == "--spp") spp = std::stoi(v);
     else if (a == "--subdivision") subdivision = v;
     else if (a == "--identity-size") identity_size = std::stoi(v);
+    else if (a == "--shape") shape = v;
     else {
       std::cerr << "unknown option " << a << "\n";
       return 1;
@@ -55,8 +60,8 @@ int main(int argc, char** argv) {
   }
   const int cores = tbb::info::default_concurrency();
   std::printf("dataset_bench: %d cores, %d samples per size, --jobs %d, spp %d (noise 0.02, min 16), subdivision %s, "
-              "identity maps %d px\n",
-              cores, count, jobs, spp, subdivision.c_str(), identity_size);
+              "identity maps %d px, shape %s\n",
+              cores, count, jobs, spp, subdivision.c_str(), identity_size, shape.c_str());
   std::printf("%-6s %10s %12s %16s %22s\n", "size", "s/sample", "samples/s", "samples/s/core", "core-hours per 100k");
   std::stringstream ss(sizes);
   std::string item;
@@ -70,6 +75,17 @@ int main(int argc, char** argv) {
                         {"model", model.string()},
                         {"lighting", {{"environments", {"studio", "forest", "city"}}}},
                         {"image", {{"size", size}, {"spp", spp}, {"min_spp", std::min(16, spp)}}}};
+    if (shape == "model") {
+      const fs::path modes = shared / "data/ict-facekit/derived/identity_modes_100.npy";
+      if (!fs::exists(modes)) {
+        std::cerr << "error: benchmark data missing: " << modes.string() << "\n";
+        return 2;
+      }
+      c["shape"] = {{"source", "model"}, {"identity_modes", modes.string()}};
+    } else if (shape != "library") {
+      std::cerr << "--shape: expected library or model\n";
+      return 1;
+    }
     if (subdivision == "auto") c["wrinkles"] = {{"subdivision", "auto"}};
     else c["wrinkles"] = {{"subdivision", std::stoi(subdivision)}};
     const furrow::DatasetConfig config = furrow::parse_dataset_config(c.dump(), "bench");
