@@ -668,6 +668,9 @@ GenerateResult generate_dataset(const DatasetConfig& config, const fs::path& out
 
   Shared sh(config);
   sh.model = load_model(config);
+  require(config.shape.source != DatasetShape::Source::model || sh.model.identity_count() > 0,
+          "shape.source: \"model\" draws each identity's shape from the model's identity modes; model " +
+              config.model + " has none (ICT-FaceKit: its identityNNN.obj, or shape.identity_modes)");
   {
     const std::string lm = config.landmarks.empty() ? (fs::path(config.model) / "vertex_indices.json").string() : config.landmarks;
     if (!fs::exists(lm)) throw InvalidInput("landmarks: " + lm + " does not exist (give \"landmarks\" in the config)");
