@@ -38,6 +38,7 @@ struct FitCommand {
   std::string preview_expressions = "eyeBlink_L,jawOpen,browInnerUp_L,mouthSmile_L";
   bool detect_landmarks = false, previews = false, flip_texture_v = false, no_nonrigid = false, force = false, quiet = false;
   double displacement_mid_level = 0.5, displacement_scale = 1.0, max_distance = 1.5, identity_regularization = 2.0;
+  double boundary_margin = 2.0;  // model units: 2 cm for ICT-FaceKit (the rim of a scan: collar, backdrop)
   int iterations = 3, identity_iterations = 4, detect_size = 640;
   Index texture_size = 1024, gutter = 4;
 };
@@ -166,6 +167,7 @@ void run_fit(const FitCommand& cmd) {
   require(std::isfinite(cmd.displacement_scale) && cmd.displacement_scale != 0, "--displacement-scale must be finite and not 0");
   require(std::isfinite(cmd.displacement_mid_level), "--displacement-mid-level must be finite");
   require(cmd.max_distance > 0 && std::isfinite(cmd.max_distance), "--max-distance must be > 0");
+  require(cmd.boundary_margin >= 0 && std::isfinite(cmd.boundary_margin), "--boundary-margin must be >= 0");
   require(cmd.displacement_units == "scan" || unit_mm(cmd.displacement_units) > 0,
           "--displacement-units must be scan, mm, cm or m");
   require(cmd.scan_units == "unknown" || unit_mm(cmd.scan_units) > 0, "--scan-units must be mm, cm, m or unknown");
@@ -268,6 +270,7 @@ void run_fit(const FitCommand& cmd) {
   const SurfaceQuery scan_query(r.scan);
   TextureTransferOptions tto;
   tto.max_distance = cmd.max_distance;
+  tto.boundary_margin = cmd.boundary_margin;
   // Where the scan shows an eye (ScanEyes), the skin around gives the texels: the lids close over them.
   const ScanEyes eyes(fitted, fitted.positions, r.scan_landmarks);
   if (eyes.eye_count() > 0) tto.reject_point = [&eyes](const Eigen::Vector3f& p) { return eyes.is_eye(p); };
@@ -373,7 +376,8 @@ void run_fit(const FitCommand& cmd) {
   }
   prov["icp"] = {{"steps", steps}, {"fitted_vertices", r.fitted_vertices}, {"max_distance_model_units", cmd.max_distance}};
   prov["texture_transfer"] = {{"size", cmd.texture_size}, {"gutter", cmd.gutter}, {"projected_texels", proj.projected_texels},
-                              {"layout_texels", proj.layout_texels}, {"fill_radius", tto.fill_radius}};
+                              {"layout_texels", proj.layout_texels}, {"fill_radius", tto.fill_radius},
+                              {"boundary_margin_model_units", tto.boundary_margin}, {"margin_texels", proj.margin_texels}};
   if (!displacement.empty()) {
     prov["displacement"] = {{"mid_level", cmd.displacement_mid_level}, {"scale", cmd.displacement_scale},
                             {"units", cmd.displacement_units}, {"to_model_units", disp_to_model}, {"written_units", model.unit}};
@@ -498,6 +502,10 @@ void add_fit_command(CLI::App& app) {
   sub->add_option("--identity-regularization", cmd->identity_regularization,
                   "weight of the identity prior |beta|^2 (default 2; docs/fitting.md)");
   sub->add_option("--max-distance", cmd->max_distance, "correspondences farther than this are rejected, model units (default 1.5)");
+  sub->add_option("--boundary-margin", cmd->boundary_margin,
+                  "texels whose scan point lies nearer than this to the scan's open boundary, along its surface, are filled "
+                  "from the skin around them (a capture's rim: collar, backdrop), model units")
+      ->capture_default_str();
   sub->add_flag("--no-nonrigid", cmd->no_nonrigid, "stop after the identity fit");
   sub->add_option("--detect-size", cmd->detect_size, "render size for --detect-landmarks (default 640)");
   sub->add_flag("--previews", cmd->previews, "also write pictures of the fit to IDENTITY_DIR/previews");

@@ -8,7 +8,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
 #include <map>
+#include <queue>
 #include <string>
 
 namespace furrow {
@@ -256,6 +259,38 @@ const std::array<Index, 3>& SurfaceQuery::triangle_vertices(Index t) const { ret
 const std::array<Index, 3>& SurfaceQuery::triangle_corners(Index t) const { return impl_->corners[t]; }
 Index SurfaceQuery::triangle_face(Index t) const { return impl_->faces[t]; }
 const MatrixX3fR& SurfaceQuery::vertex_normals() const { return impl_->normals; }
+
+std::vector<float> SurfaceQuery::boundary_distances() const {
+  const Impl& m = *impl_;
+  const std::size_t nv = m.boundary_vertex.size();
+  std::vector<std::vector<std::pair<Index, float>>> adjacent(nv);
+  for (const auto& t : m.triangles)
+    for (int k = 0; k < 3; ++k) {
+      const Index a = t[k], b = t[(k + 1) % 3];
+      const float len = (m.vertices[a] - m.vertices[b]).norm();
+      adjacent[a].emplace_back(b, len);
+      adjacent[b].emplace_back(a, len);
+    }
+  std::vector<float> d(nv, std::numeric_limits<float>::infinity());
+  using Item = std::pair<float, Index>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  for (std::size_t v = 0; v < nv; ++v)
+    if (m.boundary_vertex[v]) {
+      d[v] = 0;
+      queue.push({0.0f, static_cast<Index>(v)});
+    }
+  while (!queue.empty()) {
+    const auto [dv, v] = queue.top();
+    queue.pop();
+    if (dv > d[v]) continue;
+    for (const auto& [w, len] : adjacent[v])
+      if (dv + len < d[w]) {
+        d[w] = dv + len;
+        queue.push({d[w], w});
+      }
+  }
+  return d;
+}
 
 Eigen::Vector3f SurfaceQuery::normal_at(const SurfacePoint& s) const {
   const auto& t = impl_->triangles[s.triangle];

@@ -18,14 +18,17 @@ TexelProjection project_texels(const TexelMap& map, const Mesh& fitted, const Su
   require(options.max_normal_angle_deg > 0 && options.max_normal_angle_deg <= 180,
           "texture transfer: max normal angle must be in (0, 180] degrees");
   require(options.fill_radius >= 0, "texture transfer: fill radius must be >= 0");
+  require(std::isfinite(options.boundary_margin) && options.boundary_margin >= 0,
+          "texture transfer: boundary margin must be finite and >= 0");
   const MatrixX3fR normals = area_weighted_normals(fitted, fitted.positions);
+  const std::vector<float> to_boundary = options.boundary_margin > 0 ? scan.boundary_distances() : std::vector<float>();
   TexelProjection p;
   p.width = map.width();
   p.height = map.height();
   const std::size_t count = static_cast<std::size_t>(p.width) * p.height;
   p.points.assign(count, SurfacePoint{});
   const double cos_max = std::cos(options.max_normal_angle_deg * M_PI / 180.0);
-  std::vector<std::uint8_t> rejected(count, 0);
+  std::vector<std::uint8_t> rejected(count, 0);  // 1: reject_point, 2: within the boundary margin
   const float max_d = std::isfinite(options.max_distance) ? float(options.max_distance) : std::numeric_limits<float>::infinity();
   tbb::parallel_for(Index(0), p.height, [&](Index y) {
     for (Index x = 0; x < p.width; ++x) {
@@ -44,6 +47,14 @@ TexelProjection project_texels(const TexelMap& map, const Mesh& fitted, const Su
         rejected[i] = 1;
         continue;
       }
+      if (!to_boundary.empty()) {
+        const auto& sv = scan.triangle_vertices(s.triangle);
+        const float d = (1 - s.b1 - s.b2) * to_boundary[sv[0]] + s.b1 * to_boundary[sv[1]] + s.b2 * to_boundary[sv[2]];
+        if (d < options.boundary_margin) {
+          rejected[i] = 2;
+          continue;
+        }
+      }
       const Eigen::Vector3f ns = scan.normal_at(s);
       if (n.norm() > 0 && ns.norm() > 0 && n.normalized().dot(ns) < cos_max) continue;
       p.points[i] = s;
@@ -52,7 +63,8 @@ TexelProjection project_texels(const TexelMap& map, const Mesh& fitted, const Su
   for (std::size_t i = 0; i < count; ++i) {
     p.projected_texels += p.points[i].found;
     p.layout_texels += map.triangle(i) >= 0;
-    p.rejected_texels += rejected[i];
+    p.rejected_texels += rejected[i] == 1;
+    p.margin_texels += rejected[i] == 2;
   }
   return p;
 }
@@ -145,11 +157,84 @@ TransferredTexture transfer_texture(const TexelProjection& projection, const Sur
         for (Index c = 0; c < C; ++c) out.image.pixels[fill[k] * C + c] = next[k * C + c];
     }
   }
-  for (std::size_t i = 0; i < out.source.size(); ++i) {
-    if (out.source[i] != 0) continue;
-    for (Index c = 0; c < C; ++c) out.image.pixels[i * C + c] = static_cast<float>(mean[c]);
-    out.source[i] = 3;
-    ++out.mean_filled;
+  // Beyond the fill radius: pull-push (Gortler et al. 1996). The sampled and filled texels are
+  // averaged over ever coarser 2 x 2 blocks; each empty texel then takes the bilinear interpolation
+  // of the first coarser level that has a value around it, so a large hole (a neck beyond the scan,
+  // a rim left out by the boundary margin) takes the colour of the skin nearest to it, smoothly,
+  // instead of one flat mean.
+  if (out.sampled + out.filled < static_cast<Index>(out.source.size())) {
+    struct Level {
+      Index w = 0, h = 0;
+      std::vector<float> v;   // premultiplied by weight
+      std::vector<float> wt;  // 0 (empty) .. 1
+    };
+    std::vector<Level> levels(1);
+    levels[0].w = W;
+    levels[0].h = H;
+    levels[0].v.assign(static_cast<std::size_t>(W) * H * C, 0.0f);
+    levels[0].wt.assign(static_cast<std::size_t>(W) * H, 0.0f);
+    for (std::size_t i = 0; i < out.source.size(); ++i) {
+      if (out.source[i] == 0) continue;
+      levels[0].wt[i] = 1;
+      for (Index c = 0; c < C; ++c) levels[0].v[i * C + c] = out.image.pixels[i * C + c];
+    }
+    while (levels.back().w > 1 || levels.back().h > 1) {
+      const Level& f = levels.back();
+      Level g;
+      g.w = (f.w + 1) / 2;
+      g.h = (f.h + 1) / 2;
+      g.v.assign(static_cast<std::size_t>(g.w) * g.h * C, 0.0f);
+      g.wt.assign(static_cast<std::size_t>(g.w) * g.h, 0.0f);
+      for (Index y = 0; y < f.h; ++y)
+        for (Index x = 0; x < f.w; ++x) {
+          const std::size_t i = static_cast<std::size_t>(y) * f.w + x, j = static_cast<std::size_t>(y / 2) * g.w + x / 2;
+          g.wt[j] += f.wt[i];
+          for (Index c = 0; c < C; ++c) g.v[j * C + c] += f.v[i * C + c];
+        }
+      for (std::size_t j = 0; j < g.wt.size(); ++j) {  // a block is as full as its fullest share allows
+        if (g.wt[j] <= 0) continue;
+        const float s = std::min(1.0f, g.wt[j]) / g.wt[j];
+        g.wt[j] *= s;
+        for (Index c = 0; c < C; ++c) g.v[j * C + c] *= s;
+      }
+      levels.push_back(std::move(g));
+    }
+    // Push: from the coarsest level down, each texel short of full weight takes the rest from the
+    // coarser level, interpolated bilinearly between its texel centres.
+    for (std::size_t l = levels.size() - 1; l-- > 0;) {
+      Level& f = levels[l];
+      const Level& g = levels[l + 1];
+      for (Index y = 0; y < f.h; ++y)
+        for (Index x = 0; x < f.w; ++x) {
+          const std::size_t i = static_cast<std::size_t>(y) * f.w + x;
+          if (f.wt[i] >= 1) continue;
+          const float gx = std::clamp((x + 0.5f) / 2 - 0.5f, 0.0f, static_cast<float>(g.w - 1));
+          const float gy = std::clamp((y + 0.5f) / 2 - 0.5f, 0.0f, static_cast<float>(g.h - 1));
+          const Index x0 = static_cast<Index>(gx), y0 = static_cast<Index>(gy);
+          const Index x1 = std::min<Index>(x0 + 1, g.w - 1), y1 = std::min<Index>(y0 + 1, g.h - 1);
+          const float ax = gx - x0, ay = gy - y0;
+          const std::size_t q[4] = {static_cast<std::size_t>(y0) * g.w + x0, static_cast<std::size_t>(y0) * g.w + x1,
+                                    static_cast<std::size_t>(y1) * g.w + x0, static_cast<std::size_t>(y1) * g.w + x1};
+          const float a[4] = {(1 - ax) * (1 - ay), ax * (1 - ay), (1 - ax) * ay, ax * ay};
+          float wsum = 0;
+          float v[4] = {0, 0, 0, 0};
+          for (int k = 0; k < 4; ++k) {
+            wsum += a[k] * g.wt[q[k]];
+            for (Index c = 0; c < C && c < 4; ++c) v[c] += a[k] * g.v[q[k] * C + c];
+          }
+          if (wsum <= 0) continue;
+          const float rest = 1 - f.wt[i];
+          for (Index c = 0; c < C && c < 4; ++c) f.v[i * C + c] += rest * v[c] / wsum;
+          f.wt[i] = 1;
+        }
+    }
+    for (std::size_t i = 0; i < out.source.size(); ++i) {
+      if (out.source[i] != 0) continue;
+      for (Index c = 0; c < C; ++c)
+        out.image.pixels[i * C + c] = C <= 4 && levels[0].wt[i] > 0 ? levels[0].v[i * C + c] : static_cast<float>(mean[c]);
+      out.source[i] = 3;
+      ++out.mean_filled;
+    }
   }
   return out;
 }

@@ -46,7 +46,7 @@ TEST(FitTextureTransfer, AMeshOntoItselfReproducesItsTexture) {
   EXPECT_LT(worst, 1e-4f);
 }
 
-TEST(FitTextureTransfer, TexelsOffTheScanAreFilledFromNeighboursThenTheMean) {
+TEST(FitTextureTransfer, TexelsOffTheScanAreFilledFromNeighboursThenFromCoarserLevels) {
   const Mesh fitted = make_grid(8, 8, 2, 2);
   // The scan is the left half of the grid only (x <= 0), with the same UVs.
   Mesh scan = make_grid(4, 8, 1, 2);
@@ -63,10 +63,14 @@ TEST(FitTextureTransfer, TexelsOffTheScanAreFilledFromNeighboursThenTheMean) {
   EXPECT_EQ(t.sampled + t.filled + t.mean_filled, 64 * 64);
   EXPECT_GT(t.filled, 0);
   EXPECT_GT(t.mean_filled, 0);
-  // A far-right texel has the mean colour (no background, no NaN).
+  // A far-right texel is filled (no background, no NaN) with the colour of what lies nearest on its
+  // side of the hole, not one flat mean: green falls with y on the scan, and at the far right too.
   for (int c = 0; c < 3; ++c) EXPECT_TRUE(std::isfinite(t.image.at(32, 63, c)));
   EXPECT_EQ(t.source[32 * 64 + 63], 3);
-  EXPECT_NEAR(t.image.at(32, 63, 2), 0.25f, 1e-6f);
+  EXPECT_NEAR(t.image.at(32, 63, 2), 0.25f, 1e-5f);
+  EXPECT_GT(t.image.at(8, 63, 1) - t.image.at(56, 63, 1), 0.4f) << "the scan's rows differ by 0.75 in green";
+  for (Index y = 1; y < 64; ++y)
+    EXPECT_LE(t.image.at(y, 63, 1), t.image.at(y - 1, 63, 1) + 1e-5f) << "smooth and monotone like its source, row " << y;
 }
 
 TEST(FitTextureTransfer, RejectedScanPointsAreFilledAsAMembraneBetweenTheSampledTexels) {
@@ -101,6 +105,31 @@ TEST(FitTextureTransfer, RejectedScanPointsAreFilledAsAMembraneBetweenTheSampled
   EXPECT_GT(n, 100);
   EXPECT_LT(err_smooth, 0.02);
   EXPECT_GT(err_copied, 0.04);
+}
+
+TEST(FitTextureTransfer, ScanPointsNearTheScansBoundaryAreFilledFromTheSkinAround) {
+  // The grid spans [-1, 1]^2; its rim is 0 along the surface from the boundary, its centre 1.
+  const Mesh grid = make_grid(8, 8, 2, 2);
+  const SurfaceQuery q(grid);
+  const std::vector<float> d = q.boundary_distances();
+  ASSERT_EQ(d.size(), static_cast<std::size_t>(grid.vertex_count()));
+  for (Index v = 0; v < grid.vertex_count(); ++v) {
+    const float x = grid.positions(v, 0), y = grid.positions(v, 1);
+    EXPECT_NEAR(d[v], std::min(1 - std::abs(x), 1 - std::abs(y)), 1e-5f) << "vertex " << v;
+  }
+  const TexelMap map(grid, 64, 64, {0, {}});
+  TextureTransferOptions o;
+  o.boundary_margin = 0.25;
+  const TexelProjection p = project_texels(map, grid, q, o);
+  // Texels within 0.25 of the rim (an eighth of the side on each edge) are left to the fill.
+  EXPECT_NEAR(static_cast<double>(p.margin_texels), 64.0 * 64.0 * (1 - 0.75 * 0.75), 64 * 4);
+  EXPECT_EQ(p.projected_texels + p.margin_texels, p.layout_texels);
+  EXPECT_EQ(p.rejected_texels, 0);
+  const TransferredTexture t = transfer_texture(p, q, grid, ramp(64), o);
+  EXPECT_EQ(t.source[32 * 64 + 32], 1) << "the centre is sampled";
+  EXPECT_NE(t.source[32 * 64 + 1], 1) << "the rim is filled";
+  o.boundary_margin = -1;
+  EXPECT_THROW(project_texels(map, grid, q, o), InvalidInput);
 }
 
 TEST(FitTextureTransfer, BadInputThrows) {

@@ -57,6 +57,10 @@ public:
   const MatrixX3fR& vertex_normals() const;
   /// The normal at a surface point, interpolated from the vertex normals and normalised.
   Eigen::Vector3f normal_at(const SurfacePoint& s) const;
+  /// Per vertex, the length of the shortest path along the triangles' edges to a vertex of the
+  /// mesh's open boundary (#V; 0 on the boundary, infinite where the vertex's part has none).
+  /// Computed on each call (Dijkstra from every boundary vertex).
+  std::vector<float> boundary_distances() const;
 
   struct Impl;  ///< opaque (Embree scene and the triangle tables)
 

@@ -4,9 +4,11 @@
 /// fitted mesh, gutter included) shows a point of the fitted surface; its closest point on the scan
 /// gives a scan triangle, the scan's UVs there, and a bilinear sample of the scan's texture. Texels
 /// whose fitted point has no acceptable scan point (too far, normals disagree, or off the scan's
-/// boundary: regions the scan does not show) copy the nearest transferred texel within
-/// `fill_radius` texels, relaxed into a smooth membrane over the sampled ones, and the mean of the
-/// transferred texels beyond that, so the map has no holes and no background.
+/// boundary, or near its boundary: regions the scan does not show as skin) copy the nearest
+/// transferred texel within `fill_radius` texels, relaxed into a smooth membrane over the sampled
+/// ones, and beyond that a pull-push fill (the transferred texels averaged over ever coarser
+/// blocks, interpolated back), so the map has no holes and no background, and a large hole takes
+/// the colour of the skin nearest to it.
 
 #include <furrow/core/image.h>
 #include <furrow/core/mesh.h>
@@ -23,6 +25,10 @@ struct TextureTransferOptions {
   double max_distance = std::numeric_limits<double>::infinity();  ///< fitted-mesh units
   double max_normal_angle_deg = 75.0;  ///< between the fitted and the scan normal
   bool reject_boundary = true;         ///< a closest point on the scan's boundary is not a correspondence
+  /// A scan point nearer than this to the scan's open boundary, along its edges (fitted-mesh units),
+  /// is not a correspondence either: a capture's rim holds what lies beyond the skin (a shirt collar,
+  /// the backdrop, the ragged edge). Its texels are filled from the skin around them. 0 = off.
+  double boundary_margin = 0;
   Index fill_radius = 16;              ///< texels (8-neighbour steps) filled from the nearest transferred texel
   /// Jacobi iterations that then relax the filled texels towards the mean of their 4 neighbours (the
   /// sampled ones fixed), so a hole's fill is a smooth membrane, not streaks of copied texels (images of
@@ -40,6 +46,7 @@ struct TexelProjection {
   std::vector<SurfacePoint> points;  ///< W*H, row-major; found = false where none was accepted
   Index projected_texels = 0;        ///< texels with a scan point
   Index rejected_texels = 0;         ///< texels whose scan point TextureTransferOptions::reject_point rejected
+  Index margin_texels = 0;           ///< texels whose scan point lay within boundary_margin of the scan's boundary
   Index layout_texels = 0;           ///< texels the layout covers (inside + gutter)
 };
 
@@ -51,8 +58,9 @@ TexelProjection project_texels(const TexelMap& map, const Mesh& fitted, const Su
                                const TextureTransferOptions& options = {});
 
 /// A texture in the layout: image (H x W x C of the scan texture's C and colour space) and, per
-/// texel, 1 where it was sampled from the scan, 2 where filled from a neighbour, 3 where given the
-/// mean.
+/// texel, 1 where it was sampled from the scan, 2 where filled from a neighbour, 3 where filled from
+/// the coarser levels beyond fill_radius (`mean_filled` counts those; images of more than 4
+/// channels get the mean there).
 struct TransferredTexture {
   ImageF image;
   std::vector<std::uint8_t> source;
