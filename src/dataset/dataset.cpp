@@ -5,6 +5,7 @@
 #include <furrow/core/atomic_file.h>
 #include <furrow/core/error.h>
 #include <furrow/dataset/outputs.h>
+#include <furrow/texture/skin_tone.h>
 #include <furrow/io/npy.h>
 #include <furrow/io/face_model_io.h>
 #include <furrow/io/identity.h>
@@ -54,6 +55,7 @@ constexpr std::uint64_t kStreamTension = 0x74656e73;  // "tens"
 constexpr std::uint64_t kStreamSeverity = 0x73657672;  // "sevr"
 constexpr std::uint64_t kStreamShape = 0x73686170;     // "shap"
 constexpr std::uint64_t kStreamTexture = 0x74657874;   // "text"
+constexpr std::uint64_t kStreamTone = 0x746f6e65;      // "tone"
 
 std::string id6(std::int64_t i) {
   char b[32];
@@ -311,6 +313,8 @@ SampleSpec SampleDrawer::draw(std::int64_t index) const {
     s.env_strength = c.env_strength.at(rng.uniform());
   }
   s.render_seed = Rng::for_stream(c.seed, kStreamRender, static_cast<std::uint64_t>(index)).next();
+  if (c.skin_ita_deg)
+    s.skin_ita_deg = c.skin_ita_deg->at(Rng::for_stream(c.seed, kStreamTone, static_cast<std::uint64_t>(s.identity)).uniform());
   if (c.procedural.enabled) {
     // One severity per dataset identity, rounded to a level so that identities share builds.
     Rng rng = Rng::for_stream(c.seed, kStreamSeverity, static_cast<std::uint64_t>(s.identity));
@@ -350,6 +354,10 @@ struct IdentityRenderer {
   bool has_tension = false;  ///< its manifest records tension settings (or procedural maps were built)
   TensionOptions tension;    ///< the recorded ones (the add-on's defaults without)
   bool procedural = false;   ///< its wrinkle maps were built here from procedural creases
+  /// "skin_tone": the ITA its albedo maps were carried to, the source's, the neutral map's after the
+  /// transform (over the reference skin), and the per-channel linear factors.
+  double target_ita = 0, source_ita = 0, toned_ita = 0;
+  Eigen::Vector3f tone_factors = Eigen::Vector3f::Ones();
 };
 
 // Things built once and shared by the jobs: the first job that asks builds, the others wait for it;
@@ -402,6 +410,7 @@ private:
 struct TextureSource {
   Identity identity;
   bool procedural = false;  ///< its wrinkle maps were built here from procedural creases
+  std::vector<float> skin_weights;  ///< "skin_tone": the reference skin per texel of the albedo maps
 };
 
 struct Shared {
@@ -467,13 +476,20 @@ struct Shared {
         id.tension = built.tension;
         src->procedural = true;
       }
+      if (config.skin_ita_deg) {
+        FaceRegionOptions fr;
+        fr.materials = id.uv_materials;
+        src->skin_weights = skin_reference_weights(id.neutral, face_regions(id.neutral, ibug68, fr), id.maps.albedo_neutral.width,
+                                                   id.maps.albedo_neutral.height, id.uv_materials);
+      }
       return src;
     });
   }
 
   std::shared_ptr<const IdentityRenderer> renderer(const SampleSpec& spec) {
     const bool drawn = config.shape.source == DatasetShape::Source::model;
-    const RendererKey key{spec.library_entry, severity_key(spec), drawn ? spec.identity : -1};
+    // Drawn shapes and drawn tones are the identity's own; otherwise renderers are shared per source.
+    const RendererKey key{spec.library_entry, severity_key(spec), drawn || spec.skin_ita_deg ? spec.identity : -1};
     return renderers.get(key, [&]() -> std::shared_ptr<const IdentityRenderer> {
       const std::shared_ptr<const TextureSource> src = source(spec);
       const Identity& id = src->identity;
@@ -491,9 +507,25 @@ struct Shared {
       o.uv_materials = id.uv_materials;
       o.landmark_vertices = ibug68;
       o.synthesis.tension = id.tension;
+      WrinkleMaps maps = id.maps;
+      double target_ita = 0, source_ita = 0, toned_ita = 0;
+      Eigen::Vector3f factors = Eigen::Vector3f::Ones();
+      if (spec.skin_ita_deg) {
+        // The three albedo maps carried to the identity's tone by the same factors (texture/skin_tone.h).
+        target_ita = *spec.skin_ita_deg;
+        source_ita = individual_typology_angle(mean_skin_lab(id.maps.albedo_neutral, src->skin_weights));
+        factors = skin_tone_factors(id.maps.albedo_neutral, src->skin_weights, skin_lab_for_ita(target_ita));
+        for (ImageF* a : {&maps.albedo_neutral, &maps.albedo_compressed, &maps.albedo_expanded})
+          if (!a->empty()) *a = apply_skin_tone(*a, factors);
+        toned_ita = individual_typology_angle(mean_skin_lab(maps.albedo_neutral, src->skin_weights));
+      }
       auto r = std::make_shared<IdentityRenderer>(
-          IdentityRenderer{FaceRenderer(neutral, id.maps, o), neutral.positions, id.name, id.has_tension, id.tension});
+          IdentityRenderer{FaceRenderer(neutral, maps, o), neutral.positions, id.name, id.has_tension, id.tension});
       r->procedural = src->procedural;
+      r->target_ita = target_ita;
+      r->source_ita = source_ita;
+      r->toned_ita = toned_ita;
+      r->tone_factors = factors;
       return r;
     });
   }
@@ -601,6 +633,13 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
       j["identity"]["texture_source"] = "library entry drawn per identity (its maps in UV space on the drawn shape)";
     } else {
       j["identity"]["shape"] = {{"source", "library"}};
+    }
+    if (s.skin_ita_deg) {
+      j["identity"]["skin_tone"] = {
+          {"target_ita_deg", identity->target_ita}, {"source_ita_deg", identity->source_ita},
+          {"ita_deg", identity->toned_ita},
+          {"linear_factors", {identity->tone_factors[0], identity->tone_factors[1], identity->tone_factors[2]}},
+          {"made", "GENERATED: the texture source's albedo maps carried to this tone (texture/skin_tone.h)"}};
     }
     json expr = {{"source", c.expression_source == DatasetConfig::ExpressionSource::prior ? "prior" : "capture"},
                  {"coefficients", std::vector<float>(s.expression.data(), s.expression.data() + s.expression.size())},

@@ -207,6 +207,12 @@ DatasetConfig parse_dataset_config(std::string_view text, const std::string& sou
     }
     sh.finish();
   }
+  if (root.has("skin_tone")) {
+    Section st = root.child("skin_tone");
+    if (!st.has("ita_deg")) st.fail(st.key("ita_deg"), "missing (required): the ITA range of the tones, degrees");
+    c.skin_ita_deg = st.range("ita_deg", {}, -70.0, 80.0);
+    st.finish();
+  }
 
   {
     Section e = root.child("expression");
@@ -338,6 +344,7 @@ std::string canonical_json(const DatasetConfig& c) {
   j["identities"] = c.identities;
   j["model"] = c.model;
   if (!c.landmarks.empty()) j["landmarks"] = c.landmarks;
+  if (c.skin_ita_deg) j["skin_tone"] = {{"ita_deg", range_json(*c.skin_ita_deg)}};
   // "shape" only when drawn from the model: a library config's text is what it was before the key.
   if (c.shape.source == DatasetShape::Source::model) {
     j["shape"] = {{"source", "model"}, {"scale", c.shape.scale}, {"truncation", c.shape.truncation}};

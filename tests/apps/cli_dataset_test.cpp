@@ -483,6 +483,31 @@ TEST_F(CliDataset, ShapesDrawnFromTheModelWearTheLibrarysTextures) {
   EXPECT_FALSE(fs::exists(*tmp_ / "nomodes"));
 }
 
+TEST_F(CliDataset, SkinTonesDrawnPerIdentity) {
+  // Each dataset identity's texture source carried to its drawn tone: the samples record the target
+  // ITA and the one the albedo reached, an identity's samples share it, and darker tones render darker.
+  json c = json::parse(test::read_text(*tmp_ / "cfg.json"));
+  c["count"] = 6;
+  c["samples_per_identity"] = 2;
+  c["identities"] = {"id5"};
+  c["skin_tone"] = {{"ita_deg", {-50, 65}}};
+  c["lighting"] = {{"environments", {"studio"}}};
+  test::write_text(*tmp_ / "toned.json", c.dump());
+  test::expect_ok(run({"--out", (*tmp_ / "toned").string()}, "toned.json"));
+  std::vector<double> target;
+  for (int i = 0; i < 6; ++i) {
+    const json m = json::parse(test::read_text(*tmp_ / "toned" / ("00000" + std::to_string(i) + "_meta.json")));
+    const json& t = m["identity"]["skin_tone"];
+    target.push_back(t["target_ita_deg"].get<double>());
+    EXPECT_NEAR(t["ita_deg"].get<double>(), target.back(), 1.5) << "the albedo reaches the drawn tone";
+    EXPECT_NE(t["made"].get<std::string>().find("GENERATED"), std::string::npos);
+  }
+  EXPECT_EQ(target[0], target[1]);
+  EXPECT_EQ(target[2], target[3]);
+  EXPECT_NE(target[0], target[2]);
+  test::expect_ok(test::run_furrow({"check", (*tmp_ / "toned").string()}));
+}
+
 // --force replaces a dataset folder only as far as its files are the dataset's: a user's file inside
 // is named and the run refused before anything is deleted; without it the folder is rebuilt, the
 // same bytes as the reference.

@@ -423,6 +423,38 @@ TEST(DatasetConfig, ShapeFromTheModelIsCheckedAndRoundTrips) {
   expect_rejected(k, "identity_count");
 }
 
+TEST(DatasetConfig, SkinToneIsCheckedRoundTripsAndIsDrawnPerIdentity) {
+  json j = minimal();
+  j["samples_per_identity"] = 4;
+  j["skin_tone"] = {{"ita_deg", {-50, 65}}};
+  const DatasetConfig c = parse(j);
+  ASSERT_TRUE(c.skin_ita_deg);
+  EXPECT_DOUBLE_EQ(c.skin_ita_deg->low, -50);
+  const std::string text = canonical_json(c);
+  EXPECT_EQ(canonical_json(parse_dataset_config(text, "canonical")), text);
+  EXPECT_EQ(canonical_json(parse(minimal())).find("skin_tone"), std::string::npos);
+  for (const auto& [patch, key] : std::vector<std::pair<json, std::string>>{
+           {json::object(), "skin_tone.ita_deg"}, {{{"ita_deg", 90}}, "skin_tone.ita_deg"},
+           {{{"ita_deg", {60, 10}}}, "skin_tone.ita_deg"}, {{{"ita", 10}}, "skin_tone"}}) {
+    json k = minimal();
+    k["skin_tone"] = patch;
+    SCOPED_TRACE(k.dump());
+    expect_rejected(k, key);
+  }
+  const SampleDrawer d(c, {"jawOpen"});
+  std::set<double> tones;
+  for (std::int64_t i = 0; i < 400; ++i) {
+    const SampleSpec s = d.draw(i);
+    ASSERT_TRUE(s.skin_ita_deg);
+    EXPECT_EQ(*s.skin_ita_deg, *d.draw(i - i % 4).skin_ita_deg) << "an identity's samples share its tone";
+    EXPECT_GE(*s.skin_ita_deg, -50);
+    EXPECT_LE(*s.skin_ita_deg, 65);
+    tones.insert(std::floor((*s.skin_ita_deg + 50) / 23));  // five bins of 23 degrees
+  }
+  EXPECT_EQ(tones.size(), 5u) << "the range is covered";
+  EXPECT_FALSE(SampleDrawer(parse(minimal()), {"jawOpen"}).draw(0).skin_ita_deg);
+}
+
 // The paper's identities: per dataset identity, a shape drawn from the model's prior and,
 // independently, a texture source from the library.
 TEST(SampleDrawer, ShapesAndTextureSourcesAreDrawnPerIdentityIndependently) {

@@ -41,6 +41,8 @@ struct SampleSpec {
   /// "shape": "model": the identity's shape coefficients (one per identity mode), drawn per identity
   /// from N(0, scale^2) truncated at truncation x scale; empty with "library".
   VectorXf shape;
+  /// "skin_tone": the identity's drawn ITA (degrees), per dataset identity; unset without the key.
+  std::optional<double> skin_ita_deg;
   VectorXf expression;              ///< prior: drawn; capture: mapped from the captured frame
   std::size_t capture = 0;          ///< capture source only: which file and frame
   std::int64_t capture_frame = -1;

@@ -14,6 +14,7 @@
 ///       "model": "/data/ict-facekit/FaceXModel",           face model (furrow/io/face_model_io.h)
 ///       "shape": {"source": "model", "identity_modes": "identity_modes_100.npy", "modes": 100,
 ///                 "scale": 1, "truncation": 3},           (optional; default {"source": "library"})
+///       "skin_tone": {"ita_deg": [-50, 65]},              (optional; default the sources' own tones)
 ///       "landmarks": "vertex_indices.json",                (optional; default MODEL/vertex_indices.json)
 ///       "expression": {"source": "prior", "shapes": [...], "neutral_share": 0.1}
 ///                  or {"source": "capture", "captures": ["capture.json", ...]},
@@ -131,6 +132,10 @@ struct DatasetConfig {
   std::string model;                     ///< face model path, resolved
   std::string landmarks;                 ///< JSON with idx_to_landmark_verts, resolved; empty = MODEL/vertex_indices.json
   DatasetShape shape;
+  /// "skin_tone": {"ita_deg": range}: each dataset identity's texture source carried to a skin tone
+  /// drawn per identity (texture/skin_tone.h), its ITA in degrees within [-70, 80]; unset = the
+  /// source's own tone.
+  std::optional<UniformRange> skin_ita_deg;
 
   enum class ExpressionSource { prior, capture };
   ExpressionSource expression_source = ExpressionSource::prior;
