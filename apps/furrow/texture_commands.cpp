@@ -88,7 +88,7 @@ void write_frame(const fs::path& dir, const Identity& id, const WrinkleFrame& f,
   }
   nlohmann::json j;
   j["identity"] = id.name;
-  j["fixture_maps"] = id.fixture;
+  j["map_origin"] = {{"neutral", map_origin_name(id.neutral_origin)}, {"wrinkles", map_origin_name(id.wrinkle_origin)}};
   j["expression"] = expression;
   j["ablation"] = ablation_name(ablation);
   const nlohmann::json record = nlohmann::json::parse(tension_record_json(id.has_tension ? &id.tension : nullptr, options, overrides.keys()));
@@ -194,7 +194,7 @@ void run_synth(const SynthCommand& cmd) {
   }
   staged.commit();
   std::cout << "wrote " << frames.size() << " frame" << (frames.size() == 1 ? "" : "s") << " of " << id.name
-            << (id.fixture ? " (fixture maps)" : "") << " to " << out.string() << "\n";
+            << (id.wrinkle_origin == MapOrigin::fixture ? " (fixture maps)" : "") << " to " << out.string() << "\n";
 }
 
 // --- furrow bake ---
@@ -308,7 +308,7 @@ void run_fixture(const FixtureCommand& cmd) {
   prepare_output_dir(cmd.output, cmd.force);
   Identity id;
   id.name = cmd.name.empty() ? fs::path(cmd.output).filename().string() : cmd.name;
-  id.fixture = true;
+  id.neutral_origin = id.wrinkle_origin = MapOrigin::fixture;
   id.neutral = read_mesh_file(cmd.mesh);
   id.uv_materials = split_materials(cmd.materials);
   id.maps = make_fixture_maps(cmd.size, cmd.size, cmd.seed);

@@ -206,7 +206,14 @@ void bind_io(py::module_& m) {
       .def_readwrite("neutral", &Identity::neutral, "rest positions and faces, with the layout's UVs")
       .def_readwrite("maps", &Identity::maps, "albedo in its colour space, displacement as heights")
       .def_readwrite("uv_materials", &Identity::uv_materials, "faces that own the UV tile (empty = all)")
-      .def_readwrite("fixture", &Identity::fixture, "the maps are generated test fixtures, not scans")
+      .def_property(
+          "neutral_origin", [](const Identity& i) { return std::string(map_origin_name(i.neutral_origin)); },
+          [](Identity& i, const std::string& o) { i.neutral_origin = parse_map_origin(o); },
+          "where the neutral maps come from: \"scanned\", \"generated\" or \"fixture\"")
+      .def_property(
+          "wrinkle_origin", [](const Identity& i) { return std::string(map_origin_name(i.wrinkle_origin)); },
+          [](Identity& i, const std::string& o) { i.wrinkle_origin = parse_map_origin(o); },
+          "where the compressed and expanded maps come from: \"scanned\", \"generated\" or \"fixture\"")
       .def_readwrite("displacement_units", &Identity::displacement_units)
       .def_readwrite("albedo_format", &Identity::albedo_format, "as read; used when writing frames")
       .def_readwrite("displacement_format", &Identity::displacement_format)

@@ -72,7 +72,8 @@ def test_synthesis_equals_cli_synth(ict, tmp_path):
                   "--size", SIZE, "-o", ident)
     assert run.returncode == 0, run.stderr
     identity = furrow.load_identity(ident)
-    assert identity.fixture and identity.uv_materials == ["M_Face"]
+    assert identity.neutral_origin == "fixture" and identity.wrinkle_origin == "fixture"
+    assert identity.uv_materials == ["M_Face"]
     assert identity.neutral.vertex_count() == neutral.vertex_count()
     options = furrow.SynthesisOptions(texels=furrow.TexelMapOptions(materials=identity.uv_materials))
     synth = furrow.WrinkleSynthesizer(identity.neutral, identity.maps, options)

@@ -358,6 +358,9 @@ struct IdentityRenderer {
   /// transform (over the reference skin), and the per-channel linear factors.
   double target_ita = 0, source_ita = 0, toned_ita = 0;
   Eigen::Vector3f tone_factors = Eigen::Vector3f::Ones();
+  /// Where its maps come from: the source's neutral maps, and its wrinkle maps ("generated" when
+  /// built here from procedural creases; "none" when it has none).
+  std::string neutral_origin = "scanned", wrinkle_origin = "none";
 };
 
 // Things built once and shared by the jobs: the first job that asks builds, the others wait for it;
@@ -522,6 +525,8 @@ struct Shared {
       auto r = std::make_shared<IdentityRenderer>(
           IdentityRenderer{FaceRenderer(neutral, maps, o), neutral.positions, id.name, id.has_tension, id.tension});
       r->procedural = src->procedural;
+      r->neutral_origin = map_origin_name(id.neutral_origin);
+      r->wrinkle_origin = src->procedural ? "generated" : id.has_wrinkle_maps ? map_origin_name(id.wrinkle_origin) : "none";
       r->target_ita = target_ita;
       r->source_ita = source_ita;
       r->toned_ita = toned_ita;
@@ -627,6 +632,8 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
     j["wrinkles"]["ablation"] = ablation_name(view.ablation);
     j["identity"] = {{"number", s.identity}, {"library_entry", s.library_entry},
                      {"name", identity->name}, {"dir", c.identities[s.library_entry]}};
+    j["identity"]["maps"] = {{"neutral", identity->neutral_origin}, {"wrinkles", identity->wrinkle_origin}};
+    if (s.skin_ita_deg) j["identity"]["maps"]["albedo_tone"] = "generated: carried from the source's albedo";
     if (c.shape.source == DatasetShape::Source::model) {
       j["identity"]["shape"] = {{"source", "model"}, {"model", sh.model.source},
                                 {"coefficients", std::vector<float>(s.shape.data(), s.shape.data() + s.shape.size())}};

@@ -40,6 +40,22 @@ ImageF read_map(const fs::path& dir, const std::string& file, ColorSpace space, 
 
 }  // namespace
 
+const char* map_origin_name(MapOrigin origin) {
+  switch (origin) {
+    case MapOrigin::scanned: return "scanned";
+    case MapOrigin::generated: return "generated";
+    case MapOrigin::fixture: return "fixture";
+  }
+  return "scanned";
+}
+
+MapOrigin parse_map_origin(const std::string& name) {
+  if (name == "scanned") return MapOrigin::scanned;
+  if (name == "generated") return MapOrigin::generated;
+  if (name == "fixture") return MapOrigin::fixture;
+  throw InvalidInput("'" + name + "' is not a map origin: expected scanned, generated or fixture");
+}
+
 IdentityManifest parse_identity_manifest(std::string_view text, const std::string& source) {
   json j;
   try {
@@ -49,8 +65,8 @@ IdentityManifest parse_identity_manifest(std::string_view text, const std::strin
   }
   const std::string& where = source;
   if (!j.is_object()) throw InvalidInput(where + ": the manifest must be a JSON object");
-  detail::json_only_keys(j, {"furrow_identity", "name", "neutral_mesh", "uv_mesh", "uv_materials", "fixture", "albedo",
-                "displacement", "tension", "provenance"},
+  detail::json_only_keys(j, {"furrow_identity", "name", "neutral_mesh", "uv_mesh", "uv_materials", "fixture", "origin",
+                "albedo", "displacement", "tension", "provenance"},
             where);
   const json& version = detail::json_key(j, "furrow_identity", where);
   // Compare as JSON numbers: get<int>() would wrap 4294967297 to 1.
@@ -62,7 +78,20 @@ IdentityManifest parse_identity_manifest(std::string_view text, const std::strin
   if (j.contains("name")) m.name = detail::json_string(j, "name", where);
   if (j.contains("fixture")) {
     if (!j["fixture"].is_boolean()) throw InvalidInput(where + ": 'fixture' must be true or false; found " + j["fixture"].dump());
-    m.fixture = j["fixture"].get<bool>();
+    if (j.contains("origin")) throw InvalidInput(where + ": give 'origin' or the older 'fixture', not both");
+    if (j["fixture"].get<bool>()) m.neutral_origin = m.wrinkle_origin = MapOrigin::fixture;
+  }
+  if (j.contains("origin")) {
+    const json& o = j["origin"];
+    if (!o.is_object()) throw InvalidInput(where + ": 'origin' must be an object {\"neutral\": ..., \"wrinkles\": ...}");
+    detail::json_only_keys(o, {"neutral", "wrinkles"}, where + " origin");
+    try {
+      if (o.contains("neutral")) m.neutral_origin = parse_map_origin(detail::json_string(o, "neutral", where + " origin"));
+      m.wrinkle_origin = o.contains("wrinkles") ? parse_map_origin(detail::json_string(o, "wrinkles", where + " origin"))
+                                                : m.neutral_origin;
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(where + " origin: " + e.what());
+    }
   }
   if (j.contains("uv_materials")) {
     const json& mats = j["uv_materials"];
@@ -173,7 +202,8 @@ Identity load_identity(const fs::path& dir) {
 
   Identity id;
   id.name = m.name.empty() ? dir.filename().string() : m.name;
-  id.fixture = m.fixture;
+  id.neutral_origin = m.neutral_origin;
+  id.wrinkle_origin = m.wrinkle_origin;
   id.uv_materials = m.uv_materials;
 
   const fs::path neutral_path = detail::resolve_path(dir, m.neutral_mesh);
@@ -323,7 +353,8 @@ void write_identity(const fs::path& dir, const Identity& id, const fs::path& neu
   j["neutral_mesh"] = fs::absolute(neutral_mesh).lexically_normal().string();
   j["uv_mesh"] = fs::absolute(uv_mesh).lexically_normal().string();
   if (!id.uv_materials.empty()) j["uv_materials"] = id.uv_materials;
-  j["fixture"] = id.fixture;
+  j["origin"] = {{"neutral", map_origin_name(id.neutral_origin)}};
+  if (id.has_wrinkle_maps) j["origin"]["wrinkles"] = map_origin_name(id.wrinkle_origin);
   j["albedo"] = {{"color_space", id.maps.albedo_neutral.color_space == ColorSpace::linear ? "linear" : "srgb"},
                  {"neutral", "albedo_neutral.png"},
                  {"compressed", "albedo_compressed.png"},

@@ -149,7 +149,7 @@ void apply(const json& op, const fs::path& dir) {
     Identity id;
     id.name = p.filename().string();
     id.neutral = read_obj(mesh);
-    id.fixture = true;
+    id.neutral_origin = id.wrinkle_origin = MapOrigin::fixture;
     const Index size = op.value("size", 16);
     id.maps = make_fixture_maps(size, size, 1);
     write_identity(p, id, mesh, mesh, Overwrite::allow);

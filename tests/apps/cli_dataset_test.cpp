@@ -429,6 +429,8 @@ TEST_F(CliDataset, ProceduralCreasesWithASeverityDrawnPerIdentity) {
     severities.insert(m["wrinkles"]["procedural"]["severity"].get<double>());
     EXPECT_NE(m["wrinkles"]["procedural"]["made"].get<std::string>().find("GENERATED"), std::string::npos);
     EXPECT_EQ(m["wrinkles"]["tension"]["source"], "identity") << "the calibrated strength of the build";
+    EXPECT_EQ(m["identity"]["maps"]["wrinkles"], "generated") << "procedural creases built here";
+    EXPECT_EQ(m["identity"]["maps"]["neutral"], "fixture");
     EXPECT_GT(m["wrinkles"]["tension"]["settings"]["strength"].get<double>(), 1.0);
   }
   EXPECT_EQ(severities, (std::set<double>{0.0, 1.0}));
@@ -501,6 +503,9 @@ TEST_F(CliDataset, SkinTonesDrawnPerIdentity) {
     target.push_back(t["target_ita_deg"].get<double>());
     EXPECT_NEAR(t["ita_deg"].get<double>(), target.back(), 1.5) << "the albedo reaches the drawn tone";
     EXPECT_NE(t["made"].get<std::string>().find("GENERATED"), std::string::npos);
+    EXPECT_EQ(m["identity"]["maps"]["neutral"], "fixture");
+    EXPECT_EQ(m["identity"]["maps"]["wrinkles"], "fixture");
+    EXPECT_TRUE(m["identity"]["maps"].contains("albedo_tone"));
   }
   EXPECT_EQ(target[0], target[1]);
   EXPECT_EQ(target[2], target[3]);

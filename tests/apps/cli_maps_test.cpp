@@ -76,7 +76,8 @@ test::TempDir* MapsChain::tmp_ = nullptr;
 TEST_F(MapsChain, BuildMapsRecordsItAndEachPatternIsWhereItsExpressionDominates) {
   const Identity id = load_identity(dir("source"));
   EXPECT_TRUE(id.has_wrinkle_maps);
-  EXPECT_TRUE(id.fixture);
+  EXPECT_EQ(id.neutral_origin, MapOrigin::fixture);
+  EXPECT_EQ(id.wrinkle_origin, MapOrigin::fixture) << "fixture expressions of a fixture identity";
   const json prov = json::parse(id.provenance);
   EXPECT_EQ(prov["made_by"], "furrow build-maps");
   EXPECT_TRUE(prov["generated_textures"].get<bool>());

@@ -23,7 +23,8 @@ struct IdentityDir {
     id.name = "grid-fixture";
     id.neutral = read_obj(mesh);
     id.maps = make_fixture_maps(48, 40, 2);
-    id.fixture = true;
+    id.neutral_origin = MapOrigin::fixture;
+    id.wrinkle_origin = MapOrigin::generated;
     write_identity(dir, id, mesh, mesh);
   }
   nlohmann::json manifest() const { return nlohmann::json::parse(test::read_text(dir / "identity.json")); }
@@ -43,7 +44,8 @@ TEST(Identity, WriteThenLoadRoundTrips) {
   IdentityDir d;
   const Identity back = load_identity(d.dir);
   EXPECT_EQ(back.name, "grid-fixture");
-  EXPECT_TRUE(back.fixture);
+  EXPECT_EQ(back.neutral_origin, MapOrigin::fixture);
+  EXPECT_EQ(back.wrinkle_origin, MapOrigin::generated);
   EXPECT_EQ(back.neutral.vertex_count(), 81);
   EXPECT_EQ(back.maps.albedo_neutral.width, 48);
   EXPECT_EQ(back.maps.albedo_neutral.height, 40);
@@ -154,7 +156,8 @@ TEST(IdentityManifest, ParsesFileNamesAsWrittenWithDefaults) {
   EXPECT_EQ(m.neutral_mesh, "n.obj");
   EXPECT_EQ(m.uv_mesh, "");
   EXPECT_TRUE(m.uv_materials.empty());
-  EXPECT_FALSE(m.fixture);
+  EXPECT_EQ(m.neutral_origin, MapOrigin::scanned);
+  EXPECT_EQ(m.wrinkle_origin, MapOrigin::scanned);
   EXPECT_EQ(m.albedo_color_space, ColorSpace::srgb);
   EXPECT_EQ(m.albedo_compressed, "b.png");
   EXPECT_EQ(m.displacement_expanded, "f.exr");
@@ -183,6 +186,19 @@ TEST(IdentityManifest, EveryMalformedManifestIsInvalidInputNamingTheKey) {
   bad(with("/name", ""), "'name' must be a non-empty string");
   bad(with("/neutral_mesh", nullptr), "'neutral_mesh' must be a non-empty string");
   bad(with("/fixture", "yes"), "'fixture' must be true or false");
+  bad(with("/origin", "scanned"), "'origin' must be an object");
+  bad(with("/origin", nlohmann::json{{"neutral", "photo"}}), "'photo' is not a map origin");
+  bad(with("/origin", nlohmann::json{{"wrinkle", "generated"}}), "unknown key 'wrinkle'");
+  {
+    nlohmann::json both = nlohmann::json::parse(kMinimalManifest);
+    both["fixture"] = true;
+    both["origin"] = {{"neutral", "fixture"}};
+    bad(both.dump(), "not both");
+  }
+  // The older boolean: true means both are fixtures; "wrinkles" defaults to the neutral's origin.
+  EXPECT_EQ(parse_identity_manifest(with("/fixture", true), "m.json").wrinkle_origin, MapOrigin::fixture);
+  EXPECT_EQ(parse_identity_manifest(with("/origin", nlohmann::json{{"neutral", "generated"}}), "m.json").wrinkle_origin,
+            MapOrigin::generated);
   bad(with("/uv_materials", "M_Face"), "'uv_materials' must be an array");
   bad(with("/uv_materials", nlohmann::json::array({1})), "entries must be strings");
   bad(with("/albedo", 3), "albedo must be an object");

@@ -10,7 +10,7 @@
 ///       "neutral_mesh": "/path/to/generic_neutral_mesh.obj",
 ///       "uv_mesh": "/path/to/generic_neutral_mesh.obj",       (optional, default neutral_mesh)
 ///       "uv_materials": ["M_Face"],                           (optional, default every face)
-///       "fixture": true,                                      (optional: maps are test fixtures)
+///       "origin": {"neutral": "scanned", "wrinkles": "generated"},  (optional: where the maps come from)
 ///       "albedo": {"color_space": "srgb", "neutral": "albedo_neutral.png",
 ///                  "compressed": "albedo_compressed.png", "expanded": "albedo_expanded.png"},
 ///       "displacement": {"mid_level": 0.0, "scale": 1.0, "units": "cm",
@@ -34,6 +34,11 @@
 /// default to the add-on's values (strength 1, bias 0, no propagation, threshold 1e-3, "addon");
 /// "vertex_mask" names a vertex-mask file (io/vertex_mask.h); "calibration" is a free-form record.
 ///
+/// "origin" says where the neutral maps and the wrinkle maps come from: "scanned" (a scan's textures),
+/// "generated" (made by furrow: procedural creases, docs/procedural.md) or "fixture" (test fixtures,
+/// texture/fixtures.h); each defaults to "scanned", "wrinkles" to the neutral's. The older boolean
+/// "fixture": true (both are fixtures) is still read; a manifest may not have both.
+///
 /// Relative paths are relative to the directory. Unknown keys are rejected (a typo must not be
 /// silently ignored). Displacement files hold `mid_level + height / scale`; loading returns heights.
 
@@ -48,12 +53,20 @@
 
 namespace furrow {
 
+/// Where an identity's maps come from.
+enum class MapOrigin { scanned, generated, fixture };
+/// "scanned", "generated" or "fixture".
+const char* map_origin_name(MapOrigin origin);
+/// The origin named `name`. \throws InvalidInput naming the accepted names.
+MapOrigin parse_map_origin(const std::string& name);
+
 struct Identity {
   std::string name;
   Mesh neutral;                          ///< rest positions and faces, with the layout's UVs
   WrinkleMaps maps;                      ///< albedo in its colour space, displacement as heights
   std::vector<std::string> uv_materials; ///< faces that own the UV tile (empty = all)
-  bool fixture = false;                  ///< the maps are generated test fixtures, not scans
+  MapOrigin neutral_origin = MapOrigin::scanned;  ///< of the neutral albedo and displacement
+  MapOrigin wrinkle_origin = MapOrigin::scanned;  ///< of the compressed and expanded maps (when there are)
   std::string displacement_units = "";
   PixelFormat albedo_format = PixelFormat::uint8;        ///< as read; used when writing frames
   PixelFormat displacement_format = PixelFormat::float32;
@@ -74,7 +87,8 @@ struct IdentityManifest {
   std::string neutral_mesh;
   std::string uv_mesh;                    ///< empty when absent (the neutral mesh has the UVs)
   std::vector<std::string> uv_materials;  ///< empty = every face
-  bool fixture = false;
+  MapOrigin neutral_origin = MapOrigin::scanned;
+  MapOrigin wrinkle_origin = MapOrigin::scanned;
   ColorSpace albedo_color_space = ColorSpace::srgb;
   std::string albedo_neutral, albedo_compressed, albedo_expanded;
   double displacement_mid_level = 0.0;    ///< finite
