@@ -36,7 +36,8 @@ TEST(CliSynth, WritesTheFrameMapsAndTheNeutralIsUnchanged) {
     EXPECT_TRUE(fs::exists(g.tmp / "out" / f)) << f;
   }
   const auto meta = nlohmann::json::parse(test::read_text(g.tmp / "out" / "frame.json"));
-  EXPECT_TRUE(meta["fixture_maps"].get<bool>());
+  EXPECT_EQ(meta["map_origin"]["neutral"], "fixture");
+  EXPECT_EQ(meta["map_origin"]["wrinkles"], "fixture");
   EXPECT_GT(meta["compressed_texels"].get<int>(), 100);
   EXPECT_GT(meta["expanded_texels"].get<int>(), 100);
 
