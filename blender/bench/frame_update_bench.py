@@ -23,6 +23,8 @@ import numpy as np
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
+sys.path.insert(0, str(HERE))
+from bench_meshes import read_obj  # noqa: E402
 shared = pathlib.Path(os.environ.get("FURROW_SHARED", HERE.parents[2] / "shared"))
 REF = shared / "reference" / "mesh-tension"
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
@@ -40,16 +42,6 @@ def addon_median(mesh, it, key):
         if run["mesh"] == mesh and run["stretch_iterations"] == it and run["compress_iterations"] == it and key in run:
             return run[key][0]
     return None
-
-
-def read_obj(path):
-    verts, faces = [], []
-    for line in open(path):
-        if line.startswith("v "):
-            verts.append(tuple(float(x) for x in line.split()[1:4]))
-        elif line.startswith("f "):
-            faces.append([int(x) - 1 for x in line.split()[1:]])
-    return verts, faces
 
 
 def build(name):

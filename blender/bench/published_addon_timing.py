@@ -26,6 +26,9 @@ import time
 import bpy
 import numpy as np
 
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from bench_meshes import read_obj  # noqa: E402
+
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 if len(argv) < 2:
     sys.exit("usage: blender -b --factory-startup --python published_addon_timing.py -- MESH_TENSION_PY ICT_DIR [repetitions]")
@@ -40,16 +43,6 @@ addon = importlib.util.module_from_spec(spec)
 sys.modules["mesh_tension"] = addon
 spec.loader.exec_module(addon)
 addon.register()
-
-
-def read_obj(path):
-    verts, faces = [], []
-    for line in open(path):
-        if line.startswith("v "):
-            verts.append(tuple(float(x) for x in line.split()[1:4]))
-        elif line.startswith("f "):
-            faces.append([int(c.split("/")[0]) - 1 for c in line.split()[1:]])
-    return verts, faces
 
 
 def build():

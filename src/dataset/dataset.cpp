@@ -270,23 +270,26 @@ std::int64_t SampleDrawer::identity_of(std::int64_t index) const {
   return config_.identity_count > 0 ? identity % config_.identity_count : identity;
 }
 
+std::size_t SampleDrawer::texture_source_of(std::int64_t identity) const {
+  const auto n = static_cast<std::int64_t>(config_.identities.size());
+  if (config_.shape.source != DatasetShape::Source::model) return static_cast<std::size_t>(identity % n);
+  // Drawn shapes wear a texture source drawn per identity, independently of the shape.
+  const double u = Rng::for_stream(config_.seed, kStreamTexture, static_cast<std::uint64_t>(identity)).uniform();
+  return static_cast<std::size_t>(std::min<std::int64_t>(n - 1, static_cast<std::int64_t>(u * static_cast<double>(n))));
+}
+
 SampleSpec SampleDrawer::draw(std::int64_t index) const {
   const DatasetConfig& c = config_;
   SampleSpec s;
   s.index = index;
   s.identity = identity_of(index);
-  const auto n_sources = static_cast<std::int64_t>(c.identities.size());
+  s.library_entry = texture_source_of(s.identity);
   if (c.shape.source == DatasetShape::Source::model) {
-    // The paper's identities: a shape from the model's prior and, independently, a texture source
-    // from the library, both per dataset identity.
+    // The paper's identities: a shape from the model's prior per dataset identity.
     Rng shape = Rng::for_stream(c.seed, kStreamShape, static_cast<std::uint64_t>(s.identity));
     s.shape.resize(identity_modes_);
     for (Index k = 0; k < identity_modes_; ++k)
       s.shape[k] = static_cast<float>(c.shape.scale * shape.truncated_normal(1.0, c.shape.truncation));
-    const double u = Rng::for_stream(c.seed, kStreamTexture, static_cast<std::uint64_t>(s.identity)).uniform();
-    s.library_entry = static_cast<std::size_t>(std::min<std::int64_t>(n_sources - 1, static_cast<std::int64_t>(u * static_cast<double>(n_sources))));
-  } else {
-    s.library_entry = static_cast<std::size_t>(s.identity % n_sources);
   }
   const FaceSample f = sampler_.sample(c.seed, index);
   s.pose = f.pose;
@@ -414,6 +417,7 @@ struct TextureSource {
   Identity identity;
   bool procedural = false;  ///< its wrinkle maps were built here from procedural creases
   std::vector<float> skin_weights;  ///< "skin_tone": the reference skin per texel of the albedo maps
+  double skin_ita = 0;              ///< "skin_tone": the ITA of its neutral albedo over that skin
 };
 
 struct Shared {
@@ -484,6 +488,7 @@ struct Shared {
         fr.materials = id.uv_materials;
         src->skin_weights = skin_reference_weights(id.neutral, face_regions(id.neutral, ibug68, fr), id.maps.albedo_neutral.width,
                                                    id.maps.albedo_neutral.height, id.uv_materials);
+        src->skin_ita = individual_typology_angle(mean_skin_lab(id.maps.albedo_neutral, src->skin_weights));
       }
       return src;
     });
@@ -516,7 +521,7 @@ struct Shared {
       if (spec.skin_ita_deg) {
         // The three albedo maps carried to the identity's tone by the same factors (texture/skin_tone.h).
         target_ita = *spec.skin_ita_deg;
-        source_ita = individual_typology_angle(mean_skin_lab(id.maps.albedo_neutral, src->skin_weights));
+        source_ita = src->skin_ita;
         factors = skin_tone_factors(id.maps.albedo_neutral, src->skin_weights, skin_lab_for_ita(target_ita));
         for (ImageF* a : {&maps.albedo_neutral, &maps.albedo_compressed, &maps.albedo_expanded})
           if (!a->empty()) *a = apply_skin_tone(*a, factors);
@@ -885,7 +890,8 @@ GenerateResult generate_dataset(const DatasetConfig& config, const fs::path& out
     std::set<std::int64_t> identities;
     std::set<std::size_t> sources;
     for (std::int64_t i = lo; i < hi; ++i)
-      if (identities.insert(sh.drawer->identity_of(i)).second) sources.insert(sh.drawer->draw(i).library_entry);
+      if (const std::int64_t id = sh.drawer->identity_of(i); identities.insert(id).second)
+        sources.insert(sh.drawer->texture_source_of(id));
     result.identities = static_cast<std::int64_t>(identities.size());
     result.texture_sources = static_cast<std::int64_t>(sources.size());
   }

@@ -99,16 +99,25 @@ Eigen::Vector3d skin_lab_for_ita(double ita_deg) {
   return {50 + b * std::tan(ita_deg * std::numbers::pi / 180), 11.0, b};
 }
 
-Eigen::Vector3d mean_skin_lab(const ImageF& albedo, const std::vector<float>& weights) {
+namespace {
+
+// The albedo's mean linear RGB over the weighted texels, its inputs checked.
+Eigen::Vector3d checked_mean_linear(const ImageF& albedo, const std::vector<float>& weights) {
   check_albedo(albedo);
   require(weights.size() == static_cast<std::size_t>(albedo.width * albedo.height),
           "skin tone: " + std::to_string(weights.size()) + " weights for a " + std::to_string(albedo.width) + " x " +
               std::to_string(albedo.height) + " albedo");
-  return linear_srgb_to_lab(mean_linear(albedo, weights, Eigen::Vector3d::Ones()));
+  return mean_linear(albedo, weights, Eigen::Vector3d::Ones());
+}
+
+}  // namespace
+
+Eigen::Vector3d mean_skin_lab(const ImageF& albedo, const std::vector<float>& weights) {
+  return linear_srgb_to_lab(checked_mean_linear(albedo, weights));
 }
 
 Eigen::Vector3f skin_tone_factors(const ImageF& albedo, const std::vector<float>& weights, const Eigen::Vector3d& target_lab) {
-  const Eigen::Vector3d source = lab_to_linear_srgb(mean_skin_lab(albedo, weights));
+  const Eigen::Vector3d source = checked_mean_linear(albedo, weights);
   const Eigen::Vector3d target = lab_to_linear_srgb(target_lab).cwiseMax(1e-4);
   Eigen::Vector3d factors = target.cwiseQuotient(source.cwiseMax(1e-4));
   for (int it = 0; it < 3; ++it) {  // clipping lowers the mean of a brightened albedo: correct for it

@@ -2,6 +2,8 @@
 #include <furrow/geometry/primitives.h>
 #include <furrow/geometry/tension.h>
 
+#include "support/mesh_builders.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -94,14 +96,7 @@ Naive naive_tension(const Mesh& rest, const MatrixX3fR& def, const TensionOption
   return n;
 }
 
-MatrixX3fR wave(const MatrixX3fR& p, double amplitude, double frequency, double phase) {
-  MatrixX3fR out = p;
-  for (Eigen::Index v = 0; v < p.rows(); ++v) {
-    const double s = 1.0 + amplitude * std::sin(frequency * p(v, 0) + phase) * std::cos(frequency * p(v, 2));
-    out.row(v) = (p.row(v).cast<double>() * s).cast<float>();
-  }
-  return out;
-}
+using test::radial_wave;
 
 TEST(Tension, RigidMotionGivesZeroTension) {
   const Mesh m = make_uv_sphere(32, 16);
@@ -297,7 +292,7 @@ TEST(Tension, WeightsAreNeverBothNonZero) {
   o.bias = -0.05;
   o.stretch_iterations = 2;
   o.compress_iterations = 1;
-  const TensionResult r = TensionEvaluator(m, o).evaluate(wave(m.positions, 0.2, 3, 0.4));
+  const TensionResult r = TensionEvaluator(m, o).evaluate(radial_wave(m.positions, 0.2, 3, 0.4));
   for (Index v = 0; v < m.vertex_count(); ++v) {
     EXPECT_TRUE(r.w_stretch[v] == 0.0f || r.w_compress[v] == 0.0f) << v;
     EXPECT_GE(r.w_stretch[v], 0.0f);
@@ -495,7 +490,7 @@ TEST(Tension, MatchesTheAddonAlgorithmOnRandomCases) {
         if (u(rng) < 0.6) o.vertex_mask.push_back(v);
       }
     }
-    MatrixX3fR p = wave(m.positions, 0.15 * u(rng), 1 + 4 * u(rng), 6 * u(rng));
+    MatrixX3fR p = radial_wave(m.positions, 0.15 * u(rng), 1 + 4 * u(rng), 6 * u(rng));
     const TensionResult r = TensionEvaluator(m, o).evaluate(p);
     const Naive n = naive_tension(m, p, o);
     for (Index v = 0; v < m.vertex_count(); ++v) {
@@ -516,7 +511,7 @@ TEST(Tension, ParallelPathMatchesTheOracle) {
   o.compress_iterations = -1;
   const TensionEvaluator ev(m, o);
   ASSERT_GT(ev.edge_count(), 131072);
-  const MatrixX3fR p = wave(m.positions, 0.1, 5, 0.3);
+  const MatrixX3fR p = radial_wave(m.positions, 0.1, 5, 0.3);
   const TensionResult r = ev.evaluate(p);
   const Naive n = naive_tension(m, p, o);
   for (Index v = 0; v < m.vertex_count(); ++v) {
@@ -535,7 +530,7 @@ TEST(Tension, BatchEqualsOneByOne) {
   std::vector<MatrixX3fR> frames;
   MatrixXfR stacked(6, 3 * m.vertex_count());
   for (int f = 0; f < 6; ++f) {
-    frames.push_back(wave(m.positions, 0.05 * (f + 1), 2 + f, 0.3 * f));
+    frames.push_back(radial_wave(m.positions, 0.05 * (f + 1), 2 + f, 0.3 * f));
     stacked.row(f) = Eigen::Map<const Eigen::RowVectorXf>(frames.back().data(), 3 * m.vertex_count());
   }
   const auto batch = ev.evaluate_batch(frames);

@@ -8,10 +8,11 @@
 #include <furrow/geometry/subdivision.h>
 #include <furrow/geometry/tension.h>
 
+#include "support/mesh_builders.h"
+
 #include <gtest/gtest.h>
 #include <tbb/global_control.h>
 
-#include <cmath>
 #include <memory>
 #include <thread>
 #include <vector>
@@ -32,14 +33,7 @@ std::unique_ptr<tbb::global_control> serial_tbb_under_tsan() {
 }
 
 // Frame k: the rest positions scaled radially by a wave whose phase depends on k.
-MatrixX3fR frame(const MatrixX3fR& p, int k) {
-  MatrixX3fR out = p;
-  for (Index v = 0; v < p.rows(); ++v) {
-    const double s = 1.0 + 0.1 * std::sin(3.0 * p(v, 0) + 0.7 * k) * std::cos(3.0 * p(v, 2));
-    out.row(v) = (p.row(v).cast<double>() * s).cast<float>();
-  }
-  return out;
-}
+MatrixX3fR frame(const MatrixX3fR& p, int k) { return test::radial_wave(p, 0.1, 3.0, 0.7 * k); }
 
 constexpr int kThreads = 4;
 constexpr int kFramesPerThread = 6;

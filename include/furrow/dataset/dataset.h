@@ -108,6 +108,8 @@ public:
   SampleSpec draw(std::int64_t index) const;
   /// The dataset's identity number of sample `index`.
   std::int64_t identity_of(std::int64_t index) const;
+  /// The library entry (texture source) of dataset identity `identity`: SampleSpec::library_entry.
+  std::size_t texture_source_of(std::int64_t identity) const;
 
 private:
   DatasetConfig config_;
