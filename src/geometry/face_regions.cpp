@@ -27,6 +27,17 @@ constexpr double kMargin = 0.03;
 constexpr double kUpperCreaseHeight = 0.075;
 constexpr double kLowerCreaseDrop = 0.06;
 constexpr double kCreaseBand = 0.04;
+// The glabellar ("11") lines, in D: each runs up from kGlabellarLineBottom below the inner brow end's
+// height (landmarks 21, 22: the brow's upper edge) to kGlabellarLineTop above it, at
+// kGlabellarLineInset of the way from the inner brow end to the midline, kGlabellarLineSpread further
+// out at its top; the band is kGlabellarLineBand either side. The lines lie between the brows' heads,
+// where the corrugators insert into the skin just above the inner brow, and are 1 to 1.5 cm long
+// (docs/regions.md).
+constexpr double kGlabellarLineBottom = 0.08;
+constexpr double kGlabellarLineTop = 0.10;
+constexpr double kGlabellarLineInset = 0.4;
+constexpr double kGlabellarLineSpread = 0.015;
+constexpr double kGlabellarLineBand = 0.03;
 
 // 0 below lo, 1 above hi, a cubic smooth step between.
 double smooth(double x, double lo, double hi) {
@@ -105,12 +116,15 @@ std::vector<Index> edge_path(const Mesh& mesh, const EdgeTopology& topology, con
   return path;
 }
 
-// Distance from q to the segment ab, and the segment parameter of the closest point (unclamped).
-double segment_distance(const Vec2& q, const Vec2& a, const Vec2& b, double* t_out) {
+// Signed distance from q to the segment ab (positive to the left of a -> b), and the segment
+// parameter of the closest point (unclamped).
+double segment_offset(const Vec2& q, const Vec2& a, const Vec2& b, double* t_out) {
   const Vec2 ab = b - a;
   const double t = (q - a).dot(ab) / std::max(ab.squaredNorm(), 1e-24);
   *t_out = t;
-  return (q - (a + std::clamp(t, 0.0, 1.0) * ab)).norm();
+  const double cross = ab.x() * (q - a).y() - ab.y() * (q - a).x();
+  const double d = (q - (a + std::clamp(t, 0.0, 1.0) * ab)).norm();
+  return cross < 0 ? -d : d;
 }
 
 const std::map<std::string, std::vector<std::string>>& groups() {
@@ -126,6 +140,7 @@ const std::map<std::string, std::vector<std::string>>& groups() {
       {"marionette", {"marionette_right", "marionette_left"}},
       {"upper_lid_creases", {"upper_lid_crease_right", "upper_lid_crease_left"}},
       {"lower_lid_creases", {"lower_lid_crease_right", "lower_lid_crease_left"}},
+      {"glabellar_lines", {"glabellar_line_right", "glabellar_line_left"}},
   };
   return g;
 }
@@ -137,14 +152,16 @@ const std::vector<std::string>& face_region_names() {
       "forehead",          "glabella",         "crows_feet_right",   "crows_feet_left",  "upper_eyelid_right",
       "upper_eyelid_left", "lower_eyelid_right", "lower_eyelid_left", "bunny_right",      "bunny_left",
       "nasolabial_right",  "nasolabial_left",  "marionette_right",   "marionette_left",  "upper_lid_crease_right",
-      "upper_lid_crease_left", "lower_lid_crease_right", "lower_lid_crease_left"};
+      "upper_lid_crease_left", "lower_lid_crease_right", "lower_lid_crease_left", "glabellar_line_right",
+      "glabellar_line_left"};
   return n;
 }
 
 const std::vector<std::string>& face_region_groups() {
   static const std::vector<std::string> g = {"forehead",      "glabella",    "crows_feet", "eyelids",
                                              "upper_eyelids", "lower_eyelids", "bunny_lines", "nasolabial",
-                                             "marionette",    "upper_lid_creases", "lower_lid_creases"};
+                                             "marionette",    "upper_lid_creases", "lower_lid_creases",
+                                             "glabellar_lines"};
   return g;
 }
 
@@ -225,8 +242,9 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
     FaceRegion r;
     r.name = name;
     r.weight.assign(static_cast<std::size_t>(nv), 0.0f);
-    if (name.rfind("nasolabial", 0) == 0 || name.rfind("marionette", 0) == 0 || name.find("_lid_crease_") != std::string::npos)
-      r.centerline_distance.assign(static_cast<std::size_t>(nv), 0.0f);
+    if (name.rfind("nasolabial", 0) == 0 || name.rfind("marionette", 0) == 0 || name.find("_lid_crease_") != std::string::npos ||
+        name.rfind("glabellar_line", 0) == 0)
+      r.centerline_offset.assign(static_cast<std::size_t>(nv), 0.0f);
     out.regions.push_back(std::move(r));
   }
   auto region = [&](const std::string& name) -> FaceRegion& {
@@ -270,10 +288,10 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
                                       above(nz, 0.0, 0.2));
       // The lower lid's crease (infratarsal), as a line kLowerCreaseDrop below W(x); the upper one is
       // measured along the skin, after this loop.
-      const double dl = std::abs(q.y() - (eye.lower.at(q.x()) - kLowerCreaseDrop * D));
+      const double dl = q.y() - (eye.lower.at(q.x()) - kLowerCreaseDrop * D);
       FaceRegion& lc = region("lower_lid_crease_" + side);
-      lc.centerline_distance[static_cast<std::size_t>(v)] = static_cast<float>(dl);
-      set(lc.name, between(q.x(), x_lo, x_hi, m) * above(nz, 0.0, 0.2) * below(dl, kCreaseBand * D, m));
+      lc.centerline_offset[static_cast<std::size_t>(v)] = static_cast<float>(dl);
+      set(lc.name, between(q.x(), x_lo, x_hi, m) * above(nz, 0.0, 0.2) * below(std::abs(dl), kCreaseBand * D, m));
     }
     for (const Side& sd : sides) {
       const std::string side = sd.side;
@@ -283,16 +301,26 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
       double t = 0;
       const Vec2 a = L2(sd.alar) + Vec2(0.09 * D * o, 0.06 * D);
       const Vec2 b = L2(sd.corner) + Vec2(0.08 * D * o, -0.03 * D);
-      double d = segment_distance(q, a, b, &t);
+      double d = segment_offset(q, a, b, &t);
       FaceRegion& nl = region("nasolabial_" + side);
-      nl.centerline_distance[static_cast<std::size_t>(v)] = static_cast<float>(d);
-      set(nl.name, below(d, 0.08 * D, m) * between(t, 0.0, 1.0, 0.15) * above(nz, 0.0, 0.2));
+      nl.centerline_offset[static_cast<std::size_t>(v)] = static_cast<float>(d);
+      set(nl.name, below(std::abs(d), 0.08 * D, m) * between(t, 0.0, 1.0, 0.15) * above(nz, 0.0, 0.2));
       const Vec2 c0 = L2(sd.corner) + Vec2(0.02 * D * o, -0.04 * D);
       const Vec2 c1 = c0 + Vec2(0.01 * D * o, -0.28 * D);
-      d = segment_distance(q, c0, c1, &t);
+      d = segment_offset(q, c0, c1, &t);
       FaceRegion& mr = region("marionette_" + side);
-      mr.centerline_distance[static_cast<std::size_t>(v)] = static_cast<float>(d);
-      set(mr.name, below(d, 0.05 * D, m) * between(t, 0.0, 1.0, 0.15) * above(nz, 0.0, 0.2));
+      mr.centerline_offset[static_cast<std::size_t>(v)] = static_cast<float>(d);
+      set(mr.name, below(std::abs(d), 0.05 * D, m) * between(t, 0.0, 1.0, 0.15) * above(nz, 0.0, 0.2));
+      // The glabellar line of this side, from the inner brow end (21 right, 22 left) towards the
+      // midline, upwards.
+      const int brow_head = o * (L(22).x() - L(21).x()) > 0 ? 22 : 21;
+      const double head_dx = (L(brow_head).x() - x_mid) * o;
+      const Vec2 g0(x_mid + o * (1.0 - kGlabellarLineInset) * head_dx, L(brow_head).y() - kGlabellarLineBottom * D);
+      const Vec2 g1(g0.x() + o * kGlabellarLineSpread * D, L(brow_head).y() + kGlabellarLineTop * D);
+      d = segment_offset(q, g0, g1, &t);
+      FaceRegion& gl = region("glabellar_line_" + side);
+      gl.centerline_offset[static_cast<std::size_t>(v)] = static_cast<float>(d);
+      set(gl.name, below(std::abs(d), kGlabellarLineBand * D, m) * between(t, 0.0, 1.0, 0.15) * above(nz, 0.2, 0.15));
     }
   }
 
@@ -322,13 +350,13 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
     for (Index v = 0; v < nv; ++v) {
       const double g = along[static_cast<std::size_t>(v)];
       if (!candidate[static_cast<std::size_t>(v)] || !std::isfinite(g)) {
-        crease.centerline_distance[static_cast<std::size_t>(v)] = static_cast<float>(D);
+        crease.centerline_offset[static_cast<std::size_t>(v)] = static_cast<float>(D);
         continue;
       }
-      const double d = std::abs(g - kUpperCreaseHeight * D);
-      crease.centerline_distance[static_cast<std::size_t>(v)] = static_cast<float>(d);
+      const double d = g - kUpperCreaseHeight * D;
+      crease.centerline_offset[static_cast<std::size_t>(v)] = static_cast<float>(d);
       const double w = between(mesh.positions(v, 0), x_lo, x_hi, m) * above(normals(v, 2), 0.0, 0.2) *
-                       below(d, kCreaseBand * D, m);
+                       below(std::abs(d), kCreaseBand * D, m);
       if (w > 0) crease.weight[static_cast<std::size_t>(v)] = static_cast<float>(w);
     }
   }

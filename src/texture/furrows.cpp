@@ -109,7 +109,7 @@ void phasor(const Impulses& im, float px, float py, float kx, float ky, float a,
 
 bool is_fold_group(const std::string& region) {
   return region == "nasolabial" || region == "marionette" || region == "upper_lid_creases" ||
-         region == "lower_lid_creases";
+         region == "lower_lid_creases" || region == "glabellar_lines";
 }
 
 void check_range(const SeverityRange& r, const std::string& what, double lo, double hi, bool lo_open, bool hi_open) {
@@ -164,12 +164,15 @@ std::vector<FurrowProfile> default_furrow_profiles() {
   // stretches), the lower one with the lower lid's compression.
   add("upper_lid_creases", true, 0.0, {0.8, 1.6},  {0.15, 0.6},  {1.0, 1.0},   {0.05, 0.02},  0.30, {0.30, 0.55}, 1.0, 0.0);
   add("lower_lid_creases", true, 0.0, {1.0, 2.0},  {0.20, 0.8},  {1.0, 1.0},   {0.03, 0.01},  0.12, {0.25, 0.50}, 1.0, 0.0);
+  // The glabellar ("11") lines, one fold per side on top of the glabella's pattern.
+  add("glabellar_lines",   true, 0.0, {1.8, 3.5},  {0.60, 2.0},  {1.0, 1.0},   {0.03, 0.008}, 0.10, {0.45, 0.70}, 1.0, 0.0);
   // The upper lid's fold (the supratarsal crease and the skin hanging over it, a few millimetres
   // across) opens flat when the lid closes: its shadow in a scan's albedo goes with it.
   for (FurrowProfile& q : p) {
     if (q.region == "upper_eyelids") q.unfold_mm = 4.0;
     if (q.region == "upper_lid_creases") q.driver = FurrowDriver::stretch;
-    if (q.region == "upper_lid_creases" || q.region == "lower_lid_creases") q.overlay = true;
+    if (q.region == "upper_lid_creases" || q.region == "lower_lid_creases" || q.region == "glabellar_lines")
+      q.overlay = true;
   }
   return p;
 }
@@ -209,7 +212,7 @@ void validate(const FurrowOptions& o) {
       }
     }
     require(!p.fold || is_fold_group(p.region),
-            w + "only the nasolabial, marionette and lid-crease regions have a centre line for a fold");
+            w + "only the nasolabial, marionette, lid-crease and glabellar-line regions have a centre line for a fold");
     require(p.driver == FurrowDriver::compression || p.fold,
             w + "only a fold can be driven by stretch (a line pattern runs across the compression)");
     require(!p.overlay || (p.region != "skin" && p.region != "microrelief"),
@@ -247,6 +250,8 @@ struct FurrowGenerator::Impl {
   std::vector<Layer> layers;
   // Per vertex and layer: the layer's weight (#V x layers); a fold's centre-line distance (mesh units).
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weight;
+  // #V x profiles: a fold's signed distance to its centre line (FaceRegion::centerline_offset),
+  // interpolated per texel and then taken absolute.
   Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> fold_distance;
   std::vector<char> absolute;     // per layer: its weight is not part of the region partition (microrelief)
   // Per distinct unfold scale: its layers, the albedo's blur and the displacement's detail at it.
@@ -360,9 +365,12 @@ FurrowGenerator::FurrowGenerator(const Mesh& neutral, const ImageF& albedo, cons
         for (const std::string& name : face_region_group_members(p.region)) {
           const FaceRegion* r = regions->find(name);
           if (!r || !r->is_line()) continue;
-          for (Index v = 0; v < nv; ++v)
-            m.fold_distance(v, static_cast<Index>(k)) =
-                std::min(m.fold_distance(v, static_cast<Index>(k)), r->centerline_distance[static_cast<std::size_t>(v)]);
+          // The member nearest each vertex (the sides of a face are far apart), signed.
+          for (Index v = 0; v < nv; ++v) {
+            const float o = r->centerline_offset[static_cast<std::size_t>(v)];
+            float& best = m.fold_distance(v, static_cast<Index>(k));
+            if (std::abs(o) < std::abs(best)) best = o;
+          }
         }
       }
     }
@@ -511,7 +519,7 @@ FurrowMaps FurrowGenerator::generate(PositionsRef positions, std::uint64_t salt)
         if (!(wk > 1e-3f) || !(s > l.onset)) continue;
         const float f = std::sqrt(std::min(1.0f, static_cast<float>((s - l.onset) / (l.full - l.onset))));
         const float dist = b0 * m.fold_distance(v[0], k) + r.b1 * m.fold_distance(v[1], k) + r.b2 * m.fold_distance(v[2], k);
-        const float z = dist / static_cast<float>(l.sigma_fold_units);
+        const float z = std::abs(dist) / static_cast<float>(l.sigma_fold_units);
         const float c = wk * std::exp(-0.5f * z * z) * f;
         h_stretch -= c * static_cast<float>(l.depth_units) * m.modulation[i];
         dark_stretch += c * static_cast<float>(l.darkening);
@@ -543,7 +551,7 @@ FurrowMaps FurrowGenerator::generate(PositionsRef positions, std::uint64_t salt)
         float profile = 0, presence = 1, bulge = 0;
         if (l.fold) {
           const float dist = b0 * m.fold_distance(v[0], k) + r.b1 * m.fold_distance(v[1], k) + r.b2 * m.fold_distance(v[2], k);
-          const float z = dist / static_cast<float>(l.sigma_fold_units);
+          const float z = std::abs(dist) / static_cast<float>(l.sigma_fold_units);
           profile = std::exp(-0.5f * z * z);
         } else {
           const float kscale = static_cast<float>(2.0 * kPi / l.spacing_units);

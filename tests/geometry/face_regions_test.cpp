@@ -84,13 +84,27 @@ TEST(FaceRegions, EachRegionIsWhereTheAnatomyPutsIt) {
   EXPECT_LT(nl.x(), f.landmark(31).x());
   EXPECT_LT(centre("marionette_left").y(), f.landmark(54).y());
   EXPECT_LT(std::abs(centre("bunny_right").x()), 0.2 * D);
+  // the glabellar lines between the brows' heads (21 right, 22 left), each on its side of the midline,
+  // inside the glabella
+  for (const auto& [name, head] : {std::pair<const char*, int>{"glabellar_line_right", 21}, {"glabellar_line_left", 22}}) {
+    const Eigen::Vector3d g = centre(name);
+    EXPECT_GT(g.x() * f.landmark(head).x(), 0.0) << name;
+    EXPECT_LT(std::abs(g.x()), std::abs(f.landmark(head).x())) << name;
+    EXPECT_GT(std::abs(g.x()), 0.03 * D) << name;
+    EXPECT_NEAR(g.y(), f.landmark(head).y(), 0.06 * D) << name;
+    const FaceRegion& line = *f.regions.find(name);
+    const FaceRegion& glabella = *f.regions.find("glabella");
+    ASSERT_TRUE(line.is_line());
+    for (std::size_t v = 0; v < line.weight.size(); ++v)
+      if (line.weight[v] > 0) EXPECT_GT(glabella.weight[v], 0.0f) << name << ": vertex " << v << " outside the glabella";
+  }
   // the line regions carry their centre-line distance, small inside
   const FaceRegion& fold = *f.regions.find("nasolabial_left");
   ASSERT_TRUE(fold.is_line());
   EXPECT_FALSE(f.regions.find("forehead")->is_line());
   for (std::size_t v = 0; v < fold.weight.size(); ++v) {
     if (fold.weight[v] >= 0.999f) {
-      ASSERT_LE(fold.centerline_distance[v], 0.0805 * D);
+      ASSERT_LE(std::abs(fold.centerline_offset[v]), 0.0805 * D);
     }
   }
 }
@@ -118,13 +132,13 @@ TEST(FaceRegions, LidCreasesRunAlongTheLidsAtTheirHeight) {
     for (Index v = 0; v < f.neutral.vertex_count(); ++v) {
       const Eigen::Vector3d p = f.neutral.positions.row(v).cast<double>().transpose();
       const std::size_t i = static_cast<std::size_t>(v);
-      if (upper.weight[i] >= 0.999f && upper.centerline_distance[i] < 0.01 * D) {
+      if (upper.weight[i] >= 0.999f && std::abs(upper.centerline_offset[i]) < 0.01 * D) {
         ++on_upper;
         EXPECT_GT(p.y(), f.landmark(upper_lm).y()) << side << " upper crease vertex " << v << " is below the lid margin";
         EXPECT_LT(p.y(), f.landmark(upper_lm).y() + 0.1 * D) << side << " upper crease vertex " << v;
         EXPECT_LT(p.z(), lid_front) << side << " upper crease vertex " << v << " is the lid's foremost point";
       }
-      if (lower.weight[i] >= 0.999f && lower.centerline_distance[i] < 0.01 * D) {
+      if (lower.weight[i] >= 0.999f && std::abs(lower.centerline_offset[i]) < 0.01 * D) {
         ++on_lower;
         EXPECT_LT(p.y(), corner_y - 0.03 * D) << side << " lower crease vertex " << v << " is not below the lid";
         EXPECT_GT(p.y(), lower_y - 0.09 * D) << side << " lower crease vertex " << v << " is too far below the lid";

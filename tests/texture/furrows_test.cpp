@@ -333,8 +333,8 @@ TEST(Furrows, AStretchDrivenFoldCreasesAlongItsLineWhereTheSkinIsPulledTaut) {
   FaceRegion line;
   line.name = "upper_lid_crease_right";
   line.weight.assign(static_cast<std::size_t>(nv), 1.0f);
-  line.centerline_distance.resize(static_cast<std::size_t>(nv));
-  for (Index v = 0; v < nv; ++v) line.centerline_distance[static_cast<std::size_t>(v)] = std::abs(s.rest.positions(v, 1) - y0);
+  line.centerline_offset.resize(static_cast<std::size_t>(nv));
+  for (Index v = 0; v < nv; ++v) line.centerline_offset[static_cast<std::size_t>(v)] = s.rest.positions(v, 1) - y0;
   regions.regions = {line};
   FurrowOptions o = s.options();
   FurrowProfile crease;
@@ -386,6 +386,50 @@ TEST(Furrows, AStretchDrivenFoldCreasesAlongItsLineWhereTheSkinIsPulledTaut) {
   pattern.profiles.back().region = "upper_eyelids";
   test::expect_invalid([&] { FurrowGenerator(s.rest, s.albedo, s.displacement, pattern, &regions); },
                        "only a fold can be driven by stretch");
+}
+
+// A fold whose line runs between two rows of vertices, half a 6.5 mm edge from each, still reaches
+// its depth on the line: the centre line's signed offset interpolates linearly across the
+// triangles it crosses (interpolating the unsigned distance would leave 3.2 mm there, where a 2 mm
+// wide crease is gone).
+TEST(Furrows, AFoldReachesItsDepthBetweenVertices) {
+  const Scene s;
+  const Index nv = s.rest.vertex_count();
+  const float y_min = s.rest.positions.col(1).minCoeff(), y_max = s.rest.positions.col(1).maxCoeff();
+  const float edge = (y_max - y_min) / 31.0f;
+  const float y0 = 0.5f * (y_min + y_max) + 0.5f * edge;  // between two vertex rows
+  FaceRegions regions;
+  regions.unit = 1;
+  FaceRegion line;
+  line.name = "glabellar_line_right";
+  line.weight.assign(static_cast<std::size_t>(nv), 1.0f);
+  line.centerline_offset.resize(static_cast<std::size_t>(nv));
+  for (Index v = 0; v < nv; ++v) line.centerline_offset[static_cast<std::size_t>(v)] = s.rest.positions(v, 1) - y0;
+  regions.regions = {line};
+  FurrowOptions o = s.options();
+  FurrowProfile fold;
+  fold.region = "glabellar_lines";
+  fold.fold = true;
+  fold.overlay = true;
+  fold.width_mm = {2.0, 2.0};
+  fold.depth_mm = {0.5, 0.5};
+  fold.coverage = {1.0, 1.0};
+  fold.onset = {0.02, 0.02};
+  fold.full_strain = 0.1;
+  fold.darkening = {0.3, 0.3};
+  fold.undulation = 0;
+  o.profiles = {fold};
+  const FurrowGenerator g(s.rest, s.albedo, s.displacement, o, &regions);
+  const FurrowMaps f = g.generate(s.squeezed(1.0f, 0.85f));  // compressed across the line, past full strain
+  const Index x = kTileSize / 2;
+  Index deepest_row = 0;
+  for (Index y = 0; y < kTileSize; ++y)
+    if (f.height.at(y, x, 0) < f.height.at(deepest_row, x, 0)) deepest_row = y;
+  const float depth = 0.5f * 0.01f;
+  EXPECT_NEAR(f.height.at(deepest_row, x, 0), -depth, 0.1f * depth);
+  // texel rows run down in v: the line's row is (1 - v) of the tile, v = (y0 - y_min) / (y_max - y_min)
+  const float line_row = (1.0f - (y0 - y_min) / (y_max - y_min)) * static_cast<float>(kTileSize);
+  EXPECT_NEAR(static_cast<float>(deepest_row), line_row, 1.5f) << "the crease is on its line, not on a vertex row";
 }
 
 TEST(Furrows, SameSeedSameBytesOtherSeedOtherPattern) {

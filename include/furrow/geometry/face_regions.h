@@ -27,10 +27,12 @@
 /// | upper_lid_crease_{right,left} | between the eye corners, inside upper_eyelid: within 0.04 D of the line 0.075 D above the lid margin along the skin (shortest edge paths from the margin's edge path through the lid landmarks) |
 /// | lower_lid_crease_{right,left} | between the eye corners: within 0.04 D of the line W(x) - 0.06 D |
 ///
+/// | glabellar_line_{right,left} | within 0.03 D of the segment from 0.08 D below the inner brow end (21/22), 40 % of the way from it to the midline, to 0.10 D above it and 0.015 D further out; facing forward (normal z > 0.2) |
+///
 /// "right" is the subject's right (landmarks 36-41, 17-21, 31, 48: -x). The line regions (nasolabial,
-/// marionette, the lid creases) also carry each vertex's distance to their centre line, in mesh units
-/// (the frontal (x, y) plane's, and along the skin for the upper lid crease): a fold is one crease
-/// along that line, not a pattern of lines.
+/// marionette, the lid creases, the glabellar lines) also carry each vertex's signed distance to their
+/// centre line, in mesh units (the frontal (x, y) plane's, and along the skin for the upper lid
+/// crease): a fold is one crease along that line, not a pattern of lines.
 
 #include <furrow/core/mesh.h>
 #include <furrow/core/types.h>
@@ -43,10 +45,13 @@ namespace furrow {
 struct FaceRegion {
   std::string name;
   std::vector<float> weight;               ///< #V, in [0, 1]
-  /// #V: distance (mesh units) to the region's centre line (in the frontal (x, y) plane, or along the
-  /// skin for the upper lid crease); empty for area regions.
-  std::vector<float> centerline_distance;
-  bool is_line() const { return !centerline_distance.empty(); }
+  /// #V: signed distance (mesh units) to the region's centre line, positive on one side of it and
+  /// negative on the other (in the frontal (x, y) plane, or along the skin for the upper lid crease);
+  /// empty for area regions. Signed so that it interpolates linearly across a triangle the line
+  /// crosses: |interpolated offset| is the distance at any point of the surface, where the
+  /// interpolated |offset| would keep a crease from reaching its depth between vertices.
+  std::vector<float> centerline_offset;
+  bool is_line() const { return !centerline_offset.empty(); }
 };
 
 struct FaceRegions {

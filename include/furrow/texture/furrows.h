@@ -20,7 +20,7 @@
 ///    A > sqrt(-ln coverage), with a soft edge, so `coverage` is the share of the pattern's length
 ///    with lines and lines end where the phase field has its singularities. The window is
 ///    `elongation` times longer along the lines than across them.
-///    A fold (the nasolabial, marionette and lid-crease regions) is one crease along the region's
+///    A fold (the nasolabial, marionette, lid-crease and glabellar-line regions) is one crease along the region's
 ///    centre line (geometry/face_regions.h) instead of a pattern. The upper lid's crease is driven by
 ///    stretch: closing the lid pulls its skin taut and the crease, tied to the levator's fibres, stays
 ///    as a line (FurrowDriver::stretch).
@@ -100,7 +100,7 @@ struct FurrowProfile {
 
 /// The default profiles: forehead, glabella, crows_feet, bunny_lines, upper_eyelids, lower_eyelids,
 /// nasolabial (fold), marionette (fold), skin, microrelief, upper_lid_creases (fold, stretch,
-/// overlay), lower_lid_creases (fold, overlay).
+/// overlay), lower_lid_creases (fold, overlay), glabellar_lines (fold, overlay).
 std::vector<FurrowProfile> default_furrow_profiles();
 
 struct FurrowOptions {
