@@ -382,7 +382,8 @@ void run_render(const RenderCommand& cmd) {
                    {"displacement_min", face.geometry.heights.minCoeff()},
                    {"displacement_max", face.geometry.heights.maxCoeff()},
                    {"displacement_units", id.displacement_units},
-                   {"eyelid_vertices_moved", face.eyelid_vertices_moved}};
+                   {"eyelid_vertices_moved", face.eyelid_vertices_moved},
+                   {"eyelid_vertices_closed", face.eyelid_vertices_closed}};
   if (fixed_level < 0) j["geometry"]["median_edge_texels"] = renderer.auto_level().median_edge_texels;
   j["camera"] = {{"K", matrix_json(camera.intrinsics())},
                  {"world_to_camera", matrix_json(camera.world_to_camera())},

@@ -672,7 +672,8 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
                    {"noise_target", c.noise}, {"max_bounces", c.bounces}, {"mean_samples", r.image.mean_samples},
                    {"nonfinite_samples", r.image.nonfinite_samples}};
     j["geometry"] = {{"subdivision_level", prepared.subdivision_level},
-                     {"eyelid_vertices_moved", prepared.eyelid_vertices_moved}};
+                     {"eyelid_vertices_moved", prepared.eyelid_vertices_moved},
+                     {"eyelid_vertices_closed", prepared.eyelid_vertices_closed}};
     json pts = json::array();
     for (Index k = 0; k < r.landmarks.pixels.rows(); ++k)
       pts.push_back({{"x", r.landmarks.pixels(k, 0)}, {"y", r.landmarks.pixels(k, 1)}, {"visible", r.landmarks.visible[k] != 0},

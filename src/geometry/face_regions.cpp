@@ -7,11 +7,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <map>
 #include <numbers>
-#include <queue>
 
 namespace furrow {
 namespace {
@@ -73,48 +71,6 @@ Polyline polyline(const std::vector<Vec2>& points) {
   return l;
 }
 
-// Shortest-path distances over the mesh's edges from `sources`, through `allowed` vertices only
-// (infinity where unreached); `parent` (optional) gets each vertex's predecessor (-1 at a source).
-std::vector<double> edge_distances(const Mesh& mesh, const EdgeTopology& topology, const std::vector<char>& allowed,
-                                   const std::vector<Index>& sources, std::vector<Index>* parent = nullptr) {
-  const Index nv = mesh.vertex_count();
-  std::vector<double> dist(static_cast<std::size_t>(nv), std::numeric_limits<double>::infinity());
-  if (parent) parent->assign(static_cast<std::size_t>(nv), -1);
-  using Item = std::pair<double, Index>;
-  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
-  for (Index s : sources) {
-    dist[static_cast<std::size_t>(s)] = 0;
-    queue.push({0.0, s});
-  }
-  while (!queue.empty()) {
-    const auto [d, v] = queue.top();
-    queue.pop();
-    if (d > dist[static_cast<std::size_t>(v)]) continue;
-    for (Index e = topology.offsets[v]; e < topology.offsets[v + 1]; ++e) {
-      const Index u = topology.neighbors[e];
-      if (!allowed[static_cast<std::size_t>(u)]) continue;
-      const double nd = d + (mesh.positions.row(u) - mesh.positions.row(v)).cast<double>().norm();
-      if (nd < dist[static_cast<std::size_t>(u)]) {
-        dist[static_cast<std::size_t>(u)] = nd;
-        if (parent) (*parent)[static_cast<std::size_t>(u)] = v;
-        queue.push({nd, u});
-      }
-    }
-  }
-  return dist;
-}
-
-// The vertices of a shortest edge path from a to b through `allowed` vertices (a alone if b is not
-// reached).
-std::vector<Index> edge_path(const Mesh& mesh, const EdgeTopology& topology, const std::vector<char>& allowed, Index a,
-                             Index b) {
-  std::vector<Index> parent;
-  const std::vector<double> dist = edge_distances(mesh, topology, allowed, {a}, &parent);
-  if (!std::isfinite(dist[static_cast<std::size_t>(b)])) return {a};
-  std::vector<Index> path;
-  for (Index v = b; v >= 0; v = parent[static_cast<std::size_t>(v)]) path.push_back(v);
-  return path;
-}
 
 // Signed distance from q to the segment ab (positive to the left of a -> b), and the segment
 // parameter of the closest point (unclamped).
@@ -341,10 +297,10 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
     for (int k = first; k < first + 3; ++k) {
       const Index a = ibug68[static_cast<std::size_t>(k)], b = ibug68[static_cast<std::size_t>(k + 1)];
       allowed[static_cast<std::size_t>(a)] = allowed[static_cast<std::size_t>(b)] = 1;
-      const std::vector<Index> path = edge_path(mesh, topology, allowed, a, b);
+      const std::vector<Index> path = edge_path(mesh.positions, topology, a, b, allowed);
       margin.insert(margin.end(), path.begin(), path.end());
     }
-    const std::vector<double> along = edge_distances(mesh, topology, allowed, margin);
+    const std::vector<double> along = edge_distances(mesh.positions, topology, margin, allowed);
     const double x_lo = std::min(L(eye.outer).x(), L(eye.inner).x());
     const double x_hi = std::max(L(eye.outer).x(), L(eye.inner).x());
     for (Index v = 0; v < nv; ++v) {

@@ -2,7 +2,11 @@
 #include <furrow/geometry/topology.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
+#include <functional>
+#include <limits>
+#include <queue>
 
 namespace furrow {
 
@@ -68,6 +72,57 @@ EdgeTopology build_edge_topology(const Mesh& mesh) {
     }
   }
   return topo;
+}
+
+std::vector<double> edge_distances(PositionsRef positions, const EdgeTopology& topology, const std::vector<Index>& sources,
+                                   const std::vector<char>& allowed, std::vector<Index>* parent, std::vector<Index>* source) {
+  const Index nv = topology.vertex_count;
+  require(positions.rows() == nv, "edge distances: " + std::to_string(positions.rows()) + " positions for a topology of " +
+                                      std::to_string(nv) + " vertices");
+  require(allowed.empty() || allowed.size() == static_cast<std::size_t>(nv),
+          "edge distances: the allowed flags have " + std::to_string(allowed.size()) + " entries; the topology has " +
+              std::to_string(nv) + " vertices");
+  std::vector<double> dist(static_cast<std::size_t>(nv), std::numeric_limits<double>::infinity());
+  if (parent) parent->assign(static_cast<std::size_t>(nv), -1);
+  if (source) source->assign(static_cast<std::size_t>(nv), -1);
+  using Item = std::pair<double, Index>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
+  for (Index s : sources) {
+    require(s >= 0 && s < nv, "edge distances: source vertex " + std::to_string(s) + " is outside the topology's " +
+                                  std::to_string(nv) + " vertices");
+    dist[static_cast<std::size_t>(s)] = 0;
+    if (source) (*source)[static_cast<std::size_t>(s)] = s;
+    queue.push({0.0, s});
+  }
+  while (!queue.empty()) {
+    const auto [d, v] = queue.top();
+    queue.pop();
+    if (d > dist[static_cast<std::size_t>(v)]) continue;
+    for (Index e = topology.offsets[v]; e < topology.offsets[v + 1]; ++e) {
+      const Index u = topology.neighbors[e];
+      if (!allowed.empty() && !allowed[static_cast<std::size_t>(u)]) continue;
+      const double nd = d + (positions.row(u) - positions.row(v)).cast<double>().norm();
+      if (nd < dist[static_cast<std::size_t>(u)]) {
+        dist[static_cast<std::size_t>(u)] = nd;
+        if (parent) (*parent)[static_cast<std::size_t>(u)] = v;
+        if (source) (*source)[static_cast<std::size_t>(u)] = (*source)[static_cast<std::size_t>(v)];
+        queue.push({nd, u});
+      }
+    }
+  }
+  return dist;
+}
+
+std::vector<Index> edge_path(PositionsRef positions, const EdgeTopology& topology, Index a, Index b,
+                             const std::vector<char>& allowed) {
+  require(b >= 0 && b < topology.vertex_count, "edge path: vertex " + std::to_string(b) + " is outside the topology");
+  std::vector<Index> parent;
+  const std::vector<double> dist = edge_distances(positions, topology, {a}, allowed, &parent);
+  if (!std::isfinite(dist[static_cast<std::size_t>(b)])) return {a};
+  std::vector<Index> path;
+  for (Index v = b; v >= 0; v = parent[static_cast<std::size_t>(v)]) path.push_back(v);
+  std::reverse(path.begin(), path.end());
+  return path;
 }
 
 }  // namespace furrow

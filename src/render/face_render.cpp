@@ -20,6 +20,7 @@ struct FaceRenderer::Impl {
   FaceLandmarkVertices landmarks;
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
   EyelidCollision eyelids;
+  EyelidClosure closure;
 };
 
 FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRendererOptions& options)
@@ -45,6 +46,7 @@ FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRend
   s.synth = std::make_unique<WrinkleSynthesizer>(neutral, std::move(maps), so);
 
   s.eyelids = EyelidCollision(neutral, options.eyelid_collision);  // before the corneas leave the ball's material
+  s.closure = EyelidClosure(neutral, options.landmark_vertices, options.eyelid_closure);
   s.neutral = neutral;
   split_corneas(s.neutral);
   s.landmarks.ibug68 = options.landmark_vertices;
@@ -88,8 +90,10 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
   PreparedFace f;
   f.pivot = s.pivot;
   f.subdivision_level = s.level;
-  // the lids kept outside the eyeballs (geometry/eyelid_collision.h), for the wrinkles and the surface
+  // a closing eye's lids sealed, then kept outside the eyeballs (geometry/eyelid_collision.h), for the
+  // wrinkles and the surface
   MatrixX3fR positions = expression;
+  f.eyelid_vertices_closed = s.closure.resolve(positions);
   f.eyelid_vertices_moved = s.eyelids.resolve(positions);
 
   // wrinkles for this frame (tension of the unposed expression against the neutral)

@@ -1,17 +1,21 @@
 // furrow fit through the CLI: the James scan (file landmarks) and Lee Perry-Smith (detected
 // landmarks, displacement) become identity directories that load and drive `furrow synth`; bad
-// input gives one error line and writes nothing.
+// input gives one error line and writes nothing. Both fits render with their eyes inside their lids,
+// and blinking with no eye showing.
+#include "support/eye_pixels.h"
 #include "support/test_data.h"
 
 #include <furrow/geometry/primitives.h>
 #include <furrow/io/face_model_io.h>
 #include <furrow/io/identity.h>
+#include <furrow/io/image_io.h>
 #include <furrow/io/obj.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <fstream>
 
 namespace furrow {
 namespace {
@@ -37,6 +41,39 @@ void write_expression(const fs::path& out, const Identity& id, const std::string
     for (int a = 0; a < 3; ++a) e.positions(v, a) += m.expression_deltas()(3 * v + a, 0);
   }
   write_obj(out, e);
+}
+
+// A fitted identity rendered frontally at 256 px, neutral and blinking (eyeBlink_L + eyeBlink_R = 1):
+// the open eyes' pixels inside their grown lid polygons, none at the blink (test/eye_pixels.h).
+void expect_clean_eyes(const fs::path& identity, const fs::path& tmp) {
+  const std::string ict = test::data_path("ict-facekit/FaceXModel").string();
+  const std::vector<std::string> common = {"--size", "256", "--spp", "1", "--min-spp", "1", "--subdivision", "2", "--quiet"};
+  for (const bool blink : {false, true}) {
+    const fs::path out = tmp / (blink ? "eyes_blink" : "eyes_open");
+    std::vector<std::string> args = {"render", "--identity", identity.string(), "--model", ict, "-o", out.string()};
+    if (blink) {
+      args.insert(args.end(), {"--shapes", "eyeBlink_L+eyeBlink_R"});
+    } else {
+      args.insert(args.end(), {"--expression", (identity / "neutral.obj").string()});
+    }
+    args.insert(args.end(), common.begin(), common.end());
+    const auto r = test::run_furrow(args);
+    ASSERT_EQ(r.exit_code, 0) << r.err;
+    const Image8 seg = read_image8(out / "seg.png");
+    std::vector<Eigen::Vector2d> landmarks;
+    std::ifstream in(out / "ldmks.txt");
+    for (double x, y; in >> x >> y;) landmarks.emplace_back(x, y);
+    ASSERT_GE(landmarks.size(), 68u);
+    const test::EyePixels eyes = test::count_eye_pixels(seg.pixels, static_cast<int>(seg.width), static_cast<int>(seg.height), landmarks);
+    std::printf("[cli fit] %s %s: %d eye pixels inside the lids, %d outside\n", identity.filename().c_str(),
+                blink ? "blinking" : "open", eyes.inside, eyes.outside);
+    if (blink) {
+      EXPECT_EQ(eyes.total(), 0) << identity << ": the eyeball shows through the closed lids";
+    } else {
+      EXPECT_GT(eyes.inside, 40) << identity << ": the open eyes show";
+      EXPECT_EQ(eyes.outside, 0) << identity << ": eye pixels outside the lids' landmark polygons";
+    }
+  }
 }
 
 TEST(CliFit, JamesBecomesAnIdentityThatSynthAccepts) {
@@ -85,6 +122,7 @@ TEST(CliFit, JamesBecomesAnIdentityThatSynthAccepts) {
                                                 kQuick));
   EXPECT_EQ(again.exit_code, 2);
   EXPECT_NE(again.err.find("already exists"), std::string::npos) << again.err;
+  expect_clean_eyes(out, tmp.path());
 }
 
 TEST(CliFit, LeePerrySmithWithDetectedLandmarksAndDisplacement) {
@@ -113,6 +151,7 @@ TEST(CliFit, LeePerrySmithWithDetectedLandmarksAndDisplacement) {
   EXPECT_LT(lo, 0.0f);
   EXPECT_GT(hi, 0.0f);
   EXPECT_LT(hi - lo, 1.0f);
+  expect_clean_eyes(out, tmp.path());
 }
 
 // The accuracy docs/fitting.md#results states (means / 95th percentiles of the scan-to-fit distance,

@@ -3,12 +3,16 @@
 // a vertex inside the ball at rest goes no deeper, skin behind the ball or out of reach is left
 // alone, a mesh without eyes is a no-op; and on ICT-FaceKit, a blink over eyeballs moved forward
 // (what a fit that seats the eyes 1.5 mm too far out gives) ends with no lid vertex inside an eye.
+// Eyelid closure: an open eye, a neutral face and a squint are left exactly as they are; a blink the
+// model leaves 1 to 2.5 mm open is sealed, its margins passing each other by the overlap.
+#include "support/expect.h"
 #include "support/test_data.h"
 
 #include <furrow/core/error.h>
 #include <furrow/geometry/eyelid_collision.h>
 #include <furrow/geometry/primitives.h>
 #include <furrow/io/obj.h>
+#include <furrow/io/vertex_mask.h>
 
 #include <gtest/gtest.h>
 
@@ -196,6 +200,101 @@ TEST(EyelidCollision, IctBlinkOverEyesSeatedTooFarOutEndsOutsideTheEyes) {
   MatrixX3fR again = p;
   EXPECT_EQ(probe.resolve(again), 0);
   EXPECT_TRUE(again == p);
+}
+
+struct IctLids {
+  Mesh neutral = read_obj(test::ict_path("generic_neutral_mesh.obj"));
+  std::vector<Index> ibug = read_vertex_mask(test::ict_path("vertex_indices.json"), "idx_to_landmark_verts");
+  MatrixX3fR offsets(const std::vector<std::string>& shapes, float weight) const {
+    MatrixX3fR p = neutral.positions;
+    for (const std::string& s : shapes) p += weight * (read_obj(test::ict_path(s + ".obj")).positions - neutral.positions);
+    return p;
+  }
+};
+
+const IctLids& ict_lids() {
+  static const IctLids m;
+  return m;
+}
+
+double gap(const MatrixX3fR& p, Index a, Index b) { return (p.row(a) - p.row(b)).norm(); }
+
+TEST(EyelidClosure, AnOpenEyeANeutralFaceAndASquintAreLeftAsTheyAre) {
+  const IctLids& m = ict_lids();
+  const EyelidClosure c(m.neutral, m.ibug);
+  ASSERT_EQ(c.eye_count(), 2);
+  MatrixX3fR rest = m.neutral.positions;
+  for (double v : c.closure(rest)) EXPECT_NEAR(v, 0.0, 1e-6);
+  EXPECT_EQ(c.resolve(rest), 0);
+  EXPECT_TRUE(rest == m.neutral.positions);
+  for (const char* shape : {"eyeSquint", "eyeWide", "browDown", "cheekSquint"}) {
+    MatrixX3fR p = m.offsets({std::string(shape) + "_L", std::string(shape) + "_R"}, 1.0f);
+    const std::vector<double> closure = c.closure(p);
+    std::printf("[eyelid closure] %s: closure %.3f (right), %.3f (left)\n", shape, closure[0], closure[1]);
+    const MatrixX3fR before = p;
+    EXPECT_EQ(c.resolve(p), 0) << shape;
+    EXPECT_TRUE(p == before) << shape;
+  }
+  // no landmarks, or disabled: nothing to do
+  EXPECT_EQ(EyelidClosure(m.neutral, {}).eye_count(), 0);
+  EyelidClosureOptions off;
+  off.enabled = false;
+  EXPECT_EQ(EyelidClosure(m.neutral, m.ibug, off).eye_count(), 0);
+}
+
+TEST(EyelidClosure, ABlinkLeftOpenIsSealed) {
+  const IctLids& m = ict_lids();
+  const EyelidClosure c(m.neutral, m.ibug);
+  // ICT-FaceKit's own blink leaves 1.0-1.3 mm between the lid landmarks; at weight 0.85 (the 1.6 to
+  // 2.5 mm that fitted identities keep) it is about 2 mm
+  for (float w : {1.0f, 0.85f}) {
+    MatrixX3fR p = m.offsets({"eyeBlink_L", "eyeBlink_R"}, w);
+    const std::vector<double> closure = c.closure(p);
+    const MatrixX3fR before = p;
+    const Index moved = c.resolve(p);
+    std::printf("[eyelid closure] eyeBlink at %.2f: closure %.3f, %.3f; %lld vertices moved\n", w, closure[0], closure[1],
+                static_cast<long long>(moved));
+    EXPECT_GT(closure[0], 0.75);
+    EXPECT_GT(moved, 100);
+    // the opposite lid landmarks come together in height (they are not at the same place along the
+    // eye nor at the same depth, so their distance keeps that offset)
+    for (const auto& [u, l] : {std::pair{37, 41}, {38, 40}, {43, 47}, {44, 46}}) {
+      const Index a = m.ibug[static_cast<std::size_t>(u)], b = m.ibug[static_cast<std::size_t>(l)];
+      std::printf("[eyelid closure]   %d-%d: %.3f cm apart, was %.3f; upper - lower height %.3f cm\n", u, l, gap(p, a, b),
+                  gap(before, a, b), p(a, 1) - p(b, 1));
+      const double height = before(a, 1) - before(b, 1);
+      if (height > 0.05) EXPECT_LT(p(a, 1) - p(b, 1), 0.15 * height) << "landmark " << u << " comes down to " << l;
+    }
+    // the lids only: nothing moves farther than 0.12 D from an eye's landmarks, nor by more than 0.05 D
+    const double D = gap(m.neutral.positions, m.ibug[36], m.ibug[45]);
+    for (Index v = 0; v < p.rows(); ++v) {
+      const double step = (p.row(v) - before.row(v)).norm();
+      if (step == 0) continue;
+      double nearest = 1e30;
+      for (int k = 36; k <= 47; ++k) nearest = std::min(nearest, gap(before, v, m.ibug[static_cast<std::size_t>(k)]));
+      EXPECT_LT(nearest, 0.12 * D) << "vertex " << v;
+      EXPECT_LT(step, 0.05 * D) << "vertex " << v;
+    }
+  }
+}
+
+TEST(EyelidClosure, BadInput) {
+  const IctLids& m = ict_lids();
+  EyelidClosureOptions o;
+  o.start = 0.8;
+  o.sealed = 0.7;
+  test::expect_invalid([&] { EyelidClosure(m.neutral, m.ibug, o); }, "start < sealed");
+  o = {};
+  o.overlap = 0.6;
+  test::expect_invalid([&] { EyelidClosure(m.neutral, m.ibug, o); }, "overlap must be in [0, 0.05]");
+  test::expect_invalid([&] { EyelidClosure(m.neutral, std::vector<Index>(12, 0)); }, "expected the 68 iBUG points");
+  std::vector<Index> far = m.ibug;
+  far[40] = m.neutral.vertex_count();
+  test::expect_invalid([&] { EyelidClosure(m.neutral, far); }, "landmark 40 is vertex");
+  const EyelidClosure c(m.neutral, m.ibug);
+  MatrixX3fR wrong(3, 3);
+  wrong.setZero();
+  test::expect_invalid([&] { c.resolve(wrong); }, "3 positions for a mesh of 26719 vertices");
 }
 
 }  // namespace

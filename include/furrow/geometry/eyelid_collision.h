@@ -17,6 +17,27 @@
 ///
 /// So the rest mesh is unchanged (no candidate is below its own rest clearance), a lid that stays
 /// clear of the eye is unchanged, and a lid never goes deeper into the eye than it was at rest.
+///
+/// EyelidClosure seals a blink. The model's blink closes its own template's lids to about 1 mm
+/// (ICT-FaceKit: 1.0 to 1.3 mm between the lid landmarks, of 8 mm open); on a fitted identity, whose
+/// lids open wider or sit differently, the same offsets leave 1.6 to 2.5 mm, and the render shows the
+/// eyeball through the slit. Per eye, from the 68 iBUG landmark vertices:
+///
+/// - the lid margins are the shortest edge paths over the skin through the upper lid's landmarks
+///   (36-37-38-39; 42-43-44-45) and the lower lid's (36-41-40-39; 42-47-46-45); each margin vertex is
+///   placed along the eye by its rest position's projection on the corner-to-corner axis;
+/// - the eye's closure is 1 - (posed / rest) mean distance of the opposite lid landmarks (37-41,
+///   38-40); the seal s = smoothstep(`start`, `sealed`, closure), 0 for an open eye;
+/// - each margin vertex moves towards the point of the opposite margin at its place along the eye,
+///   by s x its lid's share (`upper_share` for the upper lid, the rest for the lower) of the way
+///   there in depth and along the eye, and across the opening of what it takes for the margins to
+///   pass each other by `overlap` x D (nothing across where they already have), so at s = 1 the
+///   margins meet in depth and overlap across the eye; the corner landmarks stay; the skin within `falloff` x D (D the outer-canthal distance, along
+///   the skin's edges) of a margin follows its nearest margin vertex, weighted 1 - smoothstep(0,
+///   falloff, distance).
+///
+/// So an open eye, a neutral face and a squint below `start` are unchanged, and a blink that the
+/// model leaves `sealed` closed or more is shut.
 
 #include <furrow/core/mesh.h>
 #include <furrow/core/types.h>
@@ -27,6 +48,23 @@
 #include <vector>
 
 namespace furrow {
+
+/// How EyelidClosure seals a blink (the header's rule). Closure is 1 - posed / rest lid opening.
+struct EyelidClosureOptions {
+  bool enabled = true;
+  double start = 0.5;         ///< closure below which nothing moves, in [0, sealed)
+  double sealed = 0.75;       ///< closure from which the lids meet, in (start, 1]
+  double upper_share = 0.75;  ///< share of the gap the upper lid closes, in [0, 1]
+  /// How far the sealed margins pass each other across the eye, in outer-canthal distances D, in
+  /// [0, 0.05]: margins that only meet leave slivers between their vertices (their polylines have
+  /// vertices at different places along the eye), and subdivision rounds the lids' rims back.
+  double overlap = 0.005;
+  double falloff = 0.05;      ///< how far the skin follows its margin, in outer-canthal distances D, > 0
+  std::vector<std::string> skin = {"M_Face"};  ///< materials whose vertices may move
+};
+
+/// \throws InvalidInput for values outside the documented ranges.
+void validate(const EyelidClosureOptions& options);
 
 /// One eye: the material whose faces are its ball, and the one that marks its front.
 struct EyeballParts {
@@ -125,6 +163,46 @@ private:
   };
   Index vertex_count_ = 0;
   EyeballSurfaces surfaces_;     // at rest
+  std::vector<Eye> eyes_;
+};
+
+class EyelidClosure {
+public:
+  EyelidClosure() = default;
+  /// Finds the lid margins and the skin that follows them on the rest mesh. An empty `ibug68` (no
+  /// landmarks) or `options.enabled = false` gives a closure that moves nothing.
+  /// \throws InvalidInput for invalid options or mesh, a landmark list that is not 68 vertices of the
+  /// mesh, a missing skin material, or lids whose landmarks the skin's edges do not join.
+  EyelidClosure(const Mesh& rest, const std::vector<Index>& ibug68, const EyelidClosureOptions& options = {});
+
+  /// The eyes set up (0 or 2).
+  Index eye_count() const { return static_cast<Index>(eyes_.size()); }
+  /// Each eye's closure at `positions`: 1 - (posed / rest) mean distance of its opposite lid landmarks.
+  std::vector<double> closure(PositionsRef positions) const;
+  /// Moves the lids of `positions` (#V x 3, the rest mesh's order, posed by an expression) towards
+  /// each other where an eye is closing (the header's rule). Returns how many vertices moved.
+  /// \throws InvalidInput on a vertex-count mismatch.
+  Index resolve(MatrixX3fR& positions) const;
+
+private:
+  struct Margin {
+    std::vector<Index> vertices;  // sorted along the eye
+    std::vector<double> place;    // rest projection on the corner axis, in [0, 1] (corners 0 and 1)
+  };
+  struct Eye {
+    std::array<Index, 4> gap_pairs{};  // two pairs of opposite lid landmark vertices
+    double rest_gap = 0;
+    Eigen::Vector3d up = Eigen::Vector3d::UnitY();  // across the eye, lower to upper lid, at rest
+    double overlap = 0;                             // mesh units
+    Margin upper, lower;
+    // the skin that follows: vertex, the margin vertex it follows (index into upper or lower), which
+    // margin, weight
+    std::vector<Index> followers, leader;
+    std::vector<char> follows_upper;
+    std::vector<float> weight;
+  };
+  Index vertex_count_ = 0;
+  EyelidClosureOptions options_;
   std::vector<Eye> eyes_;
 };
 

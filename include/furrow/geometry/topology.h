@@ -29,4 +29,20 @@ struct EdgeTopology {
 /// \throws InvalidInput if a face uses a vertex outside [0, #V).
 EdgeTopology build_edge_topology(const Mesh& mesh);
 
+/// Shortest-path distances over the edges of `topology` (edge length = distance of `positions`, #V x 3,
+/// in mesh units) from `sources` (distance 0), through vertices where `allowed` is non-zero only (every
+/// vertex when `allowed` is empty; a source is reached even where not allowed). +infinity where
+/// unreached. `parent` (optional) gets each vertex's predecessor on its path (-1 at a source and
+/// where unreached); `source` (optional) the source its path starts from (-1 where unreached).
+/// \throws InvalidInput on a position count or `allowed` size that is not the topology's, or a
+/// source outside [0, #V).
+std::vector<double> edge_distances(PositionsRef positions, const EdgeTopology& topology, const std::vector<Index>& sources,
+                                   const std::vector<char>& allowed = {}, std::vector<Index>* parent = nullptr,
+                                   std::vector<Index>* source = nullptr);
+
+/// The vertices of a shortest edge path from `a` to `b` through `allowed` vertices (as
+/// edge_distances), a first and b last; {a} when b cannot be reached.
+std::vector<Index> edge_path(PositionsRef positions, const EdgeTopology& topology, Index a, Index b,
+                             const std::vector<char>& allowed = {});
+
 }  // namespace furrow

@@ -35,6 +35,9 @@ struct FaceRendererOptions {
   /// Lids kept outside the eyeballs after the expression (on by default; a mesh without the eye
   /// materials has none): the wrinkles and the surface both use the moved positions.
   EyelidCollisionOptions eyelid_collision;
+  /// A closing eye's lids brought together before the collision, so that a blink shows no eyeball
+  /// (geometry/eyelid_collision.h's EyelidClosure; on by default, needs landmark_vertices).
+  EyelidClosureOptions eyelid_closure;
 };
 
 /// Settings of one frame's view.
@@ -63,6 +66,7 @@ struct PreparedFace {
   std::vector<Index> sparse_vertices;  ///< 68 iBUG, then right and left pupil (when the model has eyes)
   TensionOptions tension;      ///< the tension settings this frame's wrinkles were blended with
   Index eyelid_vertices_moved = 0;  ///< skin vertices the eyelid collision moved out of an eyeball
+  Index eyelid_vertices_closed = 0;  ///< skin vertices the eyelid closure moved to seal a blink
   /// #F of geometry.mesh: the base face (of `posed`) each subdivided face comes from.
   std::vector<Index> face_parent;
 };
@@ -89,7 +93,8 @@ public:
   FaceRenderer& operator=(FaceRenderer&&) noexcept;
 
   /// The frame with expression positions `positions` (#V x 3, the neutral's topology), its lids
-  /// first kept outside the eyeballs (FaceRendererOptions::eyelid_collision).
+  /// first sealed where the eye closes (FaceRendererOptions::eyelid_closure) and then kept outside
+  /// the eyeballs (FaceRendererOptions::eyelid_collision).
   /// \throws InvalidInput on a vertex-count mismatch, NaN, or a bad view.
   PreparedFace prepare(PositionsRef positions, const FaceView& view) const;
   /// Renders a prepared frame. \throws InvalidInput for bad options.

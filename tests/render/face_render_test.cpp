@@ -1,0 +1,96 @@
+// FaceRenderer on ICT-FaceKit (render/face_render.h): the eyes of a frontal render stay inside their
+// lids, and a blink shows no eye at all, for the model's mean face and for identity shapes drawn from
+// its 100-mode prior (issue 19's rule: eye-class pixels inside the polygon of that eye's six iBUG
+// landmarks grown by 3 % of the outer-canthal distance; none at eyeBlink_L = eyeBlink_R = 1).
+#include "support/eye_pixels.h"
+#include "support/test_data.h"
+
+#include <furrow/io/face_model_io.h>
+#include <furrow/io/vertex_mask.h>
+#include <furrow/model/sampling.h>
+#include <furrow/render/face_render.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace furrow {
+namespace {
+
+struct IctWithModes {
+  FaceModel model;
+  std::vector<Index> ibug;
+  IctWithModes() {
+    IctModelOptions o;
+    o.identity_modes_file = test::data_path("ict-facekit/derived/identity_modes_100.npy");
+    o.expressions = {"eyeBlink_L", "eyeBlink_R"};
+    model = read_ict_face_model(test::ict_path(""), o);
+    ibug = read_vertex_mask(test::ict_path("vertex_indices.json"), "idx_to_landmark_verts");
+  }
+};
+
+const IctWithModes& ict_with_modes() {
+  static const IctWithModes m;
+  return m;
+}
+
+// Flat maps: the test is about geometry and classes, not the wrinkles.
+WrinkleMaps flat_maps() {
+  WrinkleMaps m;
+  m.albedo_neutral = ImageF(64, 64, 3, ColorSpace::linear, 0.5f);
+  m.albedo_compressed = m.albedo_expanded = m.albedo_neutral;
+  m.displacement_neutral = ImageF(64, 64, 1, ColorSpace::data, 0.0f);
+  m.displacement_compressed = m.displacement_expanded = m.displacement_neutral;
+  return m;
+}
+
+// Renders `positions` frontally at 256 px (one sample: the classes come from the pixel centres' rays)
+// and counts each eye's class pixels inside and outside its grown landmark polygon.
+test::EyePixels eye_pixels(const FaceRenderer& renderer, const MatrixX3fR& positions) {
+  FaceView view;
+  view.width = view.height = 256;
+  const PreparedFace face = renderer.prepare(positions, view);
+  RenderOptions ro;
+  ro.min_samples = ro.max_samples = 1;
+  const RenderedFace r = renderer.render(face, Environment::constant({1, 1, 1}), ro);
+  std::vector<Eigen::Vector2d> landmarks;
+  for (Index k = 0; k < r.landmarks.pixels.rows(); ++k) landmarks.emplace_back(r.landmarks.pixels(k, 0), r.landmarks.pixels(k, 1));
+  return test::count_eye_pixels(r.image.segmentation.pixels, static_cast<int>(view.width), static_cast<int>(view.height),
+                                landmarks);
+}
+
+TEST(FaceRenderer, EyesStayInsideTheirLidsAndABlinkShowsNone) {
+  const IctWithModes& m = ict_with_modes();
+  const VectorXf none = VectorXf::Zero(m.model.expression_count());
+  VectorXf blink = none;
+  blink(m.model.find_expression("eyeBlink_L")) = 1;
+  blink(m.model.find_expression("eyeBlink_R")) = 1;
+  // the mean face, then identity shapes drawn from the prior (N(0, 1) per mode, |z| <= 2)
+  std::vector<VectorXf> shapes = {VectorXf::Zero(m.model.identity_count())};
+  for (std::uint64_t i = 0; i < 4; ++i) {
+    Rng rng = Rng::for_stream(19, i, 0);
+    VectorXf z(m.model.identity_count());
+    for (Index k = 0; k < z.size(); ++k) z(k) = static_cast<float>(rng.truncated_normal(1.0, 2.0));
+    shapes.push_back(z);
+  }
+  for (std::size_t s = 0; s < shapes.size(); ++s) {
+    const Mesh neutral = m.model.evaluate_mesh(shapes[s], none);
+    FaceRendererOptions o;
+    o.landmark_vertices = m.ibug;
+    o.uv_materials = {"M_Face"};
+    o.subdivision_level = 2;  // as the 256 px renders
+    const FaceRenderer renderer(neutral, flat_maps(), o);
+    const test::EyePixels open = eye_pixels(renderer, neutral.positions);
+    const test::EyePixels closed = eye_pixels(renderer, m.model.evaluate(shapes[s], blink));
+    std::printf("[face render] shape %zu: open eyes %d pixels inside the lids, %d outside; blinking %d\n", s, open.inside,
+                open.outside, closed.total());
+    EXPECT_GT(open.inside, 40) << "shape " << s << ": the open eyes show";
+    EXPECT_EQ(open.outside, 0) << "shape " << s << ": eye pixels outside the lids' landmark polygons";
+    EXPECT_EQ(closed.total(), 0) << "shape " << s << ": the eyeball shows through the closed lids";
+  }
+}
+
+}  // namespace
+}  // namespace furrow
