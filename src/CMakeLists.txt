@@ -11,6 +11,7 @@ furrow_target_defaults(furrow_core)
 # geometry: topology, tension, welding, primitives, subdivision, displacement
 add_library(furrow_geometry
   geometry/topology.cpp
+  geometry/normals.cpp
   geometry/tension.cpp
   geometry/tension_calibration.cpp
   geometry/face_regions.cpp

@@ -4,6 +4,7 @@
 #include "commands.h"
 #include "common.h"
 
+#include <furrow/core/color.h>
 #include <furrow/core/error.h>
 #include <furrow/fit/fit_scan.h>
 #include <furrow/fit/scan_landmarks.h>
@@ -142,8 +143,7 @@ ColorsF albedo_colors(const Mesh& mesh, const ImageF& albedo) {
     if (uv[0] < 0 || uv[0] > 1 || uv[1] < 0 || uv[1] > 1) continue;
     sample_bilinear(albedo, uv[0], uv[1], s);
     for (int j = 0; j < 3; ++j) {
-      const float x = std::clamp(s[std::min<Index>(j, albedo.channels - 1)], 0.0f, 1.0f);
-      c(v, j) = x <= 0.04045f ? x / 12.92f : std::pow((x + 0.055f) / 1.055f, 2.4f);
+      c(v, j) = srgb_to_linear(s[std::min<Index>(j, albedo.channels - 1)]);
     }
   }
   return c;

@@ -1,4 +1,5 @@
 #include <furrow/core/error.h>
+#include <furrow/geometry/normals.h>
 #include <furrow/fit/fit_scan.h>
 #include <furrow/fit/surface_query.h>
 #include <furrow/geometry/eyelid_collision.h>

@@ -1,4 +1,5 @@
 #include <furrow/core/error.h>
+#include <furrow/geometry/normals.h>
 #include <furrow/fit/nonrigid_icp.h>
 #include <furrow/geometry/topology.h>
 

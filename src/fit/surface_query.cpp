@@ -106,37 +106,6 @@ static bool point_query_callback(RTCPointQueryFunctionArguments* args) {
   return false;
 }
 
-MatrixX3fR area_weighted_normals(const Mesh& topology, PositionsRef positions) {
-  require(positions.rows() == topology.vertex_count(),
-          "vertex normals: " + std::to_string(positions.rows()) + " positions for a mesh of " +
-              std::to_string(topology.vertex_count()) + " vertices");
-  Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor> n =
-      Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>::Zero(positions.rows(), 3);
-  for (Index f = 0; f < topology.face_count(); ++f) {
-    const Index o = topology.face_offsets[f];
-    const Index k = topology.face_size(f);
-    const Eigen::Vector3d p0 = positions.row(topology.face_vertices[o]).cast<double>();
-    for (Index j = 1; j + 1 < k; ++j) {
-      const Index a = topology.face_vertices[o + j], b = topology.face_vertices[o + j + 1];
-      const Eigen::Vector3d fn = (positions.row(a).cast<double>().transpose() - p0)
-                                     .cross(positions.row(b).cast<double>().transpose() - p0);  // 2 x area
-      n.row(topology.face_vertices[o]) += fn.transpose();
-      n.row(a) += fn.transpose();
-      n.row(b) += fn.transpose();
-    }
-  }
-  MatrixX3fR out(positions.rows(), 3);
-  for (Eigen::Index v = 0; v < n.rows(); ++v) {
-    const double len = n.row(v).norm();
-    if (len > 0) {
-      out.row(v) = (n.row(v) / len).cast<float>();
-    } else {
-      out.row(v).setZero();
-    }
-  }
-  return out;
-}
-
 SurfaceQuery::SurfaceQuery(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
   validate(mesh, "surface query mesh");
   Impl& m = *impl_;

@@ -1,4 +1,5 @@
 #include <furrow/core/error.h>
+#include <furrow/geometry/normals.h>
 #include <furrow/fit/texture_transfer.h>
 
 #include <tbb/parallel_for.h>

@@ -138,64 +138,6 @@ VectorXf vertex_heights(const Mesh& mesh, const ImageF& map, const DisplacementO
   return heights_of(mesh, map, options);
 }
 
-MatrixX3fR angle_weighted_normals(const Mesh& mesh, PositionsRef positions) {
-  if (positions.rows() != mesh.vertex_count()) {
-    throw InvalidInput("normals need " + std::to_string(mesh.vertex_count()) + " positions; got " +
-                       std::to_string(positions.rows()));
-  }
-  const Index nv = mesh.vertex_count(), nf = mesh.face_count();
-  // Pass 1, per face in parallel: each corner's contribution (corner angle x the face's unit Newell
-  // normal). Pass 2, per vertex in parallel: the sum over its corners, in corner order (the same
-  // bits whatever the scheduling).
-  MatrixX3dR contribution(mesh.corner_count(), 3);
-  tbb::parallel_for(tbb::blocked_range<Index>(0, nf, 1024), [&](const tbb::blocked_range<Index>& r) {
-    std::vector<Eigen::Vector3d> p;
-    for (Index f = r.begin(); f < r.end(); ++f) {
-      const Index b = mesh.face_offsets[f], n = mesh.face_size(f);
-      p.resize(n);
-      for (Index k = 0; k < n; ++k) p[k] = positions.row(mesh.face_vertices[b + k]).cast<double>().transpose();
-      Eigen::Vector3d newell = Eigen::Vector3d::Zero();
-      for (Index k = 0; k < n; ++k) {
-        const Eigen::Vector3d& a = p[k];
-        const Eigen::Vector3d& c = p[(k + 1) % n];
-        newell += Eigen::Vector3d((a.y() - c.y()) * (a.z() + c.z()), (a.z() - c.z()) * (a.x() + c.x()),
-                                  (a.x() - c.x()) * (a.y() + c.y()));
-      }
-      const double len = newell.norm();
-      const bool ok = len > 0 && std::isfinite(len);
-      const Eigen::Vector3d fn = ok ? Eigen::Vector3d(newell / len) : Eigen::Vector3d::Zero();
-      for (Index k = 0; k < n; ++k) {
-        double angle = 0;
-        if (ok) {
-          const Eigen::Vector3d e0 = p[(k + n - 1) % n] - p[k], e1 = p[(k + 1) % n] - p[k];
-          const double l0 = e0.norm(), l1 = e1.norm();
-          if (l0 > 0 && l1 > 0) angle = std::acos(std::clamp(e0.dot(e1) / (l0 * l1), -1.0, 1.0));
-        }
-        contribution.row(b + k) = angle * fn.transpose();
-      }
-    }
-  });
-  std::vector<Index> offsets(nv + 1, 0);
-  for (Index c = 0; c < mesh.corner_count(); ++c) ++offsets[mesh.face_vertices[c] + 1];
-  for (Index v = 0; v < nv; ++v) offsets[v + 1] += offsets[v];
-  std::vector<Index> corners(mesh.corner_count()), fill(offsets.begin(), offsets.end() - 1);
-  for (Index c = 0; c < mesh.corner_count(); ++c) corners[fill[mesh.face_vertices[c]]++] = c;
-  MatrixX3fR normals(nv, 3);
-  tbb::parallel_for(tbb::blocked_range<Index>(0, nv, kGrain), [&](const tbb::blocked_range<Index>& r) {
-    for (Index v = r.begin(); v < r.end(); ++v) {
-      Eigen::RowVector3d sum = Eigen::RowVector3d::Zero();
-      for (Index k = offsets[v]; k < offsets[v + 1]; ++k) sum += contribution.row(corners[k]);
-      const double len = sum.norm();
-      if (len > 0 && std::isfinite(len)) {
-        normals.row(v) = (sum / len).cast<float>();
-      } else {
-        normals.row(v).setZero();
-      }
-    }
-  });
-  return normals;
-}
-
 DisplacedMesh displace(const Mesh& mesh, PositionsRef normals, const ImageF& map, const DisplacementOptions& options) {
   check_inputs(mesh, map, options);
   require(normals.rows() == mesh.vertex_count(), "displacement needs one normal per vertex: the mesh has " +

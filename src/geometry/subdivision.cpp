@@ -1,5 +1,5 @@
 #include <furrow/core/error.h>
-#include <furrow/geometry/displacement.h>
+#include <furrow/geometry/normals.h>
 #include <furrow/geometry/subdivision.h>
 #include <furrow/geometry/topology.h>
 

@@ -1,6 +1,7 @@
 #include <furrow/model/sampling.h>
 
 #include <furrow/core/error.h>
+#include <furrow/core/hash.h>
 
 #include <Eigen/Geometry>
 
@@ -10,12 +11,6 @@
 namespace furrow {
 namespace {
 
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 std::string fmt(double x) { return std::to_string(x); }
 

@@ -1,6 +1,7 @@
 #include <furrow/render/environment.h>
 #include <furrow/core/detail/constants.h>
 
+#include <furrow/core/color.h>
 #include <furrow/core/error.h>
 
 #include <algorithm>
@@ -52,7 +53,7 @@ Environment::Environment(const ImageF& map, float strength, double rotation_deg)
       for (Index c = 0; c < 3; ++c) {
         float v = map.at(y, x, c);
         if (map.color_space == ColorSpace::srgb)
-          v = v <= 0.04045f ? v / 12.92f : std::pow((v + 0.055f) / 1.055f, 2.4f);
+          v = srgb_to_linear(v);
         require(std::isfinite(v), [&] {
           return "environment: pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") channel " +
                  std::to_string(c) + " is not finite";

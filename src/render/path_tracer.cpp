@@ -2,7 +2,8 @@
 #include <furrow/core/detail/constants.h>
 
 #include <furrow/core/error.h>
-#include <furrow/geometry/displacement.h>
+#include <furrow/core/hash.h>
+#include <furrow/geometry/normals.h>
 
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range2d.h>
@@ -25,12 +26,6 @@ using detail::kPi;
 using Vec3 = Eigen::Vector3d;
 
 // ---- random numbers: PCG32 (O'Neill), seeded per pixel by SplitMix64 --------------------------------
-std::uint64_t splitmix64(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
 
 class Pcg32 {
 public:

@@ -1,5 +1,7 @@
-#include <furrow/core/error.h>
 #include <furrow/render/preview.h>
+
+#include <furrow/core/color.h>
+#include <furrow/core/error.h>
 
 #include <Eigen/Geometry>
 
@@ -48,12 +50,6 @@ ColorsF tension_colors(const VectorXf& w_stretch, const VectorXf& w_compress) {
 }
 
 namespace {
-
-std::uint8_t to_srgb8(float linear) {
-  const float x = std::clamp(linear, 0.0f, 1.0f);
-  const float s = x <= 0.0031308f ? 12.92f * x : 1.055f * std::pow(x, 1.0f / 2.4f) - 0.055f;
-  return static_cast<std::uint8_t>(std::lround(s * 255.0f));
-}
 
 void camera_basis(PreviewView view, Eigen::Vector3f& eye, Eigen::Vector3f& up) {
   up = Eigen::Vector3f::UnitY();
@@ -203,7 +199,7 @@ Image8 render_preview(const Mesh& topology, PositionsRef positions, const Colors
         }
       }
       acc /= float(ss * ss);
-      for (int ch = 0; ch < 3; ++ch) img.at(y, x, ch) = to_srgb8(acc[ch]);
+      for (int ch = 0; ch < 3; ++ch) img.at(y, x, ch) = linear_to_srgb8(acc[ch]);
     }
   }
   return img;

@@ -6,6 +6,7 @@
 /// everywhere in furrow (docs/texture.md).
 
 #include <furrow/core/mesh.h>
+#include <furrow/geometry/normals.h>
 
 #include <Eigen/Core>
 
@@ -68,8 +69,5 @@ private:
   std::unique_ptr<Impl> impl_;
 };
 
-/// Area-weighted vertex normals (#V x 3, unit; zero where undefined) of `positions` with the faces
-/// of `topology`. \throws InvalidInput on a vertex-count mismatch.
-MatrixX3fR area_weighted_normals(const Mesh& topology, PositionsRef positions);
 
 }  // namespace furrow

@@ -16,6 +16,7 @@
 
 #include <furrow/core/image.h>
 #include <furrow/core/mesh.h>
+#include <furrow/geometry/normals.h>
 #include <furrow/geometry/subdivision.h>
 
 #include <string>
@@ -82,12 +83,5 @@ DisplacedMesh displace(const Mesh& mesh, PositionsRef normals, const ImageF& map
                        const DisplacementOptions& options = {});
 /// displace(subdivided.mesh, subdivided.normals, map, options).
 DisplacedMesh displace(const SubdividedMesh& subdivided, const ImageF& map, const DisplacementOptions& options = {});
-
-/// Vertex normals of the surface `positions` (#V x 3) with the faces of `mesh`, angle-weighted as
-/// Blender computes them: each polygon's unit normal (Newell's method, so n-gons and non-planar
-/// quads have one) is added to each of its vertices weighted by the polygon's interior angle at
-/// that corner; the sum is normalised. A vertex with no face, or whose sum is zero, gets (0, 0, 0).
-/// \throws InvalidInput on a vertex-count mismatch.
-MatrixX3fR angle_weighted_normals(const Mesh& mesh, PositionsRef positions);
 
 }  // namespace furrow
