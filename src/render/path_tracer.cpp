@@ -3,6 +3,7 @@
 
 #include <furrow/core/error.h>
 #include <furrow/core/hash.h>
+#include <furrow/geometry/displacement.h>
 #include <furrow/geometry/normals.h>
 
 #include <embree3/rtcore.h>
@@ -338,6 +339,11 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
       require(m.albedo_map->color_space == ColorSpace::linear, what + ": the albedo map must be linear RGB");
       require(mesh.has_uvs(), what + ": has an albedo map but the mesh has no UVs");
     }
+    if (m.bump_map) {
+      validate_height_map(*m.bump_map, what + "'s bump map");
+      require(std::isfinite(m.bump_scale), what + ": the bump scale must be finite");
+      require(mesh.has_uvs(), what + ": has a bump map but the mesh has no UVs");
+    }
   }
   require(face_segments.empty() || face_segments.size() == static_cast<std::size_t>(mesh.face_count()),
           "render scene: " + std::to_string(face_segments.size()) + " face classes given for " +
@@ -465,6 +471,36 @@ SegmentClass RenderScene::triangle_segment(Index t) const { return impl_->tri_se
 double RenderScene::extent() const { return impl_->extent; }
 
 namespace {
+// The normal `n` (unit) at hit `h` bent by a bump map (SurfaceMaterial::bump_map): n - grad h, with
+// grad h = h_u g_u + h_v g_v, where h_u, h_v are the height's derivatives in UV (central differences
+// one texel apart) and g_u = (P_v x n) / (n . (P_u x P_v)), g_v = (n x P_u) / (n . (P_u x P_v)) the
+// surface gradients of u and v from the triangle's Jacobian [P_u P_v] = [e1 e2] [duv1 duv2]^-1.
+// A triangle without a UV area keeps n.
+Vec3 bumped_normal(const RenderScene::Impl& s, const RenderScene::Hit& h, const ImageF& map, float scale,
+                   const Vec3& e1, const Vec3& e2, const Vec3& n) {
+  const auto& tc = s.tri_corners[h.triangle];
+  const Eigen::Vector2d t0 = s.uvs.row(s.face_uvs[tc[0]]).cast<double>(), t1 = s.uvs.row(s.face_uvs[tc[1]]).cast<double>(),
+                        t2 = s.uvs.row(s.face_uvs[tc[2]]).cast<double>();
+  const Eigen::Vector2d d1 = t1 - t0, d2 = t2 - t0;
+  const double det = d1.x() * d2.y() - d2.x() * d1.y();
+  if (!(std::abs(det) > 1e-20)) return n;
+  const Vec3 pu = (e1 * d2.y() - e2 * d1.y()) / det, pv = (e2 * d1.x() - e1 * d2.x()) / det;
+  const double denom = n.dot(pu.cross(pv));
+  if (!(std::abs(denom) > 1e-30)) return n;
+  const double b0 = 1 - h.b1 - h.b2;
+  const Eigen::Vector2d uv = b0 * t0 + h.b1 * t1 + h.b2 * t2;
+  const double du = 1.0 / static_cast<double>(map.width), dv = 1.0 / static_cast<double>(map.height);
+  const auto height = [&](double u, double v) {
+    return static_cast<double>(sample_height(map, static_cast<float>(u), static_cast<float>(v)));
+  };
+  const double hu = scale * (height(uv.x() + du, uv.y()) - height(uv.x() - du, uv.y())) / (2 * du);
+  const double hv = scale * (height(uv.x(), uv.y() + dv) - height(uv.x(), uv.y() - dv)) / (2 * dv);
+  const Vec3 grad = (hu * pv.cross(n) + hv * n.cross(pu)) / denom;
+  const Vec3 bent = n - grad;
+  const double len = bent.norm();
+  return len > 0 && std::isfinite(len) ? Vec3(bent / len) : n;
+}
+
 // The shading frame at a hit, with normals turned to face `wo` (towards where the ray came from).
 Shading shade(const RenderScene::Impl& s, const RenderScene::Hit& h, const Vec3& wo) {
   Shading sh;
@@ -480,6 +516,8 @@ Shading shade(const RenderScene::Impl& s, const RenderScene::Hit& h, const Vec3&
             h.b2 * s.normals.row(tv[2]).cast<double>();
   const double nlen = ns.norm();
   ns = nlen > 0 ? Vec3(ns / nlen) : ng;
+  const SurfaceMaterial& m = s.materials[s.tri_material[h.triangle]];
+  if (m.bump_map) ns = bumped_normal(s, h, *m.bump_map, m.bump_scale, p1 - p0, p2 - p0, ns);
   if (ng.dot(wo) < 0) ng = -ng;
   if (ns.dot(ng) < 0) ns = -ns;
   const Vec3 ns_fresnel = ns;    // Cycles' Fresnel node reads the interpolated normal as it is
@@ -487,7 +525,6 @@ Shading shade(const RenderScene::Impl& s, const RenderScene::Hit& h, const Vec3&
   if (ns.dot(wo) <= 0) ns = ng;  // ground truth: a shading normal turned away from the viewer falls back
   sh.ng = ng;
   sh.n_truth = ns;
-  const SurfaceMaterial& m = s.materials[s.tri_material[h.triangle]];
   if (m.albedo_map) {
     const auto& tc = s.tri_corners[h.triangle];
     const Eigen::Vector2d uv = b0 * s.uvs.row(s.face_uvs[tc[0]]).cast<double>() +

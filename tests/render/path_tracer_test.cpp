@@ -144,6 +144,65 @@ TEST(PathTracer, NormalsAndDepthMatchTheAnalyticSphere) {
   EXPECT_LT(r.normals.at(48, 48, 2), -0.99f);
 }
 
+// A bump map bends the normal as the surface displaced by its heights would: on the plane z = 0 with
+// u = (x + 1) / 2 and h = a sin(2 pi k u), the normal is normalize(-dh/dx, 0, 1), dh/dx = a pi k
+// cos(2 pi k u); a flat bump map renders the same bytes as none; the y direction (v) is bent too.
+TEST(PathTracer, ABumpMapBendsTheNormalAsTheDisplacedSurfaceWould) {
+  const Mesh plane = make_grid(8, 8, 2.0f, 2.0f);
+  const Camera cam = look_at_camera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 64, 64, 25);
+  const double a = 0.02, k = 3;
+  for (const bool along_v : {false, true}) {
+    auto map = std::make_shared<ImageF>(along_v ? 256 : 4, along_v ? 4 : 256, 1, ColorSpace::data);
+    for (Index y = 0; y < map->height; ++y)
+      for (Index x = 0; x < map->width; ++x) {
+        // texel centres: u = (x + 0.5) / W, v = 1 - (y + 0.5) / H
+        const double t = along_v ? 1.0 - (y + 0.5) / map->height : (x + 0.5) / map->width;
+        map->at(y, x, 0) = static_cast<float>(std::sin(2 * M_PI * k * t));
+      }
+    SurfaceMaterial m = diffuse(0.5f);
+    m.bump_map = map;
+    m.bump_scale = static_cast<float>(a);
+    RenderOptions o;
+    o.min_samples = o.max_samples = 1;
+    const RenderResult r = render(RenderScene(plane, {m}), cam, Environment::constant({1, 1, 1}), o);
+    double worst = 0, largest_tilt = 0;
+    int hits = 0;
+    for (Index y = 0; y < 64; ++y)
+      for (Index x = 0; x < 64; ++x) {
+        if (r.segmentation.at(y, x, 0) == 0) continue;
+        const Eigen::Vector3d d = cam.ray_direction(x + 0.5, y + 0.5);
+        const Eigen::Vector3d p = cam.center() + (-cam.center().z() / d.z()) * d;  // on z = 0
+        const double c = along_v ? p.y() : p.x();
+        if (std::abs(c) > 0.9) continue;  // the map's clamped border
+        const double slope = a * M_PI * k * std::cos(2 * M_PI * k * (c + 1) / 2);
+        const Eigen::Vector3d n = (along_v ? Eigen::Vector3d(0, -slope, 1) : Eigen::Vector3d(-slope, 0, 1)).normalized();
+        const Eigen::Vector3d expected = cam.rotation * n;
+        const Eigen::Vector3d got(r.normals.at(y, x, 0), r.normals.at(y, x, 1), r.normals.at(y, x, 2));
+        worst = std::max(worst, std::acos(std::clamp(got.dot(expected), -1.0, 1.0)) * 180 / M_PI);
+        largest_tilt = std::max(largest_tilt, std::atan(std::abs(slope)) * 180 / M_PI);
+        ++hits;
+      }
+    std::printf("[path tracer] bump along %s: normals within %.3f deg of the displaced surface's (tilts up to %.1f deg), %d pixels\n",
+                along_v ? "v" : "u", worst, largest_tilt, hits);
+    EXPECT_GT(hits, 1000);
+    EXPECT_GT(largest_tilt, 10.0);
+    EXPECT_LT(worst, 0.3);
+  }
+  // a flat bump map changes nothing
+  SurfaceMaterial flat = diffuse(0.5f);
+  flat.bump_map = std::make_shared<ImageF>(16, 16, 1, ColorSpace::data, 0.25f);
+  RenderOptions o;
+  o.min_samples = o.max_samples = 4;
+  const RenderResult with = render(RenderScene(plane, {flat}), cam, Environment::constant({1, 1, 1}), o);
+  const RenderResult without = render(RenderScene(plane, {diffuse(0.5f)}), cam, Environment::constant({1, 1, 1}), o);
+  EXPECT_EQ(with.color.pixels, without.color.pixels);
+  EXPECT_EQ(with.normals.pixels, without.normals.pixels);
+  // a bad bump map is refused, naming the material
+  SurfaceMaterial bad = diffuse(0.5f);
+  bad.bump_map = std::make_shared<ImageF>(4, 4, 3, ColorSpace::data, 0.0f);
+  test::expect_invalid([&] { RenderScene(plane, {bad}); }, "render material 'diffuse''s bump map");
+}
+
 TEST(PathTracer, SegmentationCoversExactlyTheRenderedPixels) {
   SphereScene s;
   // left half (+X, the subject's left) is "left_eye", the rest skin

@@ -67,6 +67,15 @@ struct SurfaceMaterial {
   std::string name;
   Eigen::Vector3f albedo{0.5f, 0.5f, 0.5f};   ///< linear RGB, where there is no albedo map
   std::shared_ptr<const ImageF> albedo_map;    ///< optional H x W x 3 linear RGB, looked up at the UVs
+  /// Optional H x W x 1 height map (data) that bends the shading normal (bump mapping): a height
+  /// h = bump_scale x value (world units, along the normal) looked up at the UVs as displacement maps
+  /// are (geometry/displacement.h sample_height), its surface gradient grad h taken from central
+  /// differences one texel apart and the triangle's UV Jacobian, and n' = normalize(n - grad h)
+  /// (Mikkelsen 2020, "Surface gradient-based bump mapping framework"; to first order the normal of
+  /// the surface displaced by h). The bent normal is the BSDF's, the Fresnel weight's and the
+  /// ground-truth normal's. Empty = none.
+  std::shared_ptr<const ImageF> bump_map;
+  float bump_scale = 1.0f;                     ///< world units per bump-map unit, finite
   float roughness = 0.45f;                     ///< Cycles roughness in [0, 1]; GGX alpha = roughness^2
   float ior = 1.4f;                            ///< index of refraction of the Fresnel weight, > 1
   float specular = 1.0f;                       ///< scales the Fresnel weight, in [0, 1]; 0 = diffuse only
