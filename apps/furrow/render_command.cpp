@@ -50,6 +50,7 @@ struct RenderCommand {
   TensionFlags tension;  ///< overrides of the identity's recorded tension settings
   bool random_pose = false, exr = false, transparent = false, force = false, quiet = false;
   bool export_blender = false;  ///< `furrow export-blender`: write the scene for Cycles instead of rendering
+  bool bump = false;            ///< `furrow render --bump`: shade the displacement by bump as well
   bool baked = false;           ///< export the displaced geometry itself instead of Blender modifiers
 };
 
@@ -302,6 +303,7 @@ void run_render(const RenderCommand& cmd) {
   FaceRendererOptions fo;
   fo.subdivision_level = fixed_level;
   fo.max_auto_level = cmd.max_level;
+  fo.bump = cmd.bump;
   fo.uv_materials = id.uv_materials;
   fo.landmark_vertices = ibug68;
   fo.synthesis.tension = tension;
@@ -383,7 +385,8 @@ void run_render(const RenderCommand& cmd) {
                    {"displacement_max", face.geometry.heights.maxCoeff()},
                    {"displacement_units", id.displacement_units},
                    {"eyelid_vertices_moved", face.eyelid_vertices_moved},
-                   {"eyelid_vertices_closed", face.eyelid_vertices_closed}};
+                   {"eyelid_vertices_closed", face.eyelid_vertices_closed},
+                   {"bump", cmd.bump}};
   if (fixed_level < 0) j["geometry"]["median_edge_texels"] = renderer.auto_level().median_edge_texels;
   j["camera"] = {{"K", matrix_json(camera.intrinsics())},
                  {"world_to_camera", matrix_json(camera.world_to_camera())},
@@ -460,6 +463,9 @@ void add_render_command(CLI::App& app) {
     auto cmd = std::make_shared<RenderCommand>();
     CLI::App* sub = app.add_subcommand("render", "Path-trace one frame of an identity with its ground truth");
     add_frame_flags(sub, cmd);
+    sub->add_flag("--bump", cmd->bump,
+                  "Also shade the displacement by bump: the undisplaced surface's normals bent by the whole map, on "
+                  "the displaced geometry, so detail finer than the mesh shows (docs/render.md#bump)");
     sub->callback([cmd] { run_render(*cmd); });
   }
   {

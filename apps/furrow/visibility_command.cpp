@@ -42,6 +42,7 @@ struct WrinklesCommand {
   double noise = 0.02, fov = 30, fill = 0.6, sigma = 0, env_rotation = 0, env_strength = 1;
   std::uint64_t seed = 0;
   std::string subdivision = "auto";
+  bool bump = false;
   TensionFlags tension;
   bool force = false, quiet = false;
 };
@@ -98,6 +99,7 @@ void run_wrinkles(const WrinklesCommand& cmd) {
   FaceRendererOptions fo;
   fo.subdivision_level = level;
   fo.max_auto_level = cmd.max_level;
+  fo.bump = cmd.bump;
   fo.uv_materials = id.uv_materials;
   fo.landmark_vertices = ibug68;
   fo.synthesis.tension = apply_overrides(id.tension, overrides);
@@ -136,7 +138,7 @@ void run_wrinkles(const WrinklesCommand& cmd) {
   j["render"] = {{"size", cmd.size},      {"max_samples", cmd.spp}, {"min_samples", cmd.min_spp},
                  {"noise_target", cmd.noise}, {"bounces", cmd.bounces}, {"seeds", {cmd.seed, cmd.seed + 1}},
                  {"environment", env_path.string()}, {"fov_x_deg", cmd.fov}, {"fill", cmd.fill},
-                 {"subdivision_level", renderer.subdivision_level()}};
+                 {"subdivision_level", renderer.subdivision_level()}, {"bump", cmd.bump}};
   j["metric"] = {{"definition", "RMS(with - without) / RMS(without - without at the second seed), 8-bit sRGB, over the "
                                 "region's skin pixels; high-passed: each difference minus its Gaussian blur"},
                  {"highpass_sigma_px", sigma}};
@@ -206,6 +208,7 @@ void add_eval_wrinkles_command(CLI::App& eval) {
   w->add_option("--fill", cmd->fill, "Share of the image the landmarks' box spans")->capture_default_str();
   w->add_option("--subdivision", cmd->subdivision, "Catmull-Clark level or 'auto'")->capture_default_str();
   w->add_option("--max-level", cmd->max_level, "Cap of the automatic level")->capture_default_str();
+  w->add_flag("--bump", cmd->bump, "Also shade the displacement by bump (furrow render --bump)");
   w->add_option("--seed", cmd->seed, "First seed (the noise is the difference of seeds SEED and SEED + 1)")->capture_default_str();
   w->add_option("--highpass-sigma", cmd->sigma, "High-pass Gaussian sigma in pixels (default: size / 128)");
   cmd->tension.add_to(*w, TensionFlags::Defaults::identity);

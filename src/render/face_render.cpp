@@ -126,6 +126,17 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
   f.geometry = displace(refined, f.displacement, dopt);
   f.face_parent = refined.face_parent;
   f.materials = face_materials(f.geometry.mesh, f.albedo, s.options.materials);
+  if (s.options.bump) {
+    // the maps' faces (those with the frame's albedo) shaded by the undisplaced surface's normals bent
+    // by the displacement (mid-level 0, scale 1: the frame's heights are in mesh units)
+    const auto bump = std::make_shared<const ImageF>(f.displacement);
+    for (SurfaceMaterial& m : f.materials)
+      if (m.albedo_map == f.albedo) {
+        m.bump_map = bump;
+        m.bump_scale = static_cast<float>(dopt.scale);
+      }
+    f.shading_normals = refined.normals;
+  }
 
   // camera: in front of the face (+Z), looking at the landmarks' (or the mesh's) box centre
   f.sparse_vertices = s.landmarks.ibug68;
@@ -160,7 +171,7 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
 
 RenderedFace FaceRenderer::render(const PreparedFace& f, const Environment& env, const RenderOptions& options) const {
   const auto start = std::chrono::steady_clock::now();
-  const RenderScene scene(f.geometry.mesh, f.materials, f.geometry.normals);
+  const RenderScene scene(f.geometry.mesh, f.materials, f.shading_normals.rows() > 0 ? f.shading_normals : f.geometry.normals);
   RenderedFace out;
   out.scene_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out.image = furrow::render(scene, f.camera, env, options);

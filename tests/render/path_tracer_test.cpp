@@ -1,3 +1,4 @@
+#include <furrow/geometry/displacement.h>
 #include <furrow/geometry/primitives.h>
 #include <furrow/render/path_tracer.h>
 
@@ -201,6 +202,57 @@ TEST(PathTracer, ABumpMapBendsTheNormalAsTheDisplacedSurfaceWould) {
   SurfaceMaterial bad = diffuse(0.5f);
   bad.bump_map = std::make_shared<ImageF>(4, 4, 3, ColorSpace::data, 0.0f);
   test::expect_invalid([&] { RenderScene(plane, {bad}); }, "render material 'diffuse''s bump map");
+}
+
+// Displacement and bump from one map: a coarse grid displaced by h = a sin(2 pi k u) at its vertices
+// carries the wave only piecewise-linearly, and its own interpolated normals follow it loosely; shaded
+// with the undisplaced surface's normals bent by the whole map as a bump, the normals follow the true
+// surface z = h(x) closely while the geometry stays displaced (FaceRendererOptions::bump).
+TEST(PathTracer, TheUndisplacedNormalsBumpedByTheMapFollowTheTrueSurface) {
+  Mesh grid = make_grid(12, 2, 2.0f, 2.0f);
+  const Camera cam = look_at_camera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 64, 64, 25);
+  const double a = 0.03, k = 3;
+  auto map = std::make_shared<ImageF>(4, 512, 1, ColorSpace::data);
+  for (Index y = 0; y < map->height; ++y)
+    for (Index x = 0; x < map->width; ++x) map->at(y, x, 0) = static_cast<float>(std::sin(2 * M_PI * k * (x + 0.5) / map->width));
+  const MatrixX3fR flat = angle_weighted_normals(grid, grid.positions);
+  for (Index v = 0; v < grid.vertex_count(); ++v)
+    grid.positions(v, 2) = static_cast<float>(a) * sample_height(*map, grid.uvs(v, 0), grid.uvs(v, 1));
+  const MatrixX3fR displaced = angle_weighted_normals(grid, grid.positions);
+  SurfaceMaterial plain = diffuse(0.5f), bumped = diffuse(0.5f);
+  bumped.bump_map = map;
+  bumped.bump_scale = static_cast<float>(a);
+  RenderOptions o;
+  o.min_samples = o.max_samples = 1;
+  const auto mean_error = [&](const RenderScene& scene) {
+    const RenderResult r = render(scene, cam, Environment::constant({1, 1, 1}), o);
+    double sum = 0;
+    int n = 0;
+    for (Index y = 0; y < 64; ++y)
+      for (Index x = 0; x < 64; ++x) {
+        const Index t = r.triangles[static_cast<std::size_t>(y * 64 + x)];
+        if (t < 0) continue;
+        // the hit's u from the scene triangle's corners is not exposed; the ray's crossing of z = 0 is
+        // within 0.03 x the ray's slope (under 0.01) of it
+        const Eigen::Vector3d d = cam.ray_direction(x + 0.5, y + 0.5);
+        const Eigen::Vector3d p = cam.center() + (-cam.center().z() / d.z()) * d;
+        const double u = (p.x() + 1) / 2;
+        if (u < 0.05 || u > 0.95) continue;
+        const double slope = a * 2 * M_PI * k * std::cos(2 * M_PI * k * u) / 2;  // dh/dx, x = 2u - 1
+        const Eigen::Vector3d expected = cam.rotation * Eigen::Vector3d(-slope, 0, 1).normalized();
+        const Eigen::Vector3d got(r.normals.at(y, x, 0), r.normals.at(y, x, 1), r.normals.at(y, x, 2));
+        sum += std::acos(std::clamp(got.dot(expected), -1.0, 1.0)) * 180 / M_PI;
+        ++n;
+      }
+    return sum / std::max(n, 1);
+  };
+  const double mesh_only = mean_error(RenderScene(grid, {plain}, displaced));
+  const double with_bump = mean_error(RenderScene(grid, {bumped}, flat));
+  std::printf("[path tracer] coarse displaced grid: normals off the true surface by %.2f deg on average from the mesh's "
+              "own normals, %.2f with the undisplaced normals bumped by the map\n",
+              mesh_only, with_bump);
+  EXPECT_GT(mesh_only, 1.0);
+  EXPECT_LT(with_bump, 0.35 * mesh_only);
 }
 
 TEST(PathTracer, SegmentationCoversExactlyTheRenderedPixels) {

@@ -38,6 +38,12 @@ struct FaceRendererOptions {
   /// A closing eye's lids brought together before the collision, so that a blink shows no eyeball
   /// (geometry/eyelid_collision.h's EyelidClosure; on by default, needs landmark_vertices).
   EyelidClosureOptions eyelid_closure;
+  /// Shade the frame's displacement by bump as well (render/path_tracer.h SurfaceMaterial::bump_map):
+  /// the geometry stays displaced (silhouettes, occlusion, depth), and the shading normals of the
+  /// maps' faces become the undisplaced subdivided surface's bent by the whole displacement map, so the
+  /// map's detail finer than the mesh shows in the shading (a crease a texel wide on a level-1 mesh).
+  /// The ground-truth normals are these normals. `export-blender` does not write the bump yet.
+  bool bump = false;
 };
 
 /// Settings of one frame's view.
@@ -67,6 +73,9 @@ struct PreparedFace {
   TensionOptions tension;      ///< the tension settings this frame's wrinkles were blended with
   Index eyelid_vertices_moved = 0;  ///< skin vertices the eyelid collision moved out of an eyeball
   Index eyelid_vertices_closed = 0;  ///< skin vertices the eyelid closure moved to seal a blink
+  /// #V x 3 of geometry.mesh: the shading normals the renderer uses; empty = geometry.normals (the
+  /// displaced surface's). FaceRendererOptions::bump sets the undisplaced surface's.
+  MatrixX3fR shading_normals;
   /// #F of geometry.mesh: the base face (of `posed`) each subdivided face comes from.
   std::vector<Index> face_parent;
 };
