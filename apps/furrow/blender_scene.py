@@ -73,6 +73,18 @@ def material(spec):
         nt.links.new(tex.outputs["Color"], diffuse.inputs["Color"])
     else:
         diffuse.inputs["Color"].default_value = (*spec["albedo"], 1.0)
+    if spec.get("bump"):
+        # furrow's bump (docs/render.md#bump): the displacement bends the (undisplaced) shading normal
+        height = nt.nodes.new("ShaderNodeTexImage")
+        height.image = image(spec["bump"]["map"], "Non-Color")
+        height.interpolation = "Linear"
+        height.extension = "EXTEND"
+        bump = nt.nodes.new("ShaderNodeBump")
+        bump.inputs["Strength"].default_value = 1.0
+        bump.inputs["Distance"].default_value = spec["bump"]["distance"]
+        nt.links.new(height.outputs["Color"], bump.inputs["Height"])
+        for node in (diffuse, glossy, fresnel):
+            nt.links.new(bump.outputs["Normal"], node.inputs["Normal"])
     return m
 
 

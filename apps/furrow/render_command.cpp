@@ -154,9 +154,12 @@ void write_blender_scene(const RenderCommand& cmd, const Identity& id, const Pre
   const fs::path final_dir = fs::absolute(cmd.output);
   write_image(dir / "albedo.exr", *face.albedo, PixelFormat::float32);
   nlohmann::json geo;
+  const bool bump = face.shading_normals.rows() > 0;
   if (cmd.baked) {
-    write_obj_with_normals(dir / "mesh.obj", face.geometry.mesh, face.geometry.normals);
+    // with the bump, the shading normals are the undisplaced surface's, bent in Cycles by a Bump node
+    write_obj_with_normals(dir / "mesh.obj", face.geometry.mesh, bump ? face.shading_normals : face.geometry.normals);
     geo = {{"mode", "baked"}, {"level", face.subdivision_level}};
+    if (bump) write_image(dir / "displacement.exr", face.displacement, PixelFormat::float32);
   } else {
     const Mesh& base = face.posed;
     write_obj(dir / "mesh.obj", base);
@@ -182,6 +185,7 @@ void write_blender_scene(const RenderCommand& cmd, const Identity& id, const Pre
     nlohmann::json e = {{"name", m.name}, {"albedo", {m.albedo.x(), m.albedo.y(), m.albedo.z()}},
                         {"roughness", m.roughness}, {"ior", m.ior}, {"specular", m.specular}, {"visible", m.visible}};
     if (m.albedo_map) e["albedo_map"] = (final_dir / "albedo.exr").string();
+    if (m.bump_map) e["bump"] = {{"map", (final_dir / "displacement.exr").string()}, {"distance", m.bump_scale}};
     mats.push_back(e);
   }
   const nlohmann::json config = {
@@ -227,6 +231,9 @@ void run_render(const RenderCommand& cmd) {
   const Ablation ablation = parse_ablation(cmd.ablation);
   const HeadPose given_pose = cmd.pose.empty() ? HeadPose{} : parse_pose(cmd.pose);
   const fs::path env_path = resolve_environment(cmd.env);
+  require(!(cmd.export_blender && cmd.bump && !cmd.baked),
+          "export-blender --bump needs --baked: Blender's Displace modifier recomputes the normals from the displaced "
+          "mesh, which the bump would bend a second time");
   const TensionOverrides overrides = cmd.tension.overrides();
   prepare_output_dir(cmd.output, cmd.force);
 
@@ -448,6 +455,9 @@ void add_frame_flags(CLI::App* sub, const std::shared_ptr<RenderCommand>& cmd) {
       ->capture_default_str();
   sub->add_option("--max-level", cmd->max_level, "Cap of the automatic level")->capture_default_str();
   sub->add_option("--ablation", cmd->ablation, "Wrinkles: full, albedo, displacement or none")->capture_default_str();
+  sub->add_flag("--bump", cmd->bump,
+                "Also shade the displacement by bump: the undisplaced surface's normals bent by the whole map, on the "
+                "displaced geometry, so detail finer than the mesh shows (docs/render.md#bump; export-blender: with --baked)");
   cmd->tension.add_to(*sub, TensionFlags::Defaults::identity);
   sub->add_flag("--exr", cmd->exr, "Also write the linear image.exr");
   sub->add_flag("--transparent", cmd->transparent, "Transparent background (alpha in image.png)");
@@ -463,9 +473,6 @@ void add_render_command(CLI::App& app) {
     auto cmd = std::make_shared<RenderCommand>();
     CLI::App* sub = app.add_subcommand("render", "Path-trace one frame of an identity with its ground truth");
     add_frame_flags(sub, cmd);
-    sub->add_flag("--bump", cmd->bump,
-                  "Also shade the displacement by bump: the undisplaced surface's normals bent by the whole map, on "
-                  "the displaced geometry, so detail finer than the mesh shows (docs/render.md#bump)");
     sub->callback([cmd] { run_render(*cmd); });
   }
   {

@@ -6,6 +6,8 @@
 #include <furrow/io/image_io.h>
 
 #include <gtest/gtest.h>
+
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include <cmath>
@@ -362,6 +364,74 @@ TEST_F(CliRender, CyclesRendersTheExportedSceneAsFurrowDoes) {
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(mf[k], mc[k], 0.02 * mc[k] + 1e-3) << mode << " channel " << k;
     EXPECT_GT(p, std::string(mode) == "bk" ? 30.0 : 26.0) << mode;
   }
+}
+
+// furrow's bump (--bump) and the Bump node that export-blender --baked --bump writes change the image
+// alike: rendered with and without, the two renderers' differences (sRGB) are of the same size and
+// correlated, and each bumped image matches the other renderer's as closely as the plain ones do.
+TEST_F(CliRender, CyclesBumpsTheExportedSceneAsFurrowDoes) {
+  FURROW_NEEDS_BLENDER();
+  const std::vector<std::string> scene = {"--identity", (*tmp_ / "id").string(), "--expression",
+                                          test::ict_path("browInnerUp_L.obj").string(), "--landmarks",
+                                          test::ict_path("vertex_indices.json").string(), "--size", "96", "--spp", "256",
+                                          "--bounces", "1", "--subdivision", "1", "--quiet"};
+  auto with = [&](std::vector<std::string> head, std::vector<std::string> tail) {
+    head.insert(head.end(), scene.begin(), scene.end());
+    head.insert(head.end(), tail.begin(), tail.end());
+    return head;
+  };
+  std::map<std::string, ImageF> img;
+  for (const bool bump : {false, true}) {
+    const std::string tag = bump ? "bump" : "plain";
+    std::vector<std::string> extra = {"--min-spp", "256", "--noise", "0", "--exr", "-o", (*tmp_ / ("fb_" + tag)).string()};
+    std::vector<std::string> ex = {"--baked", "-o", (*tmp_ / ("xb_" + tag)).string()};
+    if (bump) {
+      extra.push_back("--bump");
+      ex.push_back("--bump");
+    }
+    test::expect_ok(test::run_furrow(with({"render"}, extra)));
+    test::expect_ok(test::run_furrow(with({"export-blender"}, ex)));
+    const fs::path out = *tmp_ / ("xb_" + tag + "_cycles.exr");
+    const std::string cmd = "blender -b --factory-startup -P '" + (*tmp_ / ("xb_" + tag) / "scene.py").string() +
+                            "' -- --samples 256 --threads 2 --output '" + out.string() + "' > /dev/null 2>&1";
+    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    img["furrow_" + tag] = read_image(*tmp_ / ("fb_" + tag) / "image.exr", ColorSpace::linear);
+    img["cycles_" + tag] = read_image(out, ColorSpace::linear);
+  }
+  // over 8 x 8 blocks: the bump's change is coherent there, the noise it reshuffles averages down
+  double ff = 0, cc = 0, fc = 0, sf = 0, sc = 0, n = 0;
+  const ImageF &f1 = img["furrow_bump"], &f0 = img["furrow_plain"], &c1 = img["cycles_bump"], &c0 = img["cycles_plain"];
+  const Index b = 8;
+  for (Index r = 0; r + b <= f1.height; r += b)
+    for (Index c = 0; c + b <= f1.width; c += b)
+      for (Index k = 0; k < 3; ++k) {
+        double df = 0, dc = 0;
+        for (Index i = 0; i < b; ++i)
+          for (Index j = 0; j < b; ++j) {
+            df += linear_to_srgb(f1.at(r + i, c + j, k)) - linear_to_srgb(f0.at(r + i, c + j, k));
+            dc += linear_to_srgb(c1.at(r + i, c + j, k)) - linear_to_srgb(c0.at(r + i, c + j, k));
+          }
+        df /= b * b, dc /= b * b;
+        ff += df * df, cc += dc * dc, fc += df * dc, sf += df, sc += dc, n += 1;
+      }
+  const double var_f = ff / n - (sf / n) * (sf / n), var_c = cc / n - (sc / n) * (sc / n);
+  const double corr = (fc / n - (sf / n) * (sc / n)) / std::sqrt(var_f * var_c);
+  const double ratio = std::sqrt(ff / cc);
+  Eigen::Vector3d ma, mb;
+  const double p_bump = psnr_srgb(*tmp_ / "fb_bump" / "image.exr", *tmp_ / "xb_bump_cycles.exr", ma, mb);
+  const double p_plain = psnr_srgb(*tmp_ / "fb_plain" / "image.exr", *tmp_ / "xb_plain_cycles.exr", ma, mb);
+  std::printf("[bump] the bump's change over 8 x 8 blocks: RMS furrow / Cycles %.2f, correlation %.2f; furrow vs Cycles PSNR %.1f dB bumped, "
+              "%.1f dB plain\n",
+              ratio, corr, p_bump, p_plain);
+  EXPECT_GT(corr, 0.3);
+  EXPECT_GT(ratio, 0.6);
+  EXPECT_LT(ratio, 1.6);
+  EXPECT_GT(p_bump, p_plain - 1.0);
+  // --bump with the modifier set-up is refused before anything is written
+  const test::RunResult bad = test::run_furrow(with({"export-blender"}, {"--bump", "-o", (*tmp_ / "xb_bad").string()}));
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("export-blender --bump needs --baked"), std::string::npos) << bad.err;
+  EXPECT_FALSE(fs::exists(*tmp_ / "xb_bad"));
 }
 
 }  // namespace

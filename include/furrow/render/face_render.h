@@ -42,7 +42,8 @@ struct FaceRendererOptions {
   /// the geometry stays displaced (silhouettes, occlusion, depth), and the shading normals of the
   /// maps' faces become the undisplaced subdivided surface's bent by the whole displacement map, so the
   /// map's detail finer than the mesh shows in the shading (a crease a texel wide on a level-1 mesh).
-  /// The ground-truth normals are these normals. `export-blender` does not write the bump yet.
+  /// The ground-truth normals are these normals; PreparedFace::shading_normals holds them (what
+  /// `export-blender --baked --bump` writes, with a Bump node on the displacement).
   bool bump = false;
 };
 
