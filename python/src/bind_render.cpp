@@ -83,6 +83,8 @@ void bind_render(py::module_& m) {
       .def(py::init<>())
       .def_readwrite("subdivision_level", &FaceRendererOptions::subdivision_level, "-1 = from the displacement map")
       .def_readwrite("max_auto_level", &FaceRendererOptions::max_auto_level)
+      .def_readwrite("bump", &FaceRendererOptions::bump,
+                     "also shade the displacement by bump (furrow render --bump, docs/render.md#bump)")
       .def_readwrite("uv_materials", &FaceRendererOptions::uv_materials)
       .def_readwrite("landmark_vertices", &FaceRendererOptions::landmark_vertices, "the 68 iBUG vertices, or empty")
       .def_property(

@@ -49,6 +49,30 @@ def test_face_renderer_gives_an_image_and_its_ground_truth(ict):
         renderer.render(np.zeros((5, 3), dtype=np.float32), env, view, ro)
 
 
+def test_bump_changes_the_shading_not_the_geometry(ict):
+    """FaceRendererOptions.bump (docs/render.md#bump): the same depth and classes, other normals."""
+    neutral, expression, landmarks = ict
+    maps = furrow.make_fixture_maps(128, 128, 3)
+    view = furrow.FaceView()
+    view.width = view.height = 48
+    ro = furrow.RenderOptions()
+    ro.min_samples = ro.max_samples = 2
+    env = furrow.Environment.constant(np.array([1.0, 1.0, 1.0], dtype=np.float32))
+    outs = []
+    for bump in (False, True):
+        options = furrow.FaceRendererOptions()
+        options.subdivision_level = 1
+        options.uv_materials = ["M_Face"]
+        options.landmark_vertices = list(landmarks)
+        options.bump = bump
+        assert options.bump == bump
+        outs.append(furrow.FaceRenderer(neutral, maps, options).render(np.asarray(expression.positions), env, view, ro))
+    plain, bumped = outs
+    assert np.array_equal(np.asarray(plain["depth"]), np.asarray(bumped["depth"]))
+    assert np.array_equal(np.asarray(plain["segmentation"]), np.asarray(bumped["segmentation"]))
+    assert not np.array_equal(np.asarray(plain["normals"]), np.asarray(bumped["normals"]))
+
+
 def test_tension_settings_per_renderer_and_per_frame(ict):
     """The identity's recorded settings go in FaceRendererOptions.tension; a frame may carry its own:
     strength 0 renders as no wrinkles, and pixel_faces name the base face under each pixel."""
