@@ -109,14 +109,14 @@ TEST_F(CliRender, StrengthZeroRendersAsNoWrinklesByteForByte) {
 TEST_F(CliRender, BumpChangesTheShadingNotTheGeometry) {
   // --bump shades the displacement by bump on the same displaced geometry: the image and the normals
   // change, the depth, the classes and the landmarks do not; the metadata says so.
-  test::expect_ok(render("b0", {"--seed", "3"}));
-  test::expect_ok(render("b1", {"--seed", "3", "--bump"}));
+  test::expect_ok(render("bump0", {"--seed", "3"}));
+  test::expect_ok(render("bump1", {"--seed", "3", "--bump"}));
   for (const char* f : {"depth.exr", "seg.png", "ldmks.txt", "dense_landmarks.npy"})
-    EXPECT_EQ(test::read_text(*tmp_ / "b0" / f), test::read_text(*tmp_ / "b1" / f)) << f;
+    EXPECT_EQ(test::read_text(*tmp_ / "bump0" / f), test::read_text(*tmp_ / "bump1" / f)) << f;
   for (const char* f : {"image.png", "normals.exr"})
-    EXPECT_NE(test::read_text(*tmp_ / "b0" / f), test::read_text(*tmp_ / "b1" / f)) << f;
-  EXPECT_FALSE(nlohmann::json::parse(test::read_text(*tmp_ / "b0" / "metadata.json"))["geometry"]["bump"].get<bool>());
-  EXPECT_TRUE(nlohmann::json::parse(test::read_text(*tmp_ / "b1" / "metadata.json"))["geometry"]["bump"].get<bool>());
+    EXPECT_NE(test::read_text(*tmp_ / "bump0" / f), test::read_text(*tmp_ / "bump1" / f)) << f;
+  EXPECT_FALSE(nlohmann::json::parse(test::read_text(*tmp_ / "bump0" / "metadata.json"))["geometry"]["bump"].get<bool>());
+  EXPECT_TRUE(nlohmann::json::parse(test::read_text(*tmp_ / "bump1" / "metadata.json"))["geometry"]["bump"].get<bool>());
 }
 
 TEST_F(CliRender, TheIdentitysRecordedTensionReachesTheRendererAndExport) {
