@@ -11,7 +11,8 @@
 #
 # Usage: bench/wrinkle_visibility.sh [OUT]        (default build/wrinkle-visibility)
 # Environment: FURROW (the binary), FURROW_DATA (../shared/data), SIZES ("256 512"),
-#              SEVERITIES ("0 0.5 1"), IDENTITIES ("james lps").
+#              SEVERITIES ("0 0.5 1"), IDENTITIES ("james lps"), EVAL_FLAGS (more flags for
+#              `furrow eval wrinkles`, e.g. "--bump --subdivision 1"; "" by default).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 F=${FURROW:-build/apps/furrow/furrow}
@@ -20,6 +21,7 @@ OUT=${1:-build/wrinkle-visibility}
 SIZES=${SIZES:-"256 512"}
 SEVERITIES=${SEVERITIES:-"0 0.5 1"}
 IDENTITIES=${IDENTITIES:-"james lps"}
+read -r -a EVAL_EXTRA <<< "${EVAL_FLAGS:-}"
 ICT=$D/ict-facekit/FaceXModel
 [[ -x $F ]] || { echo "error: $F is not built (scripts/build.sh)" >&2; exit 1; }
 [[ -d $ICT ]] || { echo "error: $ICT does not exist (give FURROW_DATA)" >&2; exit 1; }
@@ -42,7 +44,7 @@ for id in $IDENTITIES; do
     for size in $SIZES; do
       echo "== $id, severity $sev, $size px" >&2
       "$F" eval wrinkles --identity "$OUT/$id-s$sev" --model "$ICT" --size "$size" --spp 64 --env studio \
-        --groups forehead glabella crows_feet eyelids nasolabial --quiet --force \
+        --groups forehead glabella crows_feet eyelids nasolabial "${EVAL_EXTRA[@]}" --quiet --force \
         -o "$OUT/$id-s$sev-$size.json" > "$OUT/$id-s$sev-$size.txt"
       cat "$OUT/$id-s$sev-$size.txt"
     done

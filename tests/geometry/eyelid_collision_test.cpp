@@ -263,7 +263,9 @@ TEST(EyelidClosure, ABlinkLeftOpenIsSealed) {
       std::printf("[eyelid closure]   %d-%d: %.3f cm apart, was %.3f; upper - lower height %.3f cm\n", u, l, gap(p, a, b),
                   gap(before, a, b), p(a, 1) - p(b, 1));
       const double height = before(a, 1) - before(b, 1);
-      if (height > 0.05) EXPECT_LT(p(a, 1) - p(b, 1), 0.15 * height) << "landmark " << u << " comes down to " << l;
+      if (height > 0.05) {
+        EXPECT_LT(p(a, 1) - p(b, 1), 0.15 * height) << "landmark " << u << " comes down to " << l;
+      }
     }
     // the lids only: nothing moves farther than 0.12 D from an eye's landmarks, nor by more than 0.05 D
     const double D = gap(m.neutral.positions, m.ibug[36], m.ibug[45]);

@@ -96,7 +96,9 @@ TEST(FaceRegions, EachRegionIsWhereTheAnatomyPutsIt) {
     const FaceRegion& glabella = *f.regions.find("glabella");
     ASSERT_TRUE(line.is_line());
     for (std::size_t v = 0; v < line.weight.size(); ++v)
-      if (line.weight[v] > 0) EXPECT_GT(glabella.weight[v], 0.0f) << name << ": vertex " << v << " outside the glabella";
+      if (line.weight[v] > 0) {
+        EXPECT_GT(glabella.weight[v], 0.0f) << name << ": vertex " << v << " outside the glabella";
+      }
   }
   // the line regions carry their centre-line distance, small inside
   const FaceRegion& fold = *f.regions.find("nasolabial_left");
