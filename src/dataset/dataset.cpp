@@ -512,6 +512,7 @@ struct Shared {
       FaceRendererOptions o;
       o.subdivision_level = config.subdivision;
       o.max_auto_level = config.max_level;
+      o.bump = config.bump;
       o.uv_materials = id.uv_materials;
       o.landmark_vertices = ibug68;
       o.synthesis.tension = id.tension;
@@ -673,7 +674,8 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
                    {"nonfinite_samples", r.image.nonfinite_samples}};
     j["geometry"] = {{"subdivision_level", prepared.subdivision_level},
                      {"eyelid_vertices_moved", prepared.eyelid_vertices_moved},
-                     {"eyelid_vertices_closed", prepared.eyelid_vertices_closed}};
+                     {"eyelid_vertices_closed", prepared.eyelid_vertices_closed},
+                     {"bump", c.bump}};
     json pts = json::array();
     for (Index k = 0; k < r.landmarks.pixels.rows(); ++k)
       pts.push_back({{"x", r.landmarks.pixels(k, 0)}, {"y", r.landmarks.pixels(k, 1)}, {"visible", r.landmarks.visible[k] != 0},

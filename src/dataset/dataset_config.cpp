@@ -66,6 +66,12 @@ public:
       fail(key(k), std::to_string(i) + " is out of range: expected " + std::to_string(lo) + " to " + std::to_string(hi));
     return i;
   }
+  bool flag(const std::string& k, bool def) {
+    const json* v = get(k);
+    if (!v) return def;
+    if (!v->is_boolean()) fail(key(k), "expected true or false, got " + std::string(v->type_name()) + " " + v->dump());
+    return v->get<bool>();
+  }
   std::string string(const std::string& k, const std::string& def, bool required = false) {
     const json* v = get(k, required);
     if (!v) return def;
@@ -248,6 +254,7 @@ DatasetConfig parse_dataset_config(std::string_view text, const std::string& sou
       }
     }
     c.max_level = static_cast<int>(w.integer("max_level", 2, 0, 4));
+    c.bump = w.flag("bump", false);
     DatasetTension& t = c.tension;
     if (w.has("strength")) t.strength = w.range("strength", {}, -1e6, 1e6);
     if (w.has("strength_scale")) t.strength_scale = w.range("strength_scale", {}, 0.0, 1e6);
@@ -359,7 +366,7 @@ std::string canonical_json(const DatasetConfig& c) {
   }
   const char* ab = c.ablation == Ablation::full ? "full" : c.ablation == Ablation::none ? "none"
                   : c.ablation == Ablation::albedo ? "albedo" : "displacement";
-  j["wrinkles"] = {{"ablation", ab}, {"max_level", c.max_level}};
+  j["wrinkles"] = {{"ablation", ab}, {"max_level", c.max_level}, {"bump", c.bump}};
   if (c.subdivision < 0) j["wrinkles"]["subdivision"] = "auto";
   else j["wrinkles"]["subdivision"] = c.subdivision;
   // The tension keys only when set: absent means "the identity's", not a default value.

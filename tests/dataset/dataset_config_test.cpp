@@ -60,7 +60,7 @@ TEST(DatasetConfig, FullConfigRoundTripsThroughCanonicalJson) {
   j["samples_per_identity"] = 5;
   j["landmarks"] = "lm.json";
   j["expression"] = {{"source", "prior"}, {"shapes", {"jawOpen", "eyeBlink_L"}}, {"neutral_share", 0.25}};
-  j["wrinkles"] = {{"ablation", "displacement"}, {"subdivision", 1}, {"max_level", 2}};
+  j["wrinkles"] = {{"ablation", "displacement"}, {"subdivision", 1}, {"max_level", 2}, {"bump", true}};
   j["pose"] = {{"yaw", {{"sigma_deg", 10}, {"limit_deg", 30}}}};
   j["camera"] = {{"fov_deg", {20, 40}}, {"fill", 0.5}};
   j["lighting"] = {{"environments", {"studio", "hdr/room.exr"}}, {"rotation_deg", {-90, 90}}, {"strength", {0.5, 2}}};
@@ -70,6 +70,7 @@ TEST(DatasetConfig, FullConfigRoundTripsThroughCanonicalJson) {
   EXPECT_EQ(c.shapes.size(), 2u);
   EXPECT_EQ(c.ablation, Ablation::displacement);
   EXPECT_EQ(c.subdivision, 1);
+  EXPECT_TRUE(c.bump);
   EXPECT_DOUBLE_EQ(c.fov_deg.low, 20);
   EXPECT_DOUBLE_EQ(c.fill.low, 0.5);
   EXPECT_DOUBLE_EQ(c.fill.high, 0.5);
@@ -154,6 +155,7 @@ TEST(DatasetConfig, RejectsImpossibleValuesNamingTheKey) {
       {"wrinkles.ablation", {{"wrinkles", {{"ablation", "some"}}}}},
       {"wrinkles.subdivision", {{"wrinkles", {{"subdivision", 9}}}}},
       {"wrinkles.max_level", {{"wrinkles", {{"max_level", -1}}}}},
+      {"wrinkles.bump", {{"wrinkles", {{"bump", 1}}}}},
       {"pose.roll.limit_deg", {{"pose", {{"roll", {{"limit_deg", 0}}}}}}},
       {"pose.yaw.sigma_deg", {{"pose", {{"yaw", {{"sigma_deg", -1}}}}}}},
       {"camera.fov_deg", {{"camera", {{"fov_deg", 120}}}}},
