@@ -424,7 +424,7 @@ struct Shared {
   const DatasetConfig& config;
   FaceModel model;
   std::vector<Index> ibug68;
-  std::vector<ImageF> environments;
+  std::vector<Environment> environments;  // built once each (pixels and sampling tables); with() per sample
   std::vector<std::string> capture_sources;
   std::unique_ptr<SampleDrawer> drawer;
   std::optional<std::vector<Index>> vertex_mask;  ///< wrinkles.vertex_mask, read once
@@ -560,7 +560,7 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
               c.identities[s.library_entry] + " has " + std::to_string(identity->neutral.rows()));
   positions += identity->neutral;
 
-  const Environment env(sh.environments[s.environment], static_cast<float>(s.env_strength), s.env_rotation_deg);
+  const Environment env = sh.environments[s.environment].with(static_cast<float>(s.env_strength), s.env_rotation_deg);
   RenderOptions ro;
   ro.min_samples = c.min_spp;
   ro.max_samples = c.spp;
@@ -791,7 +791,7 @@ GenerateResult generate_dataset(const DatasetConfig& config, const fs::path& out
   for (const std::string& e : config.environments) {
     ImageF map = read_image_float(environment_path(e)).image;
     map.color_space = ColorSpace::linear;
-    sh.environments.push_back(std::move(map));
+    sh.environments.emplace_back(map);
   }
 
   // --- the folder: new, or this config's ---

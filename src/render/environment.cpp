@@ -32,7 +32,7 @@ Environment Environment::constant(const Eigen::Vector3f& radiance) {
 }
 
 Environment::Environment(const ImageF& map, float strength, double rotation_deg)
-    : width_(map.width), height_(map.height), strength_(strength), rotation_deg_(rotation_deg) {
+    : width_(map.width), height_(map.height) {
   require(map.width >= 2 && map.height >= 2, "environment: the map must be at least 2 x 2 pixels, got " +
                                                   std::to_string(map.width) + " x " + std::to_string(map.height));
   require(map.channels == 3 || map.channels == 4,
@@ -40,14 +40,11 @@ Environment::Environment(const ImageF& map, float strength, double rotation_deg)
   require(map.pixels.size() == static_cast<std::size_t>(map.width) * map.height * map.channels,
           "environment: pixel buffer size does not match its header");
   require(map.color_space != ColorSpace::data, "environment: the map must be colour (linear RGB), not data");
-  require(std::isfinite(strength) && strength >= 0, "environment: strength must be finite and >= 0");
-  require(std::isfinite(rotation_deg), "environment: rotation must be finite");
-  const double r = rotation_deg * kPi / 180.0;
-  cos_rot_ = std::cos(r);
-  sin_rot_ = std::sin(r);
+  *this = with_tables(strength, rotation_deg);  // validates strength and rotation before the tables are built
 
+  auto t = std::make_shared<Tables>();
   const Index w = width_, h = height_;
-  rgb_.resize(static_cast<std::size_t>(w) * h * 3);
+  t->rgb.resize(static_cast<std::size_t>(w) * h * 3);
   for (Index y = 0; y < h; ++y)
     for (Index x = 0; x < w; ++x)
       for (Index c = 0; c < 3; ++c) {
@@ -58,18 +55,22 @@ Environment::Environment(const ImageF& map, float strength, double rotation_deg)
           return "environment: pixel (" + std::to_string(x) + ", " + std::to_string(y) + ") channel " +
                  std::to_string(c) + " is not finite";
         });
-        rgb_[(static_cast<std::size_t>(y) * w + x) * 3 + c] = std::max(v, 0.0f) * strength;
+        t->rgb[(static_cast<std::size_t>(y) * w + x) * 3 + c] = std::max(v, 0.0f);
       }
+  const auto texel_at = [&](Index y, Index x) -> Eigen::Vector3f {
+    const float* p = &t->rgb[(static_cast<std::size_t>(y) * w + x) * 3];
+    return {p[0], p[1], p[2]};
+  };
 
   // Cell weights: the luminance of the bilinear lookup at each half-pixel cell's centre (the cell lies
   // in one bilinear patch, so that is its mean) x sin(theta) of the cell row's centre, floored at a
   // small fraction of the mean so that every direction keeps a non-zero density.
   std::vector<double> lum(static_cast<std::size_t>(w) * h);
   for (Index y = 0; y < h; ++y)
-    for (Index x = 0; x < w; ++x) lum[static_cast<std::size_t>(y) * w + x] = luminance(texel(y, x));
-  cells_x_ = 2 * w;
-  cells_y_ = 2 * h;
-  const Index cw = cells_x_, ch = cells_y_;
+    for (Index x = 0; x < w; ++x) lum[static_cast<std::size_t>(y) * w + x] = luminance(texel_at(y, x));
+  t->cells_x = 2 * w;
+  t->cells_y = 2 * h;
+  const Index cw = t->cells_x, ch = t->cells_y;
   // A cell's centre is a quarter pixel from its pixel's centre, towards the neighbour (xn, yn) on its
   // side: the bilinear weights there are 9/16, 3/16, 3/16 and 1/16.
   const auto lum_at = [&](Index y, Index x) { return lum[static_cast<std::size_t>(y) * w + x]; };
@@ -93,9 +94,9 @@ Environment::Environment(const ImageF& map, float strength, double rotation_deg)
       v = std::max(v, floor_w * sin_theta);
     }
   }
-  row_cdf_.assign(ch + 1, 0.0);
-  col_cdf_.assign(static_cast<std::size_t>(ch) * (cw + 1), 0.0f);
-  cell_density_.assign(static_cast<std::size_t>(cw) * ch, 0.0f);
+  t->row_cdf.assign(ch + 1, 0.0);
+  t->col_cdf.assign(static_cast<std::size_t>(ch) * (cw + 1), 0.0f);
+  t->cell_density.assign(static_cast<std::size_t>(cw) * ch, 0.0f);
   std::vector<double> cdf(cw + 1);
   double sum = 0;
   for (Index cy = 0; cy < ch; ++cy) {
@@ -105,17 +106,39 @@ Environment::Environment(const ImageF& map, float strength, double rotation_deg)
       row += weight[static_cast<std::size_t>(cy) * cw + cx];
       cdf[cx + 1] = row;
     }
-    float* cc = &col_cdf_[static_cast<std::size_t>(cy) * (cw + 1)];
+    float* cc = &t->col_cdf[static_cast<std::size_t>(cy) * (cw + 1)];
     for (Index cx = 0; cx < cw; ++cx) cc[cx] = static_cast<float>(cdf[cx] / row);
     cc[cw] = 1.0f;
     sum += row;
-    row_cdf_[cy + 1] = sum;
+    t->row_cdf[cy + 1] = sum;
   }
   // density over (u, v) in [0,1]^2 is probability x cells, and dω = 2 pi^2 cos(lat) du dv
   const double to_density = static_cast<double>(cw) * ch / (2 * kPi * kPi * sum);
-  for (std::size_t k = 0; k < weight.size(); ++k) cell_density_[k] = static_cast<float>(weight[k] * to_density);
-  for (Index cy = 1; cy <= ch; ++cy) row_cdf_[cy] /= sum;
-  row_cdf_[ch] = 1.0;
+  for (std::size_t k = 0; k < weight.size(); ++k) t->cell_density[k] = static_cast<float>(weight[k] * to_density);
+  for (Index cy = 1; cy <= ch; ++cy) t->row_cdf[cy] /= sum;
+  t->row_cdf[ch] = 1.0;
+  tables_ = std::move(t);
+}
+
+Environment Environment::with_tables(float strength, double rotation_deg) const {
+  require(std::isfinite(strength) && strength >= 0, "environment: strength must be finite and >= 0");
+  require(std::isfinite(rotation_deg), "environment: rotation must be finite");
+  Environment e;
+  e.width_ = width_;
+  e.height_ = height_;
+  e.tables_ = tables_;
+  e.constant_ = constant_;
+  e.strength_ = strength;
+  e.rotation_deg_ = rotation_deg;
+  const double r = rotation_deg * kPi / 180.0;
+  e.cos_rot_ = std::cos(r);
+  e.sin_rot_ = std::sin(r);
+  return e;
+}
+
+Environment Environment::with(float strength, double rotation_deg) const {
+  require(!is_constant(), "environment: with() needs a map, not a constant radiance");
+  return with_tables(strength, rotation_deg);
 }
 
 Eigen::Vector2d Environment::map_coordinates(const Eigen::Vector3d& d_world) const {
@@ -148,15 +171,16 @@ Eigen::Vector3f Environment::lookup(const Eigen::Vector2d& uv) const {
   x1 = ((x1 % width_) + width_) % width_;
   y0 = std::clamp<Index>(y0, 0, height_ - 1);
   y1 = std::clamp<Index>(y1, 0, height_ - 1);
-  return (1 - ty) * ((1 - tx) * texel(y0, x0) + tx * texel(y0, x1)) + ty * ((1 - tx) * texel(y1, x0) + tx * texel(y1, x1));
+  return strength_ * ((1 - ty) * ((1 - tx) * texel(y0, x0) + tx * texel(y0, x1)) + ty * ((1 - tx) * texel(y1, x0) + tx * texel(y1, x1)));
 }
 
 double Environment::density(const Eigen::Vector2d& uv) const {
-  const Index x = std::clamp<Index>(static_cast<Index>(uv.x() * cells_x_), 0, cells_x_ - 1);
-  const Index y = std::clamp<Index>(static_cast<Index>((1.0 - uv.y()) * cells_y_), 0, cells_y_ - 1);
+  const Index nx = tables_->cells_x, ny = tables_->cells_y;
+  const Index x = std::clamp<Index>(static_cast<Index>(uv.x() * nx), 0, nx - 1);
+  const Index y = std::clamp<Index>(static_cast<Index>((1.0 - uv.y()) * ny), 0, ny - 1);
   const double cos_lat = std::cos((uv.y() - 0.5) * kPi);
   if (cos_lat <= 1e-12) return 0.0;
-  return cell_density_[static_cast<std::size_t>(y) * cells_x_ + x] / cos_lat;
+  return tables_->cell_density[static_cast<std::size_t>(y) * nx + x] / cos_lat;
 }
 
 Eigen::Vector3f Environment::eval(const Eigen::Vector3d& d) const {
@@ -190,17 +214,19 @@ EnvironmentSample Environment::sample(double u1, double u2) const {
     s.pdf = 1.0 / (4 * kPi);
     return s;
   }
-  const Index y = find_interval(row_cdf_.data(), cells_y_, u1);
-  const double ry = (u1 - row_cdf_[y]) / std::max(row_cdf_[y + 1] - row_cdf_[y], 1e-300);
-  const float* cc = &col_cdf_[static_cast<std::size_t>(y) * (cells_x_ + 1)];
-  const Index x = find_interval(cc, cells_x_, u2);
+  const Tables& t = *tables_;
+  const Index nx = t.cells_x, ny = t.cells_y;
+  const Index y = find_interval(t.row_cdf.data(), ny, u1);
+  const double ry = (u1 - t.row_cdf[y]) / std::max(t.row_cdf[y + 1] - t.row_cdf[y], 1e-300);
+  const float* cc = &t.col_cdf[static_cast<std::size_t>(y) * (nx + 1)];
+  const Index x = find_interval(cc, nx, u2);
   const double rx = (u2 - cc[x]) / std::max(static_cast<double>(cc[x + 1]) - cc[x], 1e-300);
-  const double u = (x + std::clamp(rx, 0.0, 1.0 - 1e-9)) / cells_x_;
-  const double v = 1.0 - (y + std::clamp(ry, 0.0, 1.0 - 1e-9)) / cells_y_;
+  const double u = (x + std::clamp(rx, 0.0, 1.0 - 1e-9)) / nx;
+  const double v = 1.0 - (y + std::clamp(ry, 0.0, 1.0 - 1e-9)) / ny;
   s.direction = direction(u, v);
   s.radiance = lookup({u, v});
   const double cos_lat = std::cos((v - 0.5) * kPi);
-  s.pdf = cos_lat > 1e-12 ? cell_density_[static_cast<std::size_t>(y) * cells_x_ + x] / cos_lat : 0.0;
+  s.pdf = cos_lat > 1e-12 ? t.cell_density[static_cast<std::size_t>(y) * nx + x] / cos_lat : 0.0;
   return s;
 }
 

@@ -116,6 +116,37 @@ TEST(Environment, SamplesFollowTheBilinearLookupAroundALamp) {
   EXPECT_GT(e.pdf(beside), 0.1 * e.pdf(e.direction((20 + 0.5) / 64.0, 1 - (12 + 0.5) / 32.0)));
 }
 
+// with() shares the map's pixels and tables and gives, bit for bit, what a fresh construction at that
+// strength and rotation gives: the same radiance, density and samples.
+TEST(Environment, WithIsAFreshConstructionAtAnotherStrengthAndRotation) {
+  const ImageF m = gradient_map(32, 16);
+  const Environment base(m);
+  std::mt19937_64 g(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (const auto& [strength, rotation] : {std::pair{1.0f, 0.0}, {0.37f, 123.0}, {2.5f, -40.0}, {0.0f, 10.0}}) {
+    const Environment fresh(m, strength, rotation);
+    const Environment shared = base.with(strength, rotation);
+    EXPECT_EQ(shared.strength(), strength);
+    EXPECT_EQ(shared.rotation_deg(), rotation);
+    for (int i = 0; i < 200; ++i) {
+      const Eigen::Vector3d d = uniform_sphere(g);
+      ASSERT_EQ(fresh.eval(d), shared.eval(d));
+      ASSERT_EQ(fresh.pdf(d), shared.pdf(d));
+      const double u1 = u(g), u2 = u(g);
+      const EnvironmentSample a = fresh.sample(u1, u2), b = shared.sample(u1, u2);
+      ASSERT_EQ(a.direction, b.direction);
+      ASSERT_EQ(a.radiance, b.radiance);
+      ASSERT_EQ(a.pdf, b.pdf);
+    }
+    // the radiance scales with the strength, the density does not
+    const Eigen::Vector3d d(0.3, 0.5, -0.81);
+    EXPECT_NEAR(fresh.eval(d).x(), strength * Environment(m, 1.0f, rotation).eval(d).x(), 1e-6f * (1 + strength));
+    EXPECT_EQ(fresh.pdf(d), Environment(m, 1.0f, rotation).pdf(d));
+  }
+  test::expect_invalid([&] { (void)base.with(-1.0f, 0.0); }, "strength");
+  test::expect_invalid([&] { (void)Environment::constant({1, 1, 1}).with(1.0f, 0.0); }, "needs a map");
+}
+
 TEST(Environment, ConstantAndBadMaps) {
   const Environment c = Environment::constant({0.5f, 0.5f, 0.5f});
   EXPECT_NEAR(c.pdf({0, 1, 0}), 1 / (4 * M_PI), 1e-15);

@@ -23,6 +23,7 @@
 
 #include <Eigen/Core>
 
+#include <memory>
 #include <vector>
 
 namespace furrow {
@@ -43,6 +44,13 @@ public:
   /// are read as 0 (lossy EXR compression leaves tiny ones: Blender's studio.exr has -3e-6).
   /// `strength` multiplies every value. \throws InvalidInput naming the non-finite pixel, or the size.
   Environment(const ImageF& map, float strength = 1.0f, double rotation_deg = 0.0);
+
+  /// The same map at another strength and rotation: shares this one's pixels and sampling tables (a
+  /// dataset builds each environment once and draws strength and rotation per sample), and gives
+  /// exactly what Environment(map, strength, rotation_deg) gives. The tables depend on the map only:
+  /// the sampling density is the map's luminance, whatever the strength. \throws InvalidInput as the
+  /// constructor for a bad strength or rotation.
+  Environment with(float strength, double rotation_deg) const;
 
   /// Radiance arriving from direction `d` (unit, world space).
   Eigen::Vector3f eval(const Eigen::Vector3d& d) const;
@@ -65,22 +73,27 @@ public:
 
 private:
   Environment() = default;
+  Environment with_tables(float strength, double rotation_deg) const;  // this one's tables, shared
   Eigen::Vector3f texel(Index y, Index x) const {
-    const float* p = &rgb_[(static_cast<std::size_t>(y) * width_ + x) * 3];
+    const float* p = &tables_->rgb[(static_cast<std::size_t>(y) * width_ + x) * 3];
     return {p[0], p[1], p[2]};
   }
+  // The map's pixels and sampling tables, shared by every strength and rotation of it.
+  struct Tables {
+    std::vector<float> rgb;              // H x W x 3, linear, negatives read as 0; strength not applied
+    Index cells_x = 0, cells_y = 0;      // the sampling grid: 2W x 2H half-pixel cells
+    std::vector<double> row_cdf;         // cells_y + 1
+    std::vector<float> col_cdf;          // cells_y x (cells_x + 1); float: 8 MB, not 16, for 1024 x 512
+    std::vector<float> cell_density;     // cells_y x cells_x: probability x cells / (2 pi^2)
+  };
   Eigen::Vector3f lookup(const Eigen::Vector2d& uv) const;  // bilinear at map coordinates
   double density(const Eigen::Vector2d& uv) const;           // pdf per solid angle at map coordinates
 
   Index width_ = 0, height_ = 0;
-  std::vector<float> rgb_;              // H x W x 3, strength applied
-  float strength_ = 1.0f;
+  std::shared_ptr<const Tables> tables_;
+  float strength_ = 1.0f;               // applied at each lookup
   double rotation_deg_ = 0.0, cos_rot_ = 1.0, sin_rot_ = 0.0;
   Eigen::Vector3f constant_ = Eigen::Vector3f::Zero();
-  Index cells_x_ = 0, cells_y_ = 0;     // the sampling grid: 2W x 2H half-pixel cells
-  std::vector<double> row_cdf_;         // cells_y + 1
-  std::vector<float> col_cdf_;          // cells_y x (cells_x + 1); float: 8 MB, not 16, for 1024 x 512
-  std::vector<float> cell_density_;     // cells_y x cells_x: probability x cells / (2 pi^2)
 };
 
 }  // namespace furrow
