@@ -2,7 +2,11 @@
 #include <furrow/geometry/primitives.h>
 #include <furrow/geometry/topology.h>
 
+#include "support/expect.h"
+
 #include <gtest/gtest.h>
+
+#include <cmath>
 
 namespace furrow {
 namespace {
@@ -28,7 +32,9 @@ TEST(Topology, CsrRowsAreSortedAndPointAtTheirEdges) {
   const EdgeTopology t = build_edge_topology(m);
   for (Index v = 0; v < m.vertex_count(); ++v) {
     for (Index k = t.offsets[v]; k < t.offsets[v + 1]; ++k) {
-      if (k > t.offsets[v]) EXPECT_LT(t.neighbors[k - 1], t.neighbors[k]);
+      if (k > t.offsets[v]) {
+        EXPECT_LT(t.neighbors[k - 1], t.neighbors[k]);
+      }
       const auto e = t.edges[t.incident_edges[k]];
       EXPECT_TRUE((e[0] == v && e[1] == t.neighbors[k]) || (e[1] == v && e[0] == t.neighbors[k]));
     }
@@ -52,6 +58,40 @@ TEST(Topology, OutOfRangeVertexThrows) {
   Mesh m = cube();
   m.face_vertices[5] = 99;
   EXPECT_THROW(build_edge_topology(m), InvalidInput);
+}
+
+// Shortest edge paths on a 4 x 3 grid of unit quads (vertex (i, j) = j * 5 + i): distances are grid
+// distances (i + j) from the corner, the path runs along edges, a blocked column detours, each vertex
+// knows its nearest source.
+TEST(EdgeDistances, GridDistancesPathsAndBlockedVertices) {
+  const Mesh m = make_grid(4, 3, 4.0f, 3.0f);
+  const EdgeTopology t = build_edge_topology(m);
+  const auto id = [](int i, int j) { return static_cast<Index>(j * 5 + i); };
+  std::vector<Index> source;
+  const std::vector<double> d = edge_distances(m.positions, t, {id(0, 0), id(4, 3)}, {}, nullptr, &source);
+  for (int j = 0; j <= 3; ++j)
+    for (int i = 0; i <= 4; ++i) {
+      const double to_first = i + j, to_second = (4 - i) + (3 - j);
+      EXPECT_NEAR(d[static_cast<std::size_t>(id(i, j))], std::min(to_first, to_second), 1e-6) << i << ", " << j;
+      if (to_first != to_second) {
+        EXPECT_EQ(source[static_cast<std::size_t>(id(i, j))], to_first < to_second ? id(0, 0) : id(4, 3));
+      }
+    }
+  const std::vector<Index> path = edge_path(m.positions, t, id(0, 0), id(4, 0));
+  ASSERT_EQ(path.size(), 5u);
+  EXPECT_EQ(path.front(), id(0, 0));
+  EXPECT_EQ(path.back(), id(4, 0));
+  // column 2 blocked except its top vertex: the way along the bottom row goes over the top
+  std::vector<char> allowed(static_cast<std::size_t>(m.vertex_count()), 1);
+  for (int j = 0; j < 3; ++j) allowed[static_cast<std::size_t>(id(2, j))] = 0;
+  EXPECT_NEAR(edge_distances(m.positions, t, {id(0, 0)}, allowed)[static_cast<std::size_t>(id(4, 0))], 4 + 2 * 3, 1e-6);
+  EXPECT_EQ(edge_path(m.positions, t, id(0, 0), id(4, 0), allowed).size(), 11u);
+  allowed[static_cast<std::size_t>(id(2, 3))] = 0;  // now cut off
+  EXPECT_TRUE(std::isinf(edge_distances(m.positions, t, {id(0, 0)}, allowed)[static_cast<std::size_t>(id(4, 0))]));
+  EXPECT_EQ(edge_path(m.positions, t, id(0, 0), id(4, 0), allowed), std::vector<Index>{id(0, 0)});
+  test::expect_invalid([&] { edge_distances(m.positions, t, {99}); }, "source vertex 99");
+  test::expect_invalid([&] { edge_distances(m.positions, t, {0}, std::vector<char>(3, 1)); }, "allowed flags have 3 entries");
+  test::expect_invalid([&] { edge_distances(m.positions.topRows(4), t, {0}); }, "4 positions for a topology of 20");
 }
 
 }  // namespace
