@@ -27,10 +27,14 @@ TEST(TensionCsv, AbsentEntriesAreEmptyAndDoublesRoundTrip) {
     EXPECT_EQ(*t.column("t_initial")[v], r.initial(v));
     EXPECT_EQ(t.column("t_stretch")[v].has_value(), bool(r.in_stretch[v]));
     EXPECT_EQ(t.column("t_compress")[v].has_value(), bool(r.in_compress[v]));
-    if (r.in_stretch[v]) EXPECT_EQ(*t.column("t_stretch")[v], r.stretch[v]);
+    if (r.in_stretch[v]) {
+      EXPECT_EQ(*t.column("t_stretch")[v], r.stretch[v]);
+    }
     EXPECT_EQ(*t.column("t_merged")[v], r.merged[v]);
     EXPECT_EQ(t.column("w_stretch")[v].has_value(), bool(r.in_mask[v]));
-    if (r.in_mask[v]) EXPECT_EQ(static_cast<float>(*t.column("w_compress")[v]), r.w_compress[v]);
+    if (r.in_mask[v]) {
+      EXPECT_EQ(static_cast<float>(*t.column("w_compress")[v]), r.w_compress[v]);
+    }
   }
 }
 

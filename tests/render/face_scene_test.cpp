@@ -53,8 +53,11 @@ TEST(FaceScene, CorneasLetTheIrisShowThrough) {
   EXPECT_EQ(m.material_names[before], "M_ScleraLeft_Cornea");
   EXPECT_GT(moved, 20);
   EXPECT_LT(moved, 800) << "the front cap only: each sclera has 800 faces";
-  for (const SurfaceMaterial& s : face_materials(m, nullptr))
-    if (s.name.find("Cornea") != std::string::npos) EXPECT_FALSE(s.visible);
+  for (const SurfaceMaterial& s : face_materials(m, nullptr)) {
+    if (s.name.find("Cornea") != std::string::npos) {
+      EXPECT_FALSE(s.visible);
+    }
+  }
   // seen from the front, the centre of each eye is now iris, not sclera
   const RenderScene scene(m, face_materials(m, nullptr));
   FaceLandmarkVertices lm;
