@@ -23,8 +23,7 @@ import numpy as np
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
-sys.path.insert(0, str(HERE))
-from bench_meshes import read_obj  # noqa: E402
+from obj_mesh import read_obj  # noqa: E402
 shared = pathlib.Path(os.environ.get("FURROW_SHARED", HERE.parents[2] / "shared"))
 REF = shared / "reference" / "mesh-tension"
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []

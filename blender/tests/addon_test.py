@@ -24,7 +24,9 @@ import bpy
 import numpy as np
 
 HERE = pathlib.Path(__file__).resolve().parent
-ADDON_PARENT = HERE.parent  # blender/, which holds furrow_tension/
+ADDON_PARENT = HERE.parent  # blender/, which holds furrow_tension/ and obj_mesh.py
+sys.path.insert(0, str(ADDON_PARENT))
+from obj_mesh import read_obj  # noqa: E402
 
 failures = []
 
@@ -46,23 +48,12 @@ REF = shared_dir() / "reference" / "mesh-tension"
 CLI = os.environ.get("FURROW_CLI", "")
 
 
-def read_obj(path):
-    verts, faces = [], []
-    for line in open(path):
-        if line.startswith("v "):
-            verts.append(tuple(float(x) for x in line.split()[1:4]))
-        elif line.startswith("f "):
-            faces.append([int(x.split("/")[0]) - 1 for x in line.split()[1:]])
-    return verts, faces
-
-
 def read_csv(path):
     with open(path, newline="") as f:
         return list(csv.DictReader(f))
 
 
 def enable_addon():
-    sys.path.insert(0, str(ADDON_PARENT))
     bpy.ops.preferences.addon_enable(module="furrow_tension")
     import furrow_tension  # noqa: F401  (enabled above)
     return sys.modules["furrow_tension.engine"]

@@ -18,13 +18,13 @@ namespace {
 py::array points_array(const MatrixX2dR& p) {
   py::array_t<double> a({static_cast<py::ssize_t>(p.rows()), static_cast<py::ssize_t>(2)});
   std::copy(p.data(), p.data() + p.size(), a.mutable_data());
-  return std::move(a);
+  return a;
 }
 
 py::array visible_array(const std::vector<std::uint8_t>& v) {
   py::array_t<bool> a(static_cast<py::ssize_t>(v.size()));
   for (std::size_t i = 0; i < v.size(); ++i) a.mutable_data()[i] = v[i] != 0;
-  return std::move(a);
+  return a;
 }
 
 }  // namespace

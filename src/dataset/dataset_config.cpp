@@ -366,7 +366,8 @@ std::string canonical_json(const DatasetConfig& c) {
   }
   const char* ab = c.ablation == Ablation::full ? "full" : c.ablation == Ablation::none ? "none"
                   : c.ablation == Ablation::albedo ? "albedo" : "displacement";
-  j["wrinkles"] = {{"ablation", ab}, {"max_level", c.max_level}, {"bump", c.bump}};
+  j["wrinkles"] = {{"ablation", ab}, {"max_level", c.max_level}};
+  if (c.bump) j["wrinkles"]["bump"] = true;  // only when set: a config without it keeps its text
   if (c.subdivision < 0) j["wrinkles"]["subdivision"] = "auto";
   else j["wrinkles"]["subdivision"] = c.subdivision;
   // The tension keys only when set: absent means "the identity's", not a default value.

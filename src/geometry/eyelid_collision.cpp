@@ -105,19 +105,18 @@ EyelidClosure::EyelidClosure(const Mesh& rest, const std::vector<Index>& ibug68,
     eye.overlap = o.overlap * D;
     const auto margin = [&](std::initializer_list<int> chain, const char* which) {
       Margin m;
-      const std::vector<int> c(chain);
-      for (std::size_t i = 0; i + 1 < c.size(); ++i) {
-        std::vector<char> allowed = skin;
-        allowed[static_cast<std::size_t>(L(c[i + 1]))] = 1;
-        const std::vector<Index> path = edge_path(rest.positions, topology, L(c[i]), L(c[i + 1]), allowed);
-        require(path.size() > 1 || L(c[i]) == L(c[i + 1]),
-                std::string("eyelid closure: the skin's edges do not join the ") + which + " lid's landmarks " +
-                    std::to_string(c[i]) + " and " + std::to_string(c[i + 1]));
-        for (Index v : path)
-          if (std::find(m.vertices.begin(), m.vertices.end(), v) == m.vertices.end()) m.vertices.push_back(v);
+      std::vector<Index> landmarks;
+      std::string names;
+      for (int c : chain) {
+        landmarks.push_back(L(c));
+        if (!names.empty()) names += '-';
+        names += std::to_string(c);
       }
+      const std::vector<Index> path = edge_path_through(rest.positions, topology, landmarks, skin);
+      require(!path.empty(), std::string("eyelid closure: the skin's edges do not join the ") + which +
+                                 " lid's landmarks " + names);
       std::vector<std::pair<double, Index>> sorted;
-      for (Index v : m.vertices) sorted.push_back({std::clamp((P(v) - a).dot(axis) / len2, 0.0, 1.0), v});
+      for (Index v : path) sorted.push_back({std::clamp((P(v) - a).dot(axis) / len2, 0.0, 1.0), v});
       std::sort(sorted.begin(), sorted.end());
       m.vertices.clear();
       for (const auto& [t, v] : sorted) {
@@ -134,8 +133,8 @@ EyelidClosure::EyelidClosure(const Mesh& rest, const std::vector<Index>& ibug68,
       for (Index v : m->vertices)
         if (v != L(k.c0) && v != L(k.c1)) sources.push_back(v);
     std::vector<Index> source;
-    const std::vector<double> dist = edge_distances(rest.positions, topology, sources, skin, nullptr, &source);
     const double reach = o.falloff * D;
+    const std::vector<double> dist = edge_distances(rest.positions, topology, sources, skin, nullptr, &source, reach);
     for (Index v = 0; v < vertex_count_; ++v) {
       const double d = dist[static_cast<std::size_t>(v)];
       if (!(d < reach) || !skin[static_cast<std::size_t>(v)] || v == L(k.c0) || v == L(k.c1)) continue;

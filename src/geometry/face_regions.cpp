@@ -293,13 +293,12 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
     std::vector<char> allowed(static_cast<std::size_t>(nv), 0);
     for (Index v = 0; v < nv; ++v) allowed[static_cast<std::size_t>(v)] = lid.weight[static_cast<std::size_t>(v)] > 0;
     const int first = eye.outer < eye.inner ? eye.outer : eye.inner;  // 36..39 or 42..45
-    std::vector<Index> margin;
-    for (int k = first; k < first + 3; ++k) {
-      const Index a = ibug68[static_cast<std::size_t>(k)], b = ibug68[static_cast<std::size_t>(k + 1)];
-      allowed[static_cast<std::size_t>(a)] = allowed[static_cast<std::size_t>(b)] = 1;
-      const std::vector<Index> path = edge_path(mesh.positions, topology, a, b, allowed);
-      margin.insert(margin.end(), path.begin(), path.end());
+    std::vector<Index> landmarks;
+    for (int k = first; k < first + 4; ++k) {
+      landmarks.push_back(ibug68[static_cast<std::size_t>(k)]);
+      allowed[static_cast<std::size_t>(landmarks.back())] = 1;
     }
+    const std::vector<Index> margin = edge_path_through(mesh.positions, topology, landmarks, allowed);
     const std::vector<double> along = edge_distances(mesh.positions, topology, margin, allowed);
     const double x_lo = std::min(L(eye.outer).x(), L(eye.inner).x());
     const double x_hi = std::max(L(eye.outer).x(), L(eye.inner).x());

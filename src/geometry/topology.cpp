@@ -74,8 +74,13 @@ EdgeTopology build_edge_topology(const Mesh& mesh) {
   return topo;
 }
 
-std::vector<double> edge_distances(PositionsRef positions, const EdgeTopology& topology, const std::vector<Index>& sources,
-                                   const std::vector<char>& allowed, std::vector<Index>* parent, std::vector<Index>* source) {
+namespace {
+
+// Dijkstra over the edges from `sources`, through `allowed` vertices (all when empty), settling no
+// vertex farther than `limit`, and stopping once `target` (if >= 0) is settled.
+std::vector<double> shortest_paths(PositionsRef positions, const EdgeTopology& topology, const std::vector<Index>& sources,
+                                   const std::vector<char>& allowed, std::vector<Index>* parent, std::vector<Index>* source,
+                                   Index target, double limit) {
   const Index nv = topology.vertex_count;
   require(positions.rows() == nv, "edge distances: " + std::to_string(positions.rows()) + " positions for a topology of " +
                                       std::to_string(nv) + " vertices");
@@ -98,11 +103,12 @@ std::vector<double> edge_distances(PositionsRef positions, const EdgeTopology& t
     const auto [d, v] = queue.top();
     queue.pop();
     if (d > dist[static_cast<std::size_t>(v)]) continue;
+    if (v == target) break;
     for (Index e = topology.offsets[v]; e < topology.offsets[v + 1]; ++e) {
       const Index u = topology.neighbors[e];
       if (!allowed.empty() && !allowed[static_cast<std::size_t>(u)]) continue;
       const double nd = d + (positions.row(u) - positions.row(v)).cast<double>().norm();
-      if (nd < dist[static_cast<std::size_t>(u)]) {
+      if (nd < dist[static_cast<std::size_t>(u)] && nd <= limit) {
         dist[static_cast<std::size_t>(u)] = nd;
         if (parent) (*parent)[static_cast<std::size_t>(u)] = v;
         if (source) (*source)[static_cast<std::size_t>(u)] = (*source)[static_cast<std::size_t>(v)];
@@ -113,15 +119,41 @@ std::vector<double> edge_distances(PositionsRef positions, const EdgeTopology& t
   return dist;
 }
 
+}  // namespace
+
+std::vector<double> edge_distances(PositionsRef positions, const EdgeTopology& topology, const std::vector<Index>& sources,
+                                   const std::vector<char>& allowed, std::vector<Index>* parent, std::vector<Index>* source,
+                                   double max_distance) {
+  return shortest_paths(positions, topology, sources, allowed, parent, source, -1, max_distance);
+}
+
 std::vector<Index> edge_path(PositionsRef positions, const EdgeTopology& topology, Index a, Index b,
                              const std::vector<char>& allowed) {
   require(b >= 0 && b < topology.vertex_count, "edge path: vertex " + std::to_string(b) + " is outside the topology");
   std::vector<Index> parent;
-  const std::vector<double> dist = edge_distances(positions, topology, {a}, allowed, &parent);
+  const std::vector<double> dist = shortest_paths(positions, topology, {a}, allowed, &parent, nullptr, b,
+                                                  std::numeric_limits<double>::infinity());
   if (!std::isfinite(dist[static_cast<std::size_t>(b)])) return {a};
   std::vector<Index> path;
   for (Index v = b; v >= 0; v = parent[static_cast<std::size_t>(v)]) path.push_back(v);
   std::reverse(path.begin(), path.end());
+  return path;
+}
+
+std::vector<Index> edge_path_through(PositionsRef positions, const EdgeTopology& topology,
+                                     const std::vector<Index>& waypoints, std::vector<char> allowed) {
+  if (!allowed.empty())
+    for (Index w : waypoints) {
+      require(w >= 0 && w < topology.vertex_count, "edge path: vertex " + std::to_string(w) + " is outside the topology");
+      if (static_cast<std::size_t>(w) < allowed.size()) allowed[static_cast<std::size_t>(w)] = 1;
+    }
+  std::vector<Index> path;
+  for (std::size_t i = 0; i + 1 < waypoints.size(); ++i) {
+    const std::vector<Index> leg = edge_path(positions, topology, waypoints[i], waypoints[i + 1], allowed);
+    if (leg.back() != waypoints[i + 1]) return {};
+    path.insert(path.end(), leg.begin() + (path.empty() ? 0 : 1), leg.end());
+  }
+  if (path.empty() && waypoints.size() == 1) path = waypoints;
   return path;
 }
 

@@ -122,9 +122,9 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
   // displaced geometry
   DisplacementOptions dopt;
   dopt.materials = s.options.uv_materials;
-  const SubdividedMesh refined = s.subdivider->evaluate(f.posed.positions);
+  SubdividedMesh refined = s.subdivider->evaluate(f.posed.positions);
   f.geometry = displace(refined, f.displacement, dopt);
-  f.face_parent = refined.face_parent;
+  f.face_parent = std::move(refined.face_parent);
   f.materials = face_materials(f.geometry.mesh, f.albedo, s.options.materials);
   if (s.options.bump) {
     // the maps' faces (those with the frame's albedo) shaded by the undisplaced surface's normals bent
@@ -135,7 +135,7 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
         m.bump_map = bump;
         m.bump_scale = static_cast<float>(dopt.scale);
       }
-    f.shading_normals = refined.normals;
+    f.shading_normals = std::move(refined.normals);
   }
 
   // camera: in front of the face (+Z), looking at the landmarks' (or the mesh's) box centre

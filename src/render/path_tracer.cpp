@@ -476,19 +476,15 @@ namespace {
 // one texel apart) and g_u = (P_v x n) / (n . (P_u x P_v)), g_v = (n x P_u) / (n . (P_u x P_v)) the
 // surface gradients of u and v from the triangle's Jacobian [P_u P_v] = [e1 e2] [duv1 duv2]^-1.
 // A triangle without a UV area keeps n.
-Vec3 bumped_normal(const RenderScene::Impl& s, const RenderScene::Hit& h, const ImageF& map, float scale,
-                   const Vec3& e1, const Vec3& e2, const Vec3& n) {
-  const auto& tc = s.tri_corners[h.triangle];
-  const Eigen::Vector2d t0 = s.uvs.row(s.face_uvs[tc[0]]).cast<double>(), t1 = s.uvs.row(s.face_uvs[tc[1]]).cast<double>(),
-                        t2 = s.uvs.row(s.face_uvs[tc[2]]).cast<double>();
+// `t0`, `t1`, `t2` are the triangle's UVs, `uv` the hit's.
+Vec3 bumped_normal(const ImageF& map, float scale, const Eigen::Vector2d& t0, const Eigen::Vector2d& t1,
+                   const Eigen::Vector2d& t2, const Eigen::Vector2d& uv, const Vec3& e1, const Vec3& e2, const Vec3& n) {
   const Eigen::Vector2d d1 = t1 - t0, d2 = t2 - t0;
   const double det = d1.x() * d2.y() - d2.x() * d1.y();
   if (!(std::abs(det) > 1e-20)) return n;
   const Vec3 pu = (e1 * d2.y() - e2 * d1.y()) / det, pv = (e2 * d1.x() - e1 * d2.x()) / det;
   const double denom = n.dot(pu.cross(pv));
   if (!(std::abs(denom) > 1e-30)) return n;
-  const double b0 = 1 - h.b1 - h.b2;
-  const Eigen::Vector2d uv = b0 * t0 + h.b1 * t1 + h.b2 * t2;
   const double du = 1.0 / static_cast<double>(map.width), dv = 1.0 / static_cast<double>(map.height);
   const auto height = [&](double u, double v) {
     return static_cast<double>(sample_height(map, static_cast<float>(u), static_cast<float>(v)));
@@ -517,7 +513,16 @@ Shading shade(const RenderScene::Impl& s, const RenderScene::Hit& h, const Vec3&
   const double nlen = ns.norm();
   ns = nlen > 0 ? Vec3(ns / nlen) : ng;
   const SurfaceMaterial& m = s.materials[s.tri_material[h.triangle]];
-  if (m.bump_map) ns = bumped_normal(s, h, *m.bump_map, m.bump_scale, p1 - p0, p2 - p0, ns);
+  // the hit's UVs, for the maps
+  Eigen::Vector2d t0, t1, t2, uv;
+  if (m.albedo_map || m.bump_map) {
+    const auto& tc = s.tri_corners[h.triangle];
+    t0 = s.uvs.row(s.face_uvs[tc[0]]).cast<double>();
+    t1 = s.uvs.row(s.face_uvs[tc[1]]).cast<double>();
+    t2 = s.uvs.row(s.face_uvs[tc[2]]).cast<double>();
+    uv = b0 * t0 + h.b1 * t1 + h.b2 * t2;
+  }
+  if (m.bump_map) ns = bumped_normal(*m.bump_map, m.bump_scale, t0, t1, t2, uv, p1 - p0, p2 - p0, ns);
   if (ng.dot(wo) < 0) ng = -ng;
   if (ns.dot(ng) < 0) ns = -ns;
   const Vec3 ns_fresnel = ns;    // Cycles' Fresnel node reads the interpolated normal as it is
@@ -526,10 +531,6 @@ Shading shade(const RenderScene::Impl& s, const RenderScene::Hit& h, const Vec3&
   sh.ng = ng;
   sh.n_truth = ns;
   if (m.albedo_map) {
-    const auto& tc = s.tri_corners[h.triangle];
-    const Eigen::Vector2d uv = b0 * s.uvs.row(s.face_uvs[tc[0]]).cast<double>() +
-                               h.b1 * s.uvs.row(s.face_uvs[tc[1]]).cast<double>() +
-                               h.b2 * s.uvs.row(s.face_uvs[tc[2]]).cast<double>();
     sh.albedo = sample_texture(*m.albedo_map, uv.x(), uv.y()).cwiseMax(0.0).cwiseMin(1.0);
   } else {
     sh.albedo = m.albedo.cast<double>();

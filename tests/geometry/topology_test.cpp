@@ -86,9 +86,22 @@ TEST(EdgeDistances, GridDistancesPathsAndBlockedVertices) {
   for (int j = 0; j < 3; ++j) allowed[static_cast<std::size_t>(id(2, j))] = 0;
   EXPECT_NEAR(edge_distances(m.positions, t, {id(0, 0)}, allowed)[static_cast<std::size_t>(id(4, 0))], 4 + 2 * 3, 1e-6);
   EXPECT_EQ(edge_path(m.positions, t, id(0, 0), id(4, 0), allowed).size(), 11u);
+  // a bounded search leaves the vertices beyond its limit unreached
+  const std::vector<double> near = edge_distances(m.positions, t, {id(0, 0)}, {}, nullptr, nullptr, 2.0);
+  EXPECT_NEAR(near[static_cast<std::size_t>(id(1, 1))], 2.0, 1e-6);
+  EXPECT_TRUE(std::isinf(near[static_cast<std::size_t>(id(2, 1))]));
   allowed[static_cast<std::size_t>(id(2, 3))] = 0;  // now cut off
   EXPECT_TRUE(std::isinf(edge_distances(m.positions, t, {id(0, 0)}, allowed)[static_cast<std::size_t>(id(4, 0))]));
   EXPECT_EQ(edge_path(m.positions, t, id(0, 0), id(4, 0), allowed), std::vector<Index>{id(0, 0)});
+  // through waypoints: the legs joined without repeating the waypoints; empty when a leg is cut off
+  const std::vector<Index> through = edge_path_through(m.positions, t, {id(0, 0), id(2, 0), id(2, 2)});
+  ASSERT_EQ(through.size(), 5u);
+  EXPECT_EQ(through.front(), id(0, 0));
+  EXPECT_EQ(through[2], id(2, 0));
+  EXPECT_EQ(through.back(), id(2, 2));
+  EXPECT_TRUE(edge_path_through(m.positions, t, {id(0, 0), id(4, 0)}, allowed).empty());
+  std::vector<char> none(static_cast<std::size_t>(m.vertex_count()), 0);
+  EXPECT_EQ(edge_path_through(m.positions, t, {id(0, 0), id(1, 0)}, none).size(), 2u) << "the waypoints themselves are allowed";
   test::expect_invalid([&] { edge_distances(m.positions, t, {99}); }, "source vertex 99");
   test::expect_invalid([&] { edge_distances(m.positions, t, {0}, std::vector<char>(3, 1)); }, "allowed flags have 3 entries");
   test::expect_invalid([&] { edge_distances(m.positions.topRows(4), t, {0}); }, "4 positions for a topology of 20");

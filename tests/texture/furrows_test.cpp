@@ -85,6 +85,36 @@ struct Scene {
   }
 };
 
+// One line region over the whole grid, its centre line the row y = y0 (signed offsets).
+FaceRegions line_regions(const Scene& s, const char* name, float y0) {
+  const Index nv = s.rest.vertex_count();
+  FaceRegions regions;
+  regions.unit = 1;
+  FaceRegion line;
+  line.name = name;
+  line.weight.assign(static_cast<std::size_t>(nv), 1.0f);
+  line.centerline_offset.resize(static_cast<std::size_t>(nv));
+  for (Index v = 0; v < nv; ++v) line.centerline_offset[static_cast<std::size_t>(v)] = s.rest.positions(v, 1) - y0;
+  regions.regions = {line};
+  return regions;
+}
+
+// A fold overlay on `group`: 2 mm wide, 0.5 mm deep at full strain 0.1, onset 0.02, darkening 0.3.
+FurrowProfile fold_profile(const char* group) {
+  FurrowProfile fold;
+  fold.region = group;
+  fold.fold = true;
+  fold.overlay = true;
+  fold.width_mm = {2.0, 2.0};
+  fold.depth_mm = {0.5, 0.5};
+  fold.coverage = {1.0, 1.0};
+  fold.onset = {0.02, 0.02};
+  fold.full_strain = 0.1;
+  fold.darkening = {0.3, 0.3};
+  fold.undulation = 0;
+  return fold;
+}
+
 // Mean power spectrum along x (rows) and along y (columns) of the central half of `h`.
 std::vector<double> spectrum(const ImageF& h, bool along_x) {
   const Index n = kTileSize / 2, o = kTileSize / 4;
@@ -326,29 +356,11 @@ TEST(Furrows, UnfoldingLiftsAFoldsShadowAtItsOwnScale) {
 // root below it; an overlay leaves the partition of the skin, and the skin's own pattern, as it was.
 TEST(Furrows, AStretchDrivenFoldCreasesAlongItsLineWhereTheSkinIsPulledTaut) {
   const Scene s;
-  const Index nv = s.rest.vertex_count();
   const float y0 = 0.5f * (s.rest.positions.col(1).minCoeff() + s.rest.positions.col(1).maxCoeff());  // a vertex row
-  FaceRegions regions;
-  regions.unit = 1;
-  FaceRegion line;
-  line.name = "upper_lid_crease_right";
-  line.weight.assign(static_cast<std::size_t>(nv), 1.0f);
-  line.centerline_offset.resize(static_cast<std::size_t>(nv));
-  for (Index v = 0; v < nv; ++v) line.centerline_offset[static_cast<std::size_t>(v)] = s.rest.positions(v, 1) - y0;
-  regions.regions = {line};
+  const FaceRegions regions = line_regions(s, "upper_lid_crease_right", y0);
   FurrowOptions o = s.options();
-  FurrowProfile crease;
-  crease.region = "upper_lid_creases";
-  crease.fold = true;
+  FurrowProfile crease = fold_profile("upper_lid_creases");  // 2 mm = 0.02 units: 2.56 texels at half depth
   crease.driver = FurrowDriver::stretch;
-  crease.overlay = true;
-  crease.width_mm = {2.0, 2.0};  // 0.02 units: 2.56 texels at half depth
-  crease.depth_mm = {0.5, 0.5};
-  crease.coverage = {1.0, 1.0};
-  crease.onset = {0.02, 0.02};
-  crease.full_strain = 0.1;
-  crease.darkening = {0.3, 0.3};
-  crease.undulation = 0;
   o.profiles.push_back(crease);
   const FurrowGenerator g(s.rest, s.albedo, s.displacement, o, &regions);
   const Index x = kTileSize / 2;
@@ -394,31 +406,12 @@ TEST(Furrows, AStretchDrivenFoldCreasesAlongItsLineWhereTheSkinIsPulledTaut) {
 // wide crease is gone).
 TEST(Furrows, AFoldReachesItsDepthBetweenVertices) {
   const Scene s;
-  const Index nv = s.rest.vertex_count();
   const float y_min = s.rest.positions.col(1).minCoeff(), y_max = s.rest.positions.col(1).maxCoeff();
   const float edge = (y_max - y_min) / 31.0f;
   const float y0 = 0.5f * (y_min + y_max) + 0.5f * edge;  // between two vertex rows
-  FaceRegions regions;
-  regions.unit = 1;
-  FaceRegion line;
-  line.name = "glabellar_line_right";
-  line.weight.assign(static_cast<std::size_t>(nv), 1.0f);
-  line.centerline_offset.resize(static_cast<std::size_t>(nv));
-  for (Index v = 0; v < nv; ++v) line.centerline_offset[static_cast<std::size_t>(v)] = s.rest.positions(v, 1) - y0;
-  regions.regions = {line};
+  const FaceRegions regions = line_regions(s, "glabellar_line_right", y0);
   FurrowOptions o = s.options();
-  FurrowProfile fold;
-  fold.region = "glabellar_lines";
-  fold.fold = true;
-  fold.overlay = true;
-  fold.width_mm = {2.0, 2.0};
-  fold.depth_mm = {0.5, 0.5};
-  fold.coverage = {1.0, 1.0};
-  fold.onset = {0.02, 0.02};
-  fold.full_strain = 0.1;
-  fold.darkening = {0.3, 0.3};
-  fold.undulation = 0;
-  o.profiles = {fold};
+  o.profiles = {fold_profile("glabellar_lines")};
   const FurrowGenerator g(s.rest, s.albedo, s.displacement, o, &regions);
   const FurrowMaps f = g.generate(s.squeezed(1.0f, 0.85f));  // compressed across the line, past full strain
   const Index x = kTileSize / 2;

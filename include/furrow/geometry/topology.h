@@ -5,6 +5,7 @@
 #include <furrow/core/mesh.h>
 
 #include <array>
+#include <limits>
 #include <vector>
 
 namespace furrow {
@@ -34,15 +35,23 @@ EdgeTopology build_edge_topology(const Mesh& mesh);
 /// vertex when `allowed` is empty; a source is reached even where not allowed). +infinity where
 /// unreached. `parent` (optional) gets each vertex's predecessor on its path (-1 at a source and
 /// where unreached); `source` (optional) the source its path starts from (-1 where unreached).
+/// `max_distance`: vertices farther are left unreached (the search stops there).
 /// \throws InvalidInput on a position count or `allowed` size that is not the topology's, or a
 /// source outside [0, #V).
 std::vector<double> edge_distances(PositionsRef positions, const EdgeTopology& topology, const std::vector<Index>& sources,
                                    const std::vector<char>& allowed = {}, std::vector<Index>* parent = nullptr,
-                                   std::vector<Index>* source = nullptr);
+                                   std::vector<Index>* source = nullptr,
+                                   double max_distance = std::numeric_limits<double>::infinity());
 
 /// The vertices of a shortest edge path from `a` to `b` through `allowed` vertices (as
 /// edge_distances), a first and b last; {a} when b cannot be reached.
 std::vector<Index> edge_path(PositionsRef positions, const EdgeTopology& topology, Index a, Index b,
                              const std::vector<char>& allowed = {});
+
+/// The shortest edge paths joining consecutive `waypoints` (each leg as edge_path, through `allowed`
+/// vertices and the waypoints themselves), concatenated without repeating the waypoints between legs:
+/// e.g. an eyelid's margin through its iBUG landmarks. Empty when a leg cannot be joined.
+std::vector<Index> edge_path_through(PositionsRef positions, const EdgeTopology& topology,
+                                     const std::vector<Index>& waypoints, std::vector<char> allowed = {});
 
 }  // namespace furrow

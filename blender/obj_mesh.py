@@ -1,4 +1,4 @@
-"""The OBJ reading the Blender benchmarks share: positions (`v` lines, in file order) and faces (the
+"""The OBJ reading the Blender add-on's test and benchmarks share: positions (`v` lines, in file order) and faces (the
 vertex index of each corner of `f` lines, 0-based; `v/vt/vn` corners keep their `v`), as lists for
 `bpy.types.Mesh.from_pydata`."""
 
