@@ -3,7 +3,7 @@
 // dense landmarks, metadata), and the projected core-hours of the paper's 100k images.
 //
 //   build/bench/dataset_bench [--count N] [--jobs J] [--sizes 256,512] [--spp 64] [--subdivision auto]
-//                             [--identity-size 1024] [--shape library|model]
+//                             [--identity-size 1024] [--shape library|model] [--bump on|off]
 //
 // Identities are fixture identities (`furrow make-fixture-identity`, maps of --identity-size texels)
 // on ICT-FaceKit with its 53 expressions, 5 samples each; the rest is the config defaults of
@@ -29,7 +29,7 @@ namespace fs = std::filesystem;
 
 int main(int argc, char** argv) {
   int count = 6, jobs = 1, spp = 64, identity_size = 1024;
-  std::string sizes = "256,512", subdivision = "auto", shape = "library";
+  std::string sizes = "256,512", subdivision = "auto", shape = "library", bump = "on";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--count") count = std::stoi(v);
@@ -39,6 +39,7 @@ int main(int argc, char** argv) {
     else if (a == "--subdivision") subdivision = v;
     else if (a == "--identity-size") identity_size = std::stoi(v);
     else if (a == "--shape") shape = v;
+    else if (a == "--bump") bump = v;
     else {
       std::cerr << "unknown option " << a << "\n";
       return 1;
@@ -60,8 +61,8 @@ int main(int argc, char** argv) {
   }
   const int cores = tbb::info::default_concurrency();
   std::printf("dataset_bench: %d cores, %d samples per size, --jobs %d, spp %d (noise 0.02, min 16), subdivision %s, "
-              "identity maps %d px, shape %s\n",
-              cores, count, jobs, spp, subdivision.c_str(), identity_size, shape.c_str());
+              "identity maps %d px, shape %s, bump %s\n",
+              cores, count, jobs, spp, subdivision.c_str(), identity_size, shape.c_str(), bump.c_str());
   std::printf("%-6s %10s %12s %16s %22s\n", "size", "s/sample", "samples/s", "samples/s/core", "core-hours per 100k");
   std::stringstream ss(sizes);
   std::string item;
@@ -88,6 +89,11 @@ int main(int argc, char** argv) {
     }
     if (subdivision == "auto") c["wrinkles"] = {{"subdivision", "auto"}};
     else c["wrinkles"] = {{"subdivision", std::stoi(subdivision)}};
+    if (bump != "on" && bump != "off") {
+      std::cerr << "--bump: expected on or off\n";
+      return 1;
+    }
+    c["wrinkles"]["bump"] = bump == "on";
     const furrow::DatasetConfig config = furrow::parse_dataset_config(c.dump(), "bench");
     furrow::GenerateOptions o;
     o.jobs = jobs;

@@ -12,7 +12,7 @@
 # Usage: bench/wrinkle_visibility.sh [OUT]        (default build/wrinkle-visibility)
 # Environment: FURROW (the binary), FURROW_DATA (../shared/data), SIZES ("256 512"),
 #              SEVERITIES ("0 0.5 1"), IDENTITIES ("james lps"), EVAL_FLAGS (more flags for
-#              `furrow eval wrinkles`, e.g. "--bump --subdivision 1"; "" by default).
+#              `furrow eval wrinkles`, e.g. "--no-bump" or "--subdivision 3"; "" by default).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 F=${FURROW:-build/apps/furrow/furrow}

@@ -152,6 +152,26 @@ def build():
             disp.mid_level = g["mid_level"]
             disp.strength = g["scale"]
             disp.vertex_group = group.name
+            if any(spec.get("bump") for spec in CONFIG["materials"]):
+                # furrow's bump (docs/render.md#bump) bends the undisplaced surface's normals on the
+                # displaced geometry; the Displace modifier leaves the displaced mesh's own. An
+                # undisplaced twin (the same mesh and subdivision, hidden from the render) lends its
+                # normals, corner by corner, through a Data Transfer modifier after the displacement
+                twin = obj.copy()
+                twin.name = "furrow undisplaced normals"
+                for m in [m for m in twin.modifiers if m.type != "SUBSURF"]:
+                    twin.modifiers.remove(m)
+                scene.collection.objects.link(twin)
+                twin.hide_render = True
+                twin.hide_viewport = True
+                mesh.use_auto_smooth = True  # custom normals need it; at 180 degrees every edge is smooth
+                mesh.auto_smooth_angle = math.pi
+                transfer = obj.modifiers.new("furrow undisplaced normals", "DATA_TRANSFER")
+                transfer.object = twin
+                transfer.use_object_transform = False
+                transfer.use_loop_data = True
+                transfer.data_types_loops = {"CUSTOM_NORMAL"}
+                transfer.loop_mapping = "TOPOLOGY"
     # camera: furrow's (OpenCV) camera axes x right, y down, z forward; Blender's camera looks down -Z, y up
     cam = CONFIG["camera"]
     cam_data = bpy.data.cameras.new("furrow camera")

@@ -50,7 +50,8 @@ struct RenderCommand {
   TensionFlags tension;  ///< overrides of the identity's recorded tension settings
   bool random_pose = false, exr = false, transparent = false, force = false, quiet = false;
   bool export_blender = false;  ///< `furrow export-blender`: write the scene for Cycles instead of rendering
-  bool bump = false;            ///< `furrow render --bump`: shade the displacement by bump as well
+  bool bump = true;             ///< shade the displacement by bump as well (--no-bump: not)
+  double pixels_per_edge = 1.5; ///< with the bump and the automatic level: the image's limit
   bool baked = false;           ///< export the displaced geometry itself instead of Blender modifiers
 };
 
@@ -231,9 +232,7 @@ void run_render(const RenderCommand& cmd) {
   const Ablation ablation = parse_ablation(cmd.ablation);
   const HeadPose given_pose = cmd.pose.empty() ? HeadPose{} : parse_pose(cmd.pose);
   const fs::path env_path = resolve_environment(cmd.env);
-  require(!(cmd.export_blender && cmd.bump && !cmd.baked),
-          "export-blender --bump needs --baked: Blender's Displace modifier recomputes the normals from the displaced "
-          "mesh, which the bump would bend a second time");
+  require(std::isfinite(cmd.pixels_per_edge) && cmd.pixels_per_edge >= 0, "--pixels-per-edge must be >= 0");
   const TensionOverrides overrides = cmd.tension.overrides();
   prepare_output_dir(cmd.output, cmd.force);
 
@@ -311,6 +310,7 @@ void run_render(const RenderCommand& cmd) {
   fo.subdivision_level = fixed_level;
   fo.max_auto_level = cmd.max_level;
   fo.bump = cmd.bump;
+  fo.pixels_per_edge = cmd.pixels_per_edge;
   fo.uv_materials = id.uv_materials;
   fo.landmark_vertices = ibug68;
   fo.synthesis.tension = tension;
@@ -394,7 +394,12 @@ void run_render(const RenderCommand& cmd) {
                    {"eyelid_vertices_moved", face.eyelid_vertices_moved},
                    {"eyelid_vertices_closed", face.eyelid_vertices_closed},
                    {"bump", cmd.bump}};
-  if (fixed_level < 0) j["geometry"]["median_edge_texels"] = renderer.auto_level().median_edge_texels;
+  if (fixed_level < 0) {
+    j["geometry"]["median_edge_texels"] = renderer.auto_level().median_edge_texels;
+    j["geometry"]["texel_level"] = renderer.subdivision_level();  // the most the maps' density asks for
+    j["geometry"]["edge_pixels"] = face.edge_pixels;  // the median base side at the face's centre
+    if (cmd.bump) j["geometry"]["pixels_per_edge"] = cmd.pixels_per_edge;
+  }
   j["camera"] = {{"K", matrix_json(camera.intrinsics())},
                  {"world_to_camera", matrix_json(camera.world_to_camera())},
                  {"resolution", {camera.width, camera.height}},
@@ -451,13 +456,19 @@ void add_frame_flags(CLI::App* sub, const std::shared_ptr<RenderCommand>& cmd) {
   sub->add_flag("--random-pose", cmd->random_pose, "Draw the head pose from the documented prior with --seed");
   sub->add_option("--fov", cmd->fov, "Horizontal field of view, degrees")->capture_default_str();
   sub->add_option("--fill", cmd->fill, "Share of the image the landmarks' bounding box spans")->capture_default_str();
-  sub->add_option("--subdivision", cmd->subdivision, "Catmull-Clark level, or 'auto' from the displacement map's texel density")
+  sub->add_option("--subdivision", cmd->subdivision,
+                  "Catmull-Clark level, or 'auto': from the displacement map's texel density, and with the bump no finer "
+                  "than the image shows (--pixels-per-edge)")
+      ->capture_default_str();
+  sub->add_option("--pixels-per-edge", cmd->pixels_per_edge,
+                  "With the bump and --subdivision auto: the level at which a subdivided edge spans at most this many "
+                  "pixels, if below the texel density's (0 = the texel density alone; docs/render.md#levels)")
       ->capture_default_str();
   sub->add_option("--max-level", cmd->max_level, "Cap of the automatic level")->capture_default_str();
   sub->add_option("--ablation", cmd->ablation, "Wrinkles: full, albedo, displacement or none")->capture_default_str();
-  sub->add_flag("--bump", cmd->bump,
-                "Also shade the displacement by bump: the undisplaced surface's normals bent by the whole map, on the "
-                "displaced geometry, so detail finer than the mesh shows (docs/render.md#bump; export-blender: with --baked)");
+  sub->add_flag("--bump,!--no-bump", cmd->bump,
+                "Also shade the displacement by bump (the default; --no-bump: not): the undisplaced surface's normals "
+                "bent by the whole map, on the displaced geometry, so detail finer than the mesh shows (docs/render.md#bump)");
   cmd->tension.add_to(*sub, TensionFlags::Defaults::identity);
   sub->add_flag("--exr", cmd->exr, "Also write the linear image.exr");
   sub->add_flag("--transparent", cmd->transparent, "Transparent background (alpha in image.png)");

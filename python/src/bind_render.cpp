@@ -84,7 +84,10 @@ void bind_render(py::module_& m) {
       .def_readwrite("subdivision_level", &FaceRendererOptions::subdivision_level, "-1 = from the displacement map")
       .def_readwrite("max_auto_level", &FaceRendererOptions::max_auto_level)
       .def_readwrite("bump", &FaceRendererOptions::bump,
-                     "also shade the displacement by bump (furrow render --bump, docs/render.md#bump)")
+                     "also shade the displacement by bump (on by default; furrow render --no-bump; docs/render.md#bump)")
+      .def_readwrite("pixels_per_edge", &FaceRendererOptions::pixels_per_edge,
+                     "with the bump and the automatic level: a subdivided edge spans at most this many pixels "
+                     "(0 = the texel density alone; docs/render.md#levels)")
       .def_readwrite("uv_materials", &FaceRendererOptions::uv_materials)
       .def_readwrite("landmark_vertices", &FaceRendererOptions::landmark_vertices, "the 68 iBUG vertices, or empty")
       .def_property(
@@ -106,10 +109,14 @@ void bind_render(py::module_& m) {
             const auto p = positions_view(positions, "positions", r.neutral().vertex_count());
             auto face = std::make_unique<RenderedFace>();
             Camera camera;
+            int level = 0;
+            double edge_pixels = 0;
             {
               py::gil_scoped_release release;
               const PreparedFace prepared = r.prepare(p, view);
               camera = prepared.camera;
+              level = prepared.subdivision_level;
+              edge_pixels = prepared.edge_pixels;
               *face = r.render(prepared, env, options);
             }
             py::dict out;
@@ -123,6 +130,8 @@ void bind_render(py::module_& m) {
             out["dense"] = points_array(face->dense.pixels);
             out["dense_visible"] = visible_array(face->dense.visible);
             out["camera"] = camera;
+            out["subdivision_level"] = level;
+            out["edge_pixels"] = edge_pixels;
             out["mean_samples"] = face->image.mean_samples;
             out["nonfinite_samples"] = face->image.nonfinite_samples;
             out["pixel_faces"] = py::array_t<Index>({static_cast<py::ssize_t>(face->image.color.height),
@@ -134,7 +143,7 @@ void bind_render(py::module_& m) {
           "Renders the frame with expression `positions` (C-contiguous float32 (#V, 3), read in place). Returns a "
           "dict: color (ImageF H x W x 4, linear RGBA), normals, depth, segmentation (Image8), samples, landmarks "
           "(N, 2) and landmarks_visible (68 iBUG then right and left pupil), dense and dense_visible (every vertex), "
-          "camera, mean_samples, nonfinite_samples, pixel_faces (H, W: the base face each pixel centre's ray hits, -1 none). "
+          "camera, subdivision_level (this frame's; with the bump it follows the image), edge_pixels, mean_samples, nonfinite_samples, pixel_faces (H, W: the base face each pixel centre's ray hits, -1 none). "
           "Releases the GIL.");
 
   m.def("segment_class_name", [](int c) { return segment_class_name(static_cast<SegmentClass>(c)); }, py::arg("value"),

@@ -71,6 +71,33 @@ def test_bump_changes_the_shading_not_the_geometry(ict):
     assert np.array_equal(np.asarray(plain["depth"]), np.asarray(bumped["depth"]))
     assert np.array_equal(np.asarray(plain["segmentation"]), np.asarray(bumped["segmentation"]))
     assert not np.array_equal(np.asarray(plain["normals"]), np.asarray(bumped["normals"]))
+    assert furrow.FaceRendererOptions().bump, "on by default"
+    assert plain["subdivision_level"] == bumped["subdivision_level"] == 1
+    assert plain["edge_pixels"] == 0.0, "measured only for the automatic level"
+
+
+def test_the_level_follows_the_image_with_the_bump(ict):
+    """With the bump and the automatic level, a small image gets a coarser mesh (docs/render.md#levels)."""
+    neutral, expression, landmarks = ict
+    maps = furrow.make_fixture_maps(1024, 1024, 3)
+    options = furrow.FaceRendererOptions()
+    options.uv_materials = ["M_Face"]
+    options.landmark_vertices = list(landmarks)
+    options.max_auto_level = 2
+    renderer = furrow.FaceRenderer(neutral, maps, options)
+    assert renderer.subdivision_level() == 2
+    ro = furrow.RenderOptions()
+    ro.min_samples = ro.max_samples = 1
+    env = furrow.Environment.constant(np.array([1.0, 1.0, 1.0], dtype=np.float32))
+    levels = []
+    for size in (64, 256):
+        view = furrow.FaceView()
+        view.width = view.height = size
+        out = renderer.render(np.asarray(expression.positions), env, view, ro)
+        assert out["edge_pixels"] > 0
+        assert out["edge_pixels"] / 2 ** out["subdivision_level"] <= options.pixels_per_edge
+        levels.append(out["subdivision_level"])
+    assert levels == [0, 1]
 
 
 def test_tension_settings_per_renderer_and_per_frame(ict):

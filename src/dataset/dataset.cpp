@@ -513,6 +513,7 @@ struct Shared {
       o.subdivision_level = config.subdivision;
       o.max_auto_level = config.max_level;
       o.bump = config.bump;
+      o.pixels_per_edge = config.pixels_per_edge;
       o.uv_materials = id.uv_materials;
       o.landmark_vertices = ibug68;
       o.synthesis.tension = id.tension;
@@ -676,6 +677,8 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
                      {"eyelid_vertices_moved", prepared.eyelid_vertices_moved},
                      {"eyelid_vertices_closed", prepared.eyelid_vertices_closed},
                      {"bump", c.bump}};
+    if (c.subdivision < 0) j["geometry"]["edge_pixels"] = prepared.edge_pixels;
+    if (c.bump && c.subdivision < 0) j["geometry"]["pixels_per_edge"] = c.pixels_per_edge;
     json pts = json::array();
     for (Index k = 0; k < r.landmarks.pixels.rows(); ++k)
       pts.push_back({{"x", r.landmarks.pixels(k, 0)}, {"y", r.landmarks.pixels(k, 1)}, {"visible", r.landmarks.visible[k] != 0},

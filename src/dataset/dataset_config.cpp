@@ -254,7 +254,8 @@ DatasetConfig parse_dataset_config(std::string_view text, const std::string& sou
       }
     }
     c.max_level = static_cast<int>(w.integer("max_level", 2, 0, 4));
-    c.bump = w.flag("bump", false);
+    c.bump = w.flag("bump", true);
+    c.pixels_per_edge = w.number("pixels_per_edge", 1.5, 0.0, 1e3);
     DatasetTension& t = c.tension;
     if (w.has("strength")) t.strength = w.range("strength", {}, -1e6, 1e6);
     if (w.has("strength_scale")) t.strength_scale = w.range("strength_scale", {}, 0.0, 1e6);
@@ -367,7 +368,13 @@ std::string canonical_json(const DatasetConfig& c) {
   const char* ab = c.ablation == Ablation::full ? "full" : c.ablation == Ablation::none ? "none"
                   : c.ablation == Ablation::albedo ? "albedo" : "displacement";
   j["wrinkles"] = {{"ablation", ab}, {"max_level", c.max_level}};
-  if (c.bump) j["wrinkles"]["bump"] = true;  // only when set: a config without it keeps its text
+  // "bump" only when on (a dataset made before the bump was the default has no key: resuming it with
+  // the bump on is refused as a changed config, "bump": false resumes it), and then the image's level
+  // limit with it (a dataset made with the bump before the limit existed: likewise)
+  if (c.bump) {
+    j["wrinkles"]["bump"] = true;
+    j["wrinkles"]["pixels_per_edge"] = c.pixels_per_edge;
+  }
   if (c.subdivision < 0) j["wrinkles"]["subdivision"] = "auto";
   else j["wrinkles"]["subdivision"] = c.subdivision;
   // The tension keys only when set: absent means "the identity's", not a default value.

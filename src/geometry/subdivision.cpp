@@ -359,6 +359,19 @@ SubdividedMesh subdivide(const Mesh& mesh, const SubdivisionOptions& options) {
   return Subdivider(mesh, options).evaluate(mesh.positions);
 }
 
+namespace {
+
+// The median, the mean of the two middle values for an even count; `values` is reordered.
+double median_of(std::vector<double>& values) {
+  const std::size_t mid = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + mid, values.end());
+  double median = values[mid];
+  if (values.size() % 2 == 0) median = 0.5 * (median + *std::max_element(values.begin(), values.begin() + mid));
+  return median;
+}
+
+}  // namespace
+
 AutoLevel auto_subdivision_level(const Mesh& mesh, Index map_width, Index map_height, const AutoLevelOptions& options) {
   validate(mesh, "mesh");
   require(mesh.has_uvs(), "the mesh has no UVs: the subdivision level cannot follow a texture's density");
@@ -378,8 +391,9 @@ AutoLevel auto_subdivision_level(const Mesh& mesh, Index map_width, Index map_he
       if (!mesh.face_materials.empty() && mesh.face_materials[f] == m) selected[f] = 1;
     }
   }
-  std::vector<double> lengths;
+  std::vector<double> lengths, lengths_3d;
   lengths.reserve(mesh.corner_count());
+  lengths_3d.reserve(mesh.corner_count());
   for (Index f = 0; f < mesh.face_count(); ++f) {
     if (!selected[f]) continue;
     const Index b = mesh.face_offsets[f], n = mesh.face_size(f);
@@ -388,19 +402,18 @@ AutoLevel auto_subdivision_level(const Mesh& mesh, Index map_width, Index map_he
       const double du = (double(mesh.uvs(c1, 0)) - mesh.uvs(c0, 0)) * map_width;
       const double dv = (double(mesh.uvs(c1, 1)) - mesh.uvs(c0, 1)) * map_height;
       const double len = std::sqrt(du * du + dv * dv);
-      if (len > 0) lengths.push_back(len);
+      if (len > 0) {
+        lengths.push_back(len);
+        const Index v0 = mesh.face_vertices[b + k], v1 = mesh.face_vertices[b + (k + 1) % n];
+        lengths_3d.push_back((mesh.positions.row(v1) - mesh.positions.row(v0)).cast<double>().norm());
+      }
     }
   }
   require(!lengths.empty(), "no face side of the selected faces has a non-zero UV length");
-  const std::size_t mid = lengths.size() / 2;
-  std::nth_element(lengths.begin(), lengths.begin() + mid, lengths.end());
-  double median = lengths[mid];
-  if (lengths.size() % 2 == 0) {
-    const double lower = *std::max_element(lengths.begin(), lengths.begin() + mid);
-    median = 0.5 * (median + lower);
-  }
+  const double median = median_of(lengths);
   AutoLevel r;
   r.median_edge_texels = median;
+  r.median_edge_length = median_of(lengths_3d);
   r.sides_measured = static_cast<Index>(lengths.size());
   int level = 0;
   while (median / std::ldexp(1.0, level) > options.texels_per_edge && level < options.max_level) ++level;
@@ -408,6 +421,20 @@ AutoLevel auto_subdivision_level(const Mesh& mesh, Index map_width, Index map_he
   r.subdivided_edge_texels = median / std::ldexp(1.0, level);
   r.capped = r.subdivided_edge_texels > options.texels_per_edge;
   return r;
+}
+
+int image_subdivision_level(double edge_length, double pixels_per_unit, double pixels_per_edge, int max_level) {
+  require(std::isfinite(edge_length) && edge_length > 0, "the edge length must be a positive number; found " + std::to_string(edge_length));
+  require(std::isfinite(pixels_per_unit) && pixels_per_unit > 0,
+          "the image's pixels per mesh unit must be a positive number; found " + std::to_string(pixels_per_unit));
+  require(std::isfinite(pixels_per_edge) && pixels_per_edge > 0,
+          "pixels per edge must be a positive number; found " + std::to_string(pixels_per_edge));
+  require(max_level >= 0 && max_level <= kMaxSubdivisionLevel,
+          "maximum subdivision level " + std::to_string(max_level) + " is outside 0.." + std::to_string(kMaxSubdivisionLevel));
+  const double pixels = edge_length * pixels_per_unit;
+  int level = 0;
+  while (pixels / std::ldexp(1.0, level) > pixels_per_edge && level < max_level) ++level;
+  return level;
 }
 
 }  // namespace furrow

@@ -5,18 +5,65 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <numbers>
 #include <string>
 
 namespace furrow {
 
+namespace {
+
+// The camera's target and distance along +Z: the landmarks' box (or the whole base mesh's, without
+// landmarks) of `box` spans `fill` of the image at the distance of the box's centre plus half the
+// posed base mesh's depth. `box`'s first rows are the base vertices (the limit surface or the base).
+struct Framing {
+  Eigen::Vector3d target;
+  double distance = 0;
+};
+
+Framing frame_face(PositionsRef box, PositionsRef posed_base, const std::vector<Index>& landmarks, const FaceView& view) {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  auto extend = [&](Index v) {
+    const Eigen::Vector3d p = box.row(v).cast<double>().transpose();
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  };
+  if (landmarks.empty()) {
+    for (Index v = 0; v < posed_base.rows(); ++v) extend(v);
+  } else {
+    for (Index v : landmarks) extend(v);
+  }
+  const double half = 0.5 * std::max(hi.x() - lo.x(), (hi.y() - lo.y()) * view.width / double(view.height));
+  const double tan_half = std::tan(0.5 * view.fov_x_deg * std::numbers::pi / 180.0);
+  const Eigen::Vector3d mlo = posed_base.colwise().minCoeff().cast<double>().transpose();
+  const Eigen::Vector3d mhi = posed_base.colwise().maxCoeff().cast<double>().transpose();
+  return {0.5 * (lo + hi), std::max(half, 1e-6) / (view.fill * tan_half) + 0.5 * (mhi.z() - mlo.z())};
+}
+
+}  // namespace
+
 struct FaceRenderer::Impl {
   FaceRendererOptions options;
   Mesh neutral;  // corneas split
   std::unique_ptr<WrinkleSynthesizer> synth;
-  std::unique_ptr<Subdivider> subdivider;
   AutoLevel auto_level;
-  int level = 0;
+  int level = 0;  // the given or texel-density level: the most a frame gets
+  // The subdivision topology of each level frames have asked for (the image's level with the bump
+  // may be below `level`), built once; evaluate() is const and thread-safe.
+  mutable std::mutex subdividers_mutex;
+  mutable std::map<int, std::unique_ptr<Subdivider>> subdividers;
+
+  const Subdivider& subdivider(int at) const {
+    const std::lock_guard<std::mutex> lock(subdividers_mutex);
+    std::unique_ptr<Subdivider>& p = subdividers[at];
+    if (!p) {
+      SubdivisionOptions sub;
+      sub.level = at;
+      p = std::make_unique<Subdivider>(neutral, sub);
+    }
+    return *p;
+  }
   FaceLandmarkVertices landmarks;
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
   EyelidCollision eyelids;
@@ -33,6 +80,9 @@ FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRend
           "face renderer: subdivision level must be -1 (automatic) to " + std::to_string(kMaxSubdivisionLevel));
   require(options.max_auto_level >= 0 && options.max_auto_level <= kMaxSubdivisionLevel,
           "face renderer: the automatic level's cap must be 0 to " + std::to_string(kMaxSubdivisionLevel));
+  require(std::isfinite(options.pixels_per_edge) && options.pixels_per_edge >= 0,
+          "face renderer: pixels per edge must be >= 0 (0 = the texel density's level alone); found " +
+              std::to_string(options.pixels_per_edge));
   require(options.landmark_vertices.empty() || options.landmark_vertices.size() == 68,
           "face renderer: " + std::to_string(options.landmark_vertices.size()) +
               " landmark vertices given; expected the 68 iBUG points");
@@ -62,9 +112,9 @@ FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRend
     s.auto_level = auto_subdivision_level(neutral, disp_w, disp_h, ao);
     s.level = s.auto_level.level;
   }
-  SubdivisionOptions sub;
-  sub.level = s.level;
-  s.subdivider = std::make_unique<Subdivider>(s.neutral, sub);
+  // The level every frame gets is built now (a topology OpenSubdiv refuses fails here); with the
+  // image's limit a frame's level is known at prepare(), which builds it then.
+  if (options.subdivision_level >= 0 || !options.bump || options.pixels_per_edge == 0) (void)s.subdivider(s.level);
   const Eigen::Vector3d lo = neutral.positions.colwise().minCoeff().cast<double>().transpose();
   const Eigen::Vector3d hi = neutral.positions.colwise().maxCoeff().cast<double>().transpose();
   s.pivot = 0.5 * (lo + hi);
@@ -87,9 +137,10 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
               view.head_rotation.determinant() > 0,
           "face view: the head rotation must be a rotation matrix");
   require(std::isfinite(view.fill) && view.fill > 0.05 && view.fill <= 2, "face view: fill must be in (0.05, 2]");
+  require(std::isfinite(view.fov_x_deg) && view.fov_x_deg > 1 && view.fov_x_deg < 120,
+          "face view: field of view must be in (1, 120) degrees");
   PreparedFace f;
   f.pivot = s.pivot;
-  f.subdivision_level = s.level;
   // a closing eye's lids sealed, then kept outside the eyeballs (geometry/eyelid_collision.h), for the
   // wrinkles and the surface
   MatrixX3fR positions = expression;
@@ -119,10 +170,24 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
     f.posed.positions.row(v) = (view.head_rotation * (p - s.pivot) + s.pivot).transpose().cast<float>();
   }
 
+  // the level: with the bump and the automatic rule, no finer than the image shows (framed on the
+  // base vertices here; the camera below frames the limit surface, which differs by far less than
+  // the factor 2 between levels)
+  f.subdivision_level = s.level;
+  const double tan_half = std::tan(0.5 * view.fov_x_deg * std::numbers::pi / 180.0);
+  if (s.options.subdivision_level < 0) {
+    const Framing base = frame_face(f.posed.positions, f.posed.positions, s.landmarks.ibug68, view);
+    const double pixels_per_unit = view.width / (2.0 * base.distance * tan_half);
+    f.edge_pixels = s.auto_level.median_edge_length * pixels_per_unit;
+    if (s.options.bump && s.options.pixels_per_edge > 0)
+      f.subdivision_level = image_subdivision_level(s.auto_level.median_edge_length, pixels_per_unit,
+                                                    s.options.pixels_per_edge, s.level);
+  }
+
   // displaced geometry
   DisplacementOptions dopt;
   dopt.materials = s.options.uv_materials;
-  SubdividedMesh refined = s.subdivider->evaluate(f.posed.positions);
+  SubdividedMesh refined = s.subdivider(f.subdivision_level).evaluate(f.posed.positions);
   f.geometry = displace(refined, f.displacement, dopt);
   f.face_parent = std::move(refined.face_parent);
   f.materials = face_materials(f.geometry.mesh, f.albedo, s.options.materials);
@@ -144,28 +209,10 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
     f.sparse_vertices.push_back(s.landmarks.pupil_right);  // Face Synthetics: right pupil first
     f.sparse_vertices.push_back(s.landmarks.pupil_left);
   }
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
   // framed on the undisplaced surface, so that every ablation of a frame has the same camera
-  auto extend = [&](Index v) {
-    const Eigen::Vector3d p = refined.mesh.positions.row(v).cast<double>().transpose();
-    lo = lo.cwiseMin(p);
-    hi = hi.cwiseMax(p);
-  };
-  if (s.landmarks.ibug68.empty()) {
-    for (Index v = 0; v < f.posed.vertex_count(); ++v) extend(v);
-  } else {
-    for (Index v : s.landmarks.ibug68) extend(v);
-  }
-  const Eigen::Vector3d target = 0.5 * (lo + hi);
-  const double half = 0.5 * std::max(hi.x() - lo.x(), (hi.y() - lo.y()) * view.width / double(view.height));
-  require(std::isfinite(view.fov_x_deg) && view.fov_x_deg > 1 && view.fov_x_deg < 120,
-          "face view: field of view must be in (1, 120) degrees");
-  const double tan_half = std::tan(0.5 * view.fov_x_deg * std::numbers::pi / 180.0);
-  const Eigen::Vector3d mlo = f.posed.positions.colwise().minCoeff().cast<double>().transpose();
-  const Eigen::Vector3d mhi = f.posed.positions.colwise().maxCoeff().cast<double>().transpose();
-  const double distance = std::max(half, 1e-6) / (view.fill * tan_half) + 0.5 * (mhi.z() - mlo.z());
-  f.camera = look_at_camera(target + Eigen::Vector3d(0, 0, distance), target, {0, 1, 0}, view.width, view.height,
-                            view.fov_x_deg);
+  const Framing fr = frame_face(refined.mesh.positions, f.posed.positions, s.landmarks.ibug68, view);
+  f.camera = look_at_camera(fr.target + Eigen::Vector3d(0, 0, fr.distance), fr.target, {0, 1, 0}, view.width,
+                            view.height, view.fov_x_deg);
   return f;
 }
 

@@ -61,6 +61,7 @@ std::vector<CaseVisibility> measure_wrinkle_visibility(const FaceRenderer& rende
     const RenderedFace other = renderer.render(none, environment, ro);
     CaseVisibility cv;
     cv.name = c.name;
+    cv.subdivision_level = full.subdivision_level;
     cv.with = srgb8(with.image.color);
     cv.without = srgb8(without.image.color);
     cv.without_other_seed = srgb8(other.image.color);

@@ -107,10 +107,11 @@ TEST_F(CliRender, StrengthZeroRendersAsNoWrinklesByteForByte) {
 }
 
 TEST_F(CliRender, BumpChangesTheShadingNotTheGeometry) {
-  // --bump shades the displacement by bump on the same displaced geometry: the image and the normals
-  // change, the depth, the classes and the landmarks do not; the metadata says so.
-  test::expect_ok(render("bump0", {"--seed", "3"}));
-  test::expect_ok(render("bump1", {"--seed", "3", "--bump"}));
+  // The bump (the default; --no-bump turns it off) shades the displacement by bump on the same
+  // displaced geometry: the image and the normals change, the depth, the classes and the landmarks do
+  // not; the metadata says so.
+  test::expect_ok(render("bump0", {"--seed", "3", "--no-bump"}));
+  test::expect_ok(render("bump1", {"--seed", "3"}));
   for (const char* f : {"depth.exr", "seg.png", "ldmks.txt", "dense_landmarks.npy"})
     EXPECT_EQ(test::read_text(*tmp_ / "bump0" / f), test::read_text(*tmp_ / "bump1" / f)) << f;
   for (const char* f : {"image.png", "normals.exr"})
@@ -366,12 +367,24 @@ TEST_F(CliRender, CyclesRendersTheExportedSceneAsFurrowDoes) {
   }
 }
 
-// furrow's bump (--bump) and the Bump node that export-blender --baked --bump writes change the image
-// alike: rendered with and without, the two renderers' differences (sRGB) are of the same size and
-// correlated, and each bumped image matches the other renderer's as closely as the plain ones do.
+// furrow's bump (on by default; --no-bump) and the Bump node that export-blender writes change the
+// image alike, in both set-ups (--baked: furrow's mesh with its undisplaced normals; modifiers: a Data
+// Transfer modifier gives the displaced mesh the undisplaced twin's normals): rendered with and without,
+// the two renderers' differences (sRGB) over 8 x 8 blocks are correlated and of a similar size, and
+// each bumped image stays near the other renderer's. The fixture's heights are scaled by 10 so that the
+// bump, not the noise it reshuffles, is what changes. Cycles 3.4's Bump node differentiates the height
+// over the pixel's footprint, so at 96 px (several texels a pixel) its change is weaker than furrow's,
+// which differentiates the map per texel (docs/render.md#bump).
 TEST_F(CliRender, CyclesBumpsTheExportedSceneAsFurrowDoes) {
   FURROW_NEEDS_BLENDER();
-  const std::vector<std::string> scene = {"--identity", (*tmp_ / "id").string(), "--expression",
+  const fs::path src = *tmp_ / "id", deep = *tmp_ / "id_deep";
+  fs::create_directories(deep);
+  for (const auto& e : fs::directory_iterator(src)) fs::copy_file(e.path(), deep / e.path().filename());
+  nlohmann::json m = nlohmann::json::parse(test::read_text(deep / "identity.json"));
+  for (const char* k : {"neutral_mesh", "uv_mesh"}) m[k] = (src / m[k].get<std::string>()).string();
+  m["displacement"]["scale"] = 10.0;
+  test::write_text(deep / "identity.json", m.dump());
+  const std::vector<std::string> scene = {"--identity", deep.string(), "--expression",
                                           test::ict_path("browInnerUp_L.obj").string(), "--landmarks",
                                           test::ict_path("vertex_indices.json").string(), "--size", "96", "--spp", "256",
                                           "--bounces", "1", "--subdivision", "1", "--quiet"};
@@ -383,55 +396,55 @@ TEST_F(CliRender, CyclesBumpsTheExportedSceneAsFurrowDoes) {
   std::map<std::string, ImageF> img;
   for (const bool bump : {false, true}) {
     const std::string tag = bump ? "bump" : "plain";
-    std::vector<std::string> extra = {"--min-spp", "256", "--noise", "0", "--exr", "-o", (*tmp_ / ("fb_" + tag)).string()};
-    std::vector<std::string> ex = {"--baked", "-o", (*tmp_ / ("xb_" + tag)).string()};
-    if (bump) {
-      extra.push_back("--bump");
-      ex.push_back("--bump");
-    }
-    test::expect_ok(test::run_furrow(with({"render"}, extra)));
-    test::expect_ok(test::run_furrow(with({"export-blender"}, ex)));
-    const fs::path out = *tmp_ / ("xb_" + tag + "_cycles.exr");
-    const std::string cmd = "blender -b --factory-startup -P '" + (*tmp_ / ("xb_" + tag) / "scene.py").string() +
-                            "' -- --samples 256 --threads 2 --output '" + out.string() + "' > /dev/null 2>&1";
-    ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    const std::string flag = bump ? "--bump" : "--no-bump";
+    test::expect_ok(test::run_furrow(
+        with({"render"}, {flag, "--min-spp", "256", "--noise", "0", "--exr", "-o", (*tmp_ / ("fb_" + tag)).string()})));
     img["furrow_" + tag] = read_image(*tmp_ / ("fb_" + tag) / "image.exr", ColorSpace::linear);
-    img["cycles_" + tag] = read_image(out, ColorSpace::linear);
+    for (const std::string mode : {"baked", "modifiers"}) {
+      const std::string name = "xb_" + mode + "_" + tag;
+      std::vector<std::string> ex = {flag, "-o", (*tmp_ / name).string()};
+      if (mode == "baked") ex.push_back("--baked");
+      test::expect_ok(test::run_furrow(with({"export-blender"}, ex)));
+      const fs::path out = *tmp_ / (name + "_cycles.exr");
+      const std::string cmd = "blender -b --factory-startup -P '" + (*tmp_ / name / "scene.py").string() +
+                              "' -- --samples 256 --threads 2 --output '" + out.string() + "' > /dev/null 2>&1";
+      ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+      img["cycles_" + mode + "_" + tag] = read_image(out, ColorSpace::linear);
+    }
   }
-  // over 8 x 8 blocks: the bump's change is coherent there, the noise it reshuffles averages down
-  double ff = 0, cc = 0, fc = 0, sf = 0, sc = 0, n = 0;
-  const ImageF &f1 = img["furrow_bump"], &f0 = img["furrow_plain"], &c1 = img["cycles_bump"], &c0 = img["cycles_plain"];
-  const Index b = 8;
-  for (Index r = 0; r + b <= f1.height; r += b)
-    for (Index c = 0; c + b <= f1.width; c += b)
-      for (Index k = 0; k < 3; ++k) {
-        double df = 0, dc = 0;
-        for (Index i = 0; i < b; ++i)
-          for (Index j = 0; j < b; ++j) {
-            df += linear_to_srgb(f1.at(r + i, c + j, k)) - linear_to_srgb(f0.at(r + i, c + j, k));
-            dc += linear_to_srgb(c1.at(r + i, c + j, k)) - linear_to_srgb(c0.at(r + i, c + j, k));
-          }
-        df /= b * b, dc /= b * b;
-        ff += df * df, cc += dc * dc, fc += df * dc, sf += df, sc += dc, n += 1;
-      }
-  const double var_f = ff / n - (sf / n) * (sf / n), var_c = cc / n - (sc / n) * (sc / n);
-  const double corr = (fc / n - (sf / n) * (sc / n)) / std::sqrt(var_f * var_c);
-  const double ratio = std::sqrt(ff / cc);
-  Eigen::Vector3d ma, mb;
-  const double p_bump = psnr_srgb(*tmp_ / "fb_bump" / "image.exr", *tmp_ / "xb_bump_cycles.exr", ma, mb);
-  const double p_plain = psnr_srgb(*tmp_ / "fb_plain" / "image.exr", *tmp_ / "xb_plain_cycles.exr", ma, mb);
-  std::printf("[bump] the bump's change over 8 x 8 blocks: RMS furrow / Cycles %.2f, correlation %.2f; furrow vs Cycles PSNR %.1f dB bumped, "
-              "%.1f dB plain\n",
-              ratio, corr, p_bump, p_plain);
-  EXPECT_GT(corr, 0.3);
-  EXPECT_GT(ratio, 0.6);
-  EXPECT_LT(ratio, 1.6);
-  EXPECT_GT(p_bump, p_plain - 1.0);
-  // --bump with the modifier set-up is refused before anything is written
-  const test::RunResult bad = test::run_furrow(with({"export-blender"}, {"--bump", "-o", (*tmp_ / "xb_bad").string()}));
-  EXPECT_EQ(bad.exit_code, 1);
-  EXPECT_NE(bad.err.find("export-blender --bump needs --baked"), std::string::npos) << bad.err;
-  EXPECT_FALSE(fs::exists(*tmp_ / "xb_bad"));
+  EXPECT_NE(test::read_text(*tmp_ / "xb_modifiers_bump" / "scene.py").find("ShaderNodeBump"), std::string::npos);
+  const ImageF &f1 = img["furrow_bump"], &f0 = img["furrow_plain"];
+  for (const std::string mode : {"baked", "modifiers"}) {
+    // over 8 x 8 blocks: the bump's change is coherent there, the noise it reshuffles averages down
+    double ff = 0, cc = 0, fc = 0, sf = 0, sc = 0, n = 0;
+    const ImageF &c1 = img["cycles_" + mode + "_bump"], &c0 = img["cycles_" + mode + "_plain"];
+    const Index b = 8;
+    for (Index r = 0; r + b <= f1.height; r += b)
+      for (Index c = 0; c + b <= f1.width; c += b)
+        for (Index k = 0; k < 3; ++k) {
+          double df = 0, dc = 0;
+          for (Index i = 0; i < b; ++i)
+            for (Index j = 0; j < b; ++j) {
+              df += linear_to_srgb(f1.at(r + i, c + j, k)) - linear_to_srgb(f0.at(r + i, c + j, k));
+              dc += linear_to_srgb(c1.at(r + i, c + j, k)) - linear_to_srgb(c0.at(r + i, c + j, k));
+            }
+          df /= b * b, dc /= b * b;
+          ff += df * df, cc += dc * dc, fc += df * dc, sf += df, sc += dc, n += 1;
+        }
+    const double var_f = ff / n - (sf / n) * (sf / n), var_c = cc / n - (sc / n) * (sc / n);
+    const double corr = (fc / n - (sf / n) * (sc / n)) / std::sqrt(var_f * var_c);
+    const double ratio = std::sqrt(ff / cc);
+    Eigen::Vector3d ma, mb;
+    const double p_bump = psnr_srgb(*tmp_ / "fb_bump" / "image.exr", *tmp_ / ("xb_" + mode + "_bump_cycles.exr"), ma, mb);
+    const double p_plain = psnr_srgb(*tmp_ / "fb_plain" / "image.exr", *tmp_ / ("xb_" + mode + "_plain_cycles.exr"), ma, mb);
+    std::printf("[bump, %s] the bump's change over 8 x 8 blocks: RMS furrow / Cycles %.2f, correlation %.2f; furrow vs "
+                "Cycles PSNR %.1f dB bumped, %.1f dB plain\n",
+                mode.c_str(), ratio, corr, p_bump, p_plain);
+    EXPECT_GT(corr, 0.3) << mode;
+    EXPECT_GT(ratio, 1.0) << mode << ": Cycles' footprint-wide derivative is the weaker at this size";
+    EXPECT_LT(ratio, 2.0) << mode;
+    EXPECT_GT(p_bump, p_plain - 2.0) << mode;
+  }
 }
 
 }  // namespace

@@ -54,13 +54,30 @@ TEST(DatasetConfig, MinimalConfigGetsTheDocumentedDefaults) {
   EXPECT_DOUBLE_EQ(c.env_rotation_deg.high, 360);
 }
 
+// The bump is on by default and its canonical text names it with the image's level limit; off, the
+// text has neither key, as a dataset made before the bump was the default: that one resumes with
+// "bump": false and is refused (a changed config) without it.
+TEST(DatasetConfig, TheBumpIsOnByDefaultAndItsTextSaysSo) {
+  const DatasetConfig on = parse(minimal());
+  EXPECT_TRUE(on.bump);
+  EXPECT_DOUBLE_EQ(on.pixels_per_edge, 1.5);
+  const json won = json::parse(canonical_json(on))["wrinkles"];
+  EXPECT_EQ(won["bump"], true);
+  EXPECT_EQ(won["pixels_per_edge"], 1.5);
+  json j = minimal();
+  j["wrinkles"] = {{"bump", false}};
+  const json woff = json::parse(canonical_json(parse(j)))["wrinkles"];
+  EXPECT_EQ(woff.count("bump"), 0u);
+  EXPECT_EQ(woff.count("pixels_per_edge"), 0u);
+}
+
 TEST(DatasetConfig, FullConfigRoundTripsThroughCanonicalJson) {
   json j = minimal();
   j["seed"] = 18446744073709551615ull;
   j["samples_per_identity"] = 5;
   j["landmarks"] = "lm.json";
   j["expression"] = {{"source", "prior"}, {"shapes", {"jawOpen", "eyeBlink_L"}}, {"neutral_share", 0.25}};
-  j["wrinkles"] = {{"ablation", "displacement"}, {"subdivision", 1}, {"max_level", 2}, {"bump", true}};
+  j["wrinkles"] = {{"ablation", "displacement"}, {"subdivision", 1}, {"max_level", 2}, {"bump", true}, {"pixels_per_edge", 2}};
   j["pose"] = {{"yaw", {{"sigma_deg", 10}, {"limit_deg", 30}}}};
   j["camera"] = {{"fov_deg", {20, 40}}, {"fill", 0.5}};
   j["lighting"] = {{"environments", {"studio", "hdr/room.exr"}}, {"rotation_deg", {-90, 90}}, {"strength", {0.5, 2}}};
@@ -71,6 +88,7 @@ TEST(DatasetConfig, FullConfigRoundTripsThroughCanonicalJson) {
   EXPECT_EQ(c.ablation, Ablation::displacement);
   EXPECT_EQ(c.subdivision, 1);
   EXPECT_TRUE(c.bump);
+  EXPECT_DOUBLE_EQ(c.pixels_per_edge, 2);
   EXPECT_DOUBLE_EQ(c.fov_deg.low, 20);
   EXPECT_DOUBLE_EQ(c.fill.low, 0.5);
   EXPECT_DOUBLE_EQ(c.fill.high, 0.5);
@@ -156,6 +174,7 @@ TEST(DatasetConfig, RejectsImpossibleValuesNamingTheKey) {
       {"wrinkles.subdivision", {{"wrinkles", {{"subdivision", 9}}}}},
       {"wrinkles.max_level", {{"wrinkles", {{"max_level", -1}}}}},
       {"wrinkles.bump", {{"wrinkles", {{"bump", 1}}}}},
+      {"wrinkles.pixels_per_edge", {{"wrinkles", {{"pixels_per_edge", -1}}}}},
       {"pose.roll.limit_deg", {{"pose", {{"roll", {{"limit_deg", 0}}}}}}},
       {"pose.yaw.sigma_deg", {{"pose", {{"yaw", {{"sigma_deg", -1}}}}}}},
       {"camera.fov_deg", {{"camera", {{"fov_deg", 120}}}}},

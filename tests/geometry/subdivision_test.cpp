@@ -407,6 +407,22 @@ TEST(Subdivision, LeavesOpenSubdivsErrorCallbackToTheHost) {
   EXPECT_NE(host_osd_errors()[0].find("no vertices"), std::string::npos) << host_osd_errors()[0];
 }
 
+// The image's level: halve the median side (in pixels) until it spans at most the target.
+TEST(AutoSubdivisionLevel, FromTheImageHalvesTheSideInPixels) {
+  const Mesh grid = make_grid(10, 10, 1.0f, 1.0f);  // sides 0.1 long
+  const AutoLevel a = auto_subdivision_level(grid, 64, 64);
+  EXPECT_NEAR(a.median_edge_length, 0.1, 1e-6);
+  EXPECT_EQ(image_subdivision_level(a.median_edge_length, 39.0, 1.0, 4), 2);  // 3.9 px -> 0.98 px
+  EXPECT_EQ(image_subdivision_level(a.median_edge_length, 41.0, 1.0, 4), 3);  // 4.1 px -> 0.51 px
+  EXPECT_EQ(image_subdivision_level(a.median_edge_length, 39.0, 2.0, 4), 1);
+  EXPECT_EQ(image_subdivision_level(a.median_edge_length, 39.0, 1.0, 1), 1) << "capped";
+  EXPECT_EQ(image_subdivision_level(a.median_edge_length, 5.0, 1.0, 4), 0) << "half a pixel already";
+  test::expect_invalid([] { (void)image_subdivision_level(0.0, 40.0, 1.0, 4); }, "edge length");
+  test::expect_invalid([] { (void)image_subdivision_level(0.1, -1.0, 1.0, 4); }, "pixels per mesh unit");
+  test::expect_invalid([] { (void)image_subdivision_level(0.1, 40.0, 0.0, 4); }, "pixels per edge");
+  test::expect_invalid([] { (void)image_subdivision_level(0.1, 40.0, 1.0, 9); }, "maximum subdivision level");
+}
+
 TEST(AutoSubdivisionLevel, HalvesTheMedianEdgeUntilItFitsTheTarget) {
   const Mesh grid = make_grid(10, 10, 1.0f, 1.0f);  // UV edges 0.1
   AutoLevel a = auto_subdivision_level(grid, 64, 64);  // 6.4 texels

@@ -77,19 +77,63 @@ TEST(FaceRenderer, EyesStayInsideTheirLidsAndABlinkShowsNone) {
   }
   for (std::size_t s = 0; s < shapes.size(); ++s) {
     const Mesh neutral = m.model.evaluate_mesh(shapes[s], none);
+    for (const int level : {1, 2}) {  // 256 px frames get level 1 with the bump (the default), 2 without
+      FaceRendererOptions o;
+      o.landmark_vertices = m.ibug;
+      o.uv_materials = {"M_Face"};
+      o.subdivision_level = level;
+      const FaceRenderer renderer(neutral, flat_maps(), o);
+      const test::EyePixels open = eye_pixels(renderer, neutral.positions);
+      const test::EyePixels closed = eye_pixels(renderer, m.model.evaluate(shapes[s], blink));
+      std::printf("[face render] shape %zu, level %d: open eyes %d pixels inside the lids, %d outside; blinking %d\n", s,
+                  level, open.inside, open.outside, closed.total());
+      EXPECT_GT(open.inside, 40) << "shape " << s << ", level " << level << ": the open eyes show";
+      EXPECT_EQ(open.outside, 0) << "shape " << s << ", level " << level << ": eye pixels outside the lids' landmark polygons";
+      EXPECT_EQ(closed.total(), 0) << "shape " << s << ", level " << level << ": the eyeball shows through the closed lids";
+    }
+  }
+}
+
+// With the bump and the automatic level, a frame's level is no finer than its image shows: ICT-FaceKit's
+// face with 1024^2 maps (texel-density level 2, the cap) gets level 0 at 128 px, 1 at 256 px and 2 at
+// 512 px; without the bump, or with a given level, every size gets that level.
+TEST(FaceRenderer, TheLevelFollowsTheImageWithTheBump) {
+  const IctWithModes& m = ict_with_modes();
+  const Mesh neutral = m.model.evaluate_mesh(VectorXf::Zero(m.model.identity_count()), VectorXf::Zero(m.model.expression_count()));
+  WrinkleMaps maps;
+  maps.albedo_neutral = ImageF(1024, 1024, 3, ColorSpace::linear, 0.5f);
+  maps.albedo_compressed = maps.albedo_expanded = maps.albedo_neutral;
+  maps.displacement_neutral = ImageF(1024, 1024, 1, ColorSpace::data, 0.0f);
+  maps.displacement_compressed = maps.displacement_expanded = maps.displacement_neutral;
+  auto levels = [&](bool bump, int given) {
     FaceRendererOptions o;
     o.landmark_vertices = m.ibug;
     o.uv_materials = {"M_Face"};
-    o.subdivision_level = 2;  // as the 256 px renders
-    const FaceRenderer renderer(neutral, flat_maps(), o);
-    const test::EyePixels open = eye_pixels(renderer, neutral.positions);
-    const test::EyePixels closed = eye_pixels(renderer, m.model.evaluate(shapes[s], blink));
-    std::printf("[face render] shape %zu: open eyes %d pixels inside the lids, %d outside; blinking %d\n", s, open.inside,
-                open.outside, closed.total());
-    EXPECT_GT(open.inside, 40) << "shape " << s << ": the open eyes show";
-    EXPECT_EQ(open.outside, 0) << "shape " << s << ": eye pixels outside the lids' landmark polygons";
-    EXPECT_EQ(closed.total(), 0) << "shape " << s << ": the eyeball shows through the closed lids";
-  }
+    o.bump = bump;
+    o.subdivision_level = given;
+    const FaceRenderer renderer(neutral, maps, o);
+    std::vector<int> out;
+    for (const Index size : {128, 256, 512}) {
+      FaceView view;
+      view.width = view.height = size;
+      const PreparedFace f = renderer.prepare(neutral.positions, view);
+      EXPECT_EQ(f.geometry.mesh.face_count(), subdivision_counts(renderer.neutral(), f.subdivision_level).faces);
+      if (given < 0) {
+        std::printf("[face render] %lld px: the median base side spans %.2f px, level %d (bump %d)\n",
+                    static_cast<long long>(size), f.edge_pixels, f.subdivision_level, int(bump));
+        EXPECT_GT(f.edge_pixels, 0.0);
+        if (bump) EXPECT_LE(f.edge_pixels / std::ldexp(1.0, f.subdivision_level), o.pixels_per_edge);
+      } else {
+        EXPECT_EQ(f.edge_pixels, 0.0);
+      }
+      out.push_back(f.subdivision_level);
+    }
+    EXPECT_EQ(renderer.subdivision_level(), given < 0 ? 2 : given);
+    return out;
+  };
+  EXPECT_EQ(levels(true, -1), (std::vector<int>{0, 1, 2}));
+  EXPECT_EQ(levels(false, -1), (std::vector<int>{2, 2, 2}));
+  EXPECT_EQ(levels(true, 2), (std::vector<int>{2, 2, 2}));
 }
 
 }  // namespace

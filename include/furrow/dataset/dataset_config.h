@@ -18,7 +18,8 @@
 ///       "landmarks": "vertex_indices.json",                (optional; default MODEL/vertex_indices.json)
 ///       "expression": {"source": "prior", "shapes": [...], "neutral_share": 0.1}
 ///                  or {"source": "capture", "captures": ["capture.json", ...]},
-///       "wrinkles": {"ablation": "full", "subdivision": "auto", "max_level": 2, "bump": false,
+///       "wrinkles": {"ablation": "full", "subdivision": "auto", "max_level": 2, "bump": true,
+///                    "pixels_per_edge": 1.5,
 ///                    "strength_scale": [0.8, 1.25], "draw": "identity",   (tension keys: below)
 ///                    "procedural": {"severity": [0.2, 0.9], "levels": 5}},
 ///       "pose": {"yaw": {"sigma_deg": 20, "limit_deg": 60}, "pitch": {...}, "roll": {...}},
@@ -146,7 +147,8 @@ struct DatasetConfig {
   Ablation ablation = Ablation::full;
   int subdivision = -1;                  ///< -1 = auto
   int max_level = 2;
-  bool bump = false;                     ///< also shade the displacement by bump (FaceRendererOptions::bump)
+  bool bump = true;                      ///< also shade the displacement by bump (FaceRendererOptions::bump)
+  double pixels_per_edge = 1.5;          ///< with the bump and "auto": the image's level limit (FaceRendererOptions)
   DatasetTension tension;
   DatasetProcedural procedural;
 

@@ -146,6 +146,7 @@ struct AutoLevelOptions {
 struct AutoLevel {
   int level = 0;                   ///< chosen level
   double median_edge_texels = 0;   ///< median base side length in texels
+  double median_edge_length = 0;   ///< median 3D length of the same sides, mesh units (image_subdivision_level)
   double subdivided_edge_texels = 0;  ///< median / 2^level
   Index sides_measured = 0;        ///< face sides that took part
   bool capped = false;             ///< true when max_level stopped it above the target
@@ -155,5 +156,14 @@ struct AutoLevel {
 /// are out of range, a material is not in the mesh, or no selected side has a non-zero UV length.
 AutoLevel auto_subdivision_level(const Mesh& mesh, Index map_width, Index map_height,
                                  const AutoLevelOptions& options = {});
+
+/// Choosing the level from the image: the smallest L with edge_length x pixels_per_unit / 2^L <=
+/// pixels_per_edge, capped at max_level. `edge_length`: a base side (AutoLevel::median_edge_length,
+/// mesh units); `pixels_per_unit`: the image's scale on the surface. Geometry finer than that cannot
+/// change a pixel's silhouette or occlusion; shading detail finer than the mesh is the bump's
+/// (render/face_render.h FaceRendererOptions::bump).
+/// \throws InvalidInput for a length or scale that is not positive and finite, pixels_per_edge <= 0,
+///   or max_level outside 0..kMaxSubdivisionLevel.
+int image_subdivision_level(double edge_length, double pixels_per_unit, double pixels_per_edge, int max_level);
 
 }  // namespace furrow

@@ -43,8 +43,16 @@ struct FaceRendererOptions {
   /// maps' faces become the undisplaced subdivided surface's bent by the whole displacement map, so the
   /// map's detail finer than the mesh shows in the shading (a crease a texel wide on a level-1 mesh).
   /// The ground-truth normals are these normals; PreparedFace::shading_normals holds them (what
-  /// `export-blender --baked --bump` writes, with a Bump node on the displacement).
-  bool bump = false;
+  /// `export-blender --bump` writes, with a Bump node on the displacement). On by default.
+  bool bump = true;
+  /// With the bump and the automatic level, a frame's level is also at most the image's: the
+  /// smallest at which a subdivided face edge (AutoLevel::median_edge_length) spans at most this many
+  /// pixels at the framed face's centre (geometry/subdivision.h image_subdivision_level), since finer
+  /// geometry cannot change what a pixel sees and the bump keeps the map's finer detail in the
+  /// shading. 1.5: ICT-FaceKit's face (median side 2.5 to 2.6 mm, about 2 px at 256 x 256 at the
+  /// default framing) gets level 1 at 256 x 256 and 2 at 512 x 512, about 1 px per subdivided side
+  /// (docs/render.md#levels). 0 = the texel density's level alone.
+  double pixels_per_edge = 1.5;
 };
 
 /// Settings of one frame's view.
@@ -70,6 +78,9 @@ struct PreparedFace {
   Camera camera;
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();  ///< centre of the head rotation
   int subdivision_level = 0;
+  /// The median base face side (AutoLevel::median_edge_length) in pixels at the framed face's centre
+  /// when the level is automatic (what FaceRendererOptions::pixels_per_edge is judged by); 0 otherwise.
+  double edge_pixels = 0;
   std::vector<Index> sparse_vertices;  ///< 68 iBUG, then right and left pupil (when the model has eyes)
   TensionOptions tension;      ///< the tension settings this frame's wrinkles were blended with
   Index eyelid_vertices_moved = 0;  ///< skin vertices the eyelid collision moved out of an eyeball
@@ -105,11 +116,16 @@ public:
   /// The frame with expression positions `positions` (#V x 3, the neutral's topology), its lids
   /// first sealed where the eye closes (FaceRendererOptions::eyelid_closure) and then kept outside
   /// the eyeballs (FaceRendererOptions::eyelid_collision).
-  /// \throws InvalidInput on a vertex-count mismatch, NaN, or a bad view.
+  /// The first frame at a level the constructor did not build (the image's, with the bump) builds
+  /// its subdivision topology, once; prepare() may be called from several threads.
+  /// \throws InvalidInput on a vertex-count mismatch, NaN, a bad view, or a topology that
+  ///   OpenSubdiv refuses at that level.
   PreparedFace prepare(PositionsRef positions, const FaceView& view) const;
   /// Renders a prepared frame. \throws InvalidInput for bad options.
   RenderedFace render(const PreparedFace& face, const Environment& environment, const RenderOptions& options) const;
 
+  /// The given level, or the automatic level from the maps' texel density: the most a frame gets
+  /// (with the bump, a small image's frame gets less; PreparedFace::subdivision_level says which).
   int subdivision_level() const;
   /// The automatic level's measurement (median_edge_texels etc.); level only when the level was given.
   const AutoLevel& auto_level() const;

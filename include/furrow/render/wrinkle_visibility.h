@@ -41,6 +41,7 @@ struct GroupVisibility {
 struct CaseVisibility {
   std::string name;
   std::vector<GroupVisibility> groups;
+  int subdivision_level = 0;  ///< the frames' level (PreparedFace::subdivision_level)
   /// The three sRGB images, for looking at: with wrinkles, without, without at the second seed.
   Image8 with, without, without_other_seed;
 };
