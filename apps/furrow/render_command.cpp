@@ -298,10 +298,7 @@ void run_render(const RenderCommand& cmd) {
   HeadPose pose = given_pose;
   if (cmd.random_pose) {
     Rng rng = Rng::for_stream(cmd.seed, 0x706f7365 /* "pose" */, 0);
-    const PosePrior prior;
-    pose.yaw_deg = rng.truncated_normal(prior.yaw.sigma_deg, prior.yaw.limit_deg);
-    pose.pitch_deg = rng.truncated_normal(prior.pitch.sigma_deg, prior.pitch.limit_deg);
-    pose.roll_deg = rng.truncated_normal(prior.roll.sigma_deg, prior.roll.limit_deg);
+    pose = draw_head_pose(PosePrior{}, rng);
   }
   const Eigen::Matrix3d rot = rotation_matrix(pose);
 

@@ -116,6 +116,14 @@ double portable_log(double x) {
   return de * kLn2Hi + (2.0 * s * p + de * kLn2Lo);
 }
 
+HeadPose draw_head_pose(const PosePrior& prior, Rng& rng) {
+  HeadPose p;
+  p.yaw_deg = rng.truncated_normal(prior.yaw.sigma_deg, prior.yaw.limit_deg);
+  p.pitch_deg = rng.truncated_normal(prior.pitch.sigma_deg, prior.pitch.limit_deg);
+  p.roll_deg = rng.truncated_normal(prior.roll.sigma_deg, prior.roll.limit_deg);
+  return p;
+}
+
 Eigen::Matrix3d rotation_matrix(const HeadPose& pose) {
   const double d = 3.14159265358979323846 / 180.0;
   const Eigen::Matrix3d ry = Eigen::AngleAxisd(pose.yaw_deg * d, Eigen::Vector3d::UnitY()).toRotationMatrix();
@@ -328,10 +336,7 @@ FaceSample FaceSampler::sample(std::uint64_t seed, std::int64_t index) const {
   }
   if (options_.sample_pose) {
     Rng rng = Rng::for_stream(seed, i, 3);
-    const PosePrior& pp = options_.pose;
-    s.pose.yaw_deg = rng.truncated_normal(pp.yaw.sigma_deg, pp.yaw.limit_deg);
-    s.pose.pitch_deg = rng.truncated_normal(pp.pitch.sigma_deg, pp.pitch.limit_deg);
-    s.pose.roll_deg = rng.truncated_normal(pp.roll.sigma_deg, pp.roll.limit_deg);
+    s.pose = draw_head_pose(options_.pose, rng);
   }
   return s;
 }

@@ -124,6 +124,10 @@ struct PosePrior {
   AnglePrior roll{5.0, 15.0};
 };
 
+/// A head pose drawn from `prior`: yaw, then pitch, then roll, each Rng::truncated_normal(sigma,
+/// limit). The sampler (stream 3 of each sample) and `furrow render --random-pose` draw with it.
+HeadPose draw_head_pose(const PosePrior& prior, Rng& rng);
+
 struct SamplingOptions {
   IdentityPrior identity;
   ExpressionPrior expression = ExpressionPrior::arkit_defaults();
