@@ -149,4 +149,10 @@ std::vector<Index> material_vertices(const Mesh& mesh, const std::vector<std::st
   return out;
 }
 
+Index fan_triangle_count(const Mesh& mesh) {
+  Index n = 0;
+  for (Index f = 0; f < mesh.face_count(); ++f) n += mesh.face_size(f) - 2;
+  return n;
+}
+
 }  // namespace furrow

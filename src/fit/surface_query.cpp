@@ -131,14 +131,16 @@ SurfaceQuery::SurfaceQuery(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
     if (uses == 1) m.boundary_vertex[side.first] = m.boundary_vertex[side.second] = true;
   }
   for (Index f = 0; f < mesh.face_count(); ++f) {
-    const Index o = mesh.face_offsets[f], k = mesh.face_size(f);
-    for (Index j = 1; j + 1 < k; ++j) {
-      const Index a = mesh.face_vertices[o], b = mesh.face_vertices[o + j], c = mesh.face_vertices[o + j + 1];
+    // a fan triangle's first and third sides are the polygon's own only on its first and last triangle
+    const Index first = mesh.face_offsets[f] + 1, last = mesh.face_offsets[f + 1] - 1;
+    for_each_fan_triangle(mesh, f, [&](const std::array<Index, 3>& corners) {
+      const auto [a, b, c] = corner_vertices(mesh, corners);
       m.triangles.push_back({a, b, c});
-      m.corners.push_back({o, o + j, o + j + 1});
+      m.corners.push_back(corners);
       m.faces.push_back(f);
-      m.boundary_edge.push_back({j == 1 && is_boundary(a, b), is_boundary(b, c), j + 2 == k && is_boundary(c, a)});
-    }
+      m.boundary_edge.push_back(
+          {corners[1] == first && is_boundary(a, b), is_boundary(b, c), corners[2] == last && is_boundary(c, a)});
+    });
   }
   m.normals = area_weighted_normals(mesh, mesh.positions);
 

@@ -261,9 +261,7 @@ EyeballSurfaces::EyeballSurfaces(const Mesh& mesh, PositionsRef positions, const
     const std::vector<std::uint8_t> faces = material_faces(mesh, {parts.ball});
     for (Index f = 0; f < mesh.face_count(); ++f) {
       if (!faces[static_cast<std::size_t>(f)]) continue;
-      const Index o = mesh.face_offsets[f];
-      for (Index k = 1; k + 1 < mesh.face_size(f); ++k)
-        b.triangles.push_back({mesh.face_vertices[o], mesh.face_vertices[o + k], mesh.face_vertices[o + k + 1]});
+      for_each_fan_triangle(mesh, f, [&](const std::array<Index, 3>& c) { b.triangles.push_back(corner_vertices(mesh, c)); });
     }
     place(b, positions);
     if (b.radius > 0) eyes_.push_back(std::move(b));

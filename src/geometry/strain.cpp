@@ -16,6 +16,7 @@ SurfaceStrain surface_strain(const Mesh& rest, PositionsRef deformed) {
   validate(rest, "rest mesh");
   validate_positions(deformed, rest.vertex_count(), "deformed positions");
   SurfaceStrain s;
+  s.triangle_face.reserve(static_cast<std::size_t>(fan_triangle_count(rest)));
   for (Index f = 0; f < rest.face_count(); ++f) {
     for (Index k = 2; k < rest.face_size(f); ++k) s.triangle_face.push_back(f);
   }
@@ -29,16 +30,16 @@ SurfaceStrain surface_strain(const Mesh& rest, PositionsRef deformed) {
   for (Index f = 0; f < rest.face_count(); ++f) first[f + 1] = first[f] + rest.face_size(f) - 2;
 
   tbb::parallel_for(Index{0}, rest.face_count(), [&](Index f) {
-    const Index b = rest.face_offsets[f];
-    for (Index k = 1; k + 1 < rest.face_size(f); ++k) {
-      const Index t = first[f] + k - 1;
-      const Index v[3] = {rest.face_vertices[b], rest.face_vertices[b + k], rest.face_vertices[b + k + 1]};
+    Index next = first[f];
+    for_each_fan_triangle(rest, f, [&](const std::array<Index, 3>& corners) {
+      const Index t = next++;
+      const std::array<Index, 3> v = corner_vertices(rest, corners);
       const Eigen::Vector3d X0 = rest.positions.row(v[0]).cast<double>().transpose();
       const Eigen::Vector3d e1 = rest.positions.row(v[1]).cast<double>().transpose() - X0;
       const Eigen::Vector3d e2 = rest.positions.row(v[2]).cast<double>().transpose() - X0;
       const Eigen::Vector3d n = e1.cross(e2);
       const double area2 = n.norm();
-      if (!(area2 > 0.0) || !(e1.norm() > 0.0)) continue;  // degenerate: no part
+      if (!(area2 > 0.0) || !(e1.norm() > 0.0)) return;  // degenerate: no part
       const Eigen::Vector3d t1 = e1.normalized();
       const Eigen::Vector3d t2 = n.cross(e1).normalized();  // in-plane, perpendicular to t1
       Eigen::Matrix2d P;
@@ -57,7 +58,7 @@ SurfaceStrain surface_strain(const Mesh& rest, PositionsRef deformed) {
       const Eigen::Vector3d d = (w(0) * t1 + w(1) * t2).normalized();
       s.compress_direction.row(t) = d.cast<float>().transpose();
       s.rest_area[t] = static_cast<float>(0.5 * area2);
-    }
+    });
   });
   return s;
 }
@@ -67,17 +68,17 @@ VectorXf vertex_stretch(const Mesh& rest, const SurfaceStrain& strain) {
   VectorXd sum = VectorXd::Zero(nv), area = VectorXd::Zero(nv);
   Index t = 0;
   for (Index f = 0; f < rest.face_count(); ++f) {
-    const Index b = rest.face_offsets[f];
-    for (Index k = 1; k + 1 < rest.face_size(f); ++k, ++t) {
+    for_each_fan_triangle(rest, f, [&](const std::array<Index, 3>& corners) {
       require(t < strain.triangle_count(), "vertex_stretch: the strain is not of this mesh's triangles");
-      const double a = strain.rest_area[t];
-      if (!(a > 0.0)) continue;
-      const double s = std::max(0.0, double(strain.stretch_max[t]) - 1.0);
-      for (const Index v : {rest.face_vertices[b], rest.face_vertices[b + k], rest.face_vertices[b + k + 1]}) {
+      const Index i = t++;
+      const double a = strain.rest_area[i];
+      if (!(a > 0.0)) return;
+      const double s = std::max(0.0, double(strain.stretch_max[i]) - 1.0);
+      for (const Index v : corner_vertices(rest, corners)) {
         area(v) += a;
         sum(v) += a * s;
       }
-    }
+    });
   }
   require(t == strain.triangle_count(), "vertex_stretch: the strain is not of this mesh's triangles");
   VectorXf out = VectorXf::Zero(nv);
@@ -87,28 +88,25 @@ VectorXf vertex_stretch(const Mesh& rest, const SurfaceStrain& strain) {
 }
 
 MatrixXfR vertex_compression_tensors(const Mesh& rest, const SurfaceStrain& strain) {
-  require(strain.triangle_count() == [&] {
-    Index n = 0;
-    for (Index f = 0; f < rest.face_count(); ++f) n += rest.face_size(f) - 2;
-    return n;
-  }(), "vertex_compression_tensors: the strain is not of this mesh's triangles");
+  require(strain.triangle_count() == fan_triangle_count(rest),
+          "vertex_compression_tensors: the strain is not of this mesh's triangles");
   const Index nv = rest.vertex_count();
   Eigen::MatrixXd sum = Eigen::MatrixXd::Zero(nv, 6);
   VectorXd area = VectorXd::Zero(nv);
   Index t = 0;
   for (Index f = 0; f < rest.face_count(); ++f) {
-    const Index b = rest.face_offsets[f];
-    for (Index k = 1; k + 1 < rest.face_size(f); ++k, ++t) {
-      const double a = strain.rest_area[t];
-      if (!(a > 0.0)) continue;
-      const double eps = strain.compressive_strain(t);
-      const Eigen::Vector3d d = strain.compress_direction.row(t).cast<double>().transpose();
+    for_each_fan_triangle(rest, f, [&](const std::array<Index, 3>& corners) {
+      const Index i = t++;
+      const double a = strain.rest_area[i];
+      if (!(a > 0.0)) return;
+      const double eps = strain.compressive_strain(i);
+      const Eigen::Vector3d d = strain.compress_direction.row(i).cast<double>().transpose();
       const double c[6] = {d.x() * d.x(), d.y() * d.y(), d.z() * d.z(), d.x() * d.y(), d.x() * d.z(), d.y() * d.z()};
-      for (const Index v : {rest.face_vertices[b], rest.face_vertices[b + k], rest.face_vertices[b + k + 1]}) {
+      for (const Index v : corner_vertices(rest, corners)) {
         area(v) += a;
         for (int j = 0; j < 6; ++j) sum(v, j) += a * eps * c[j];
       }
-    }
+    });
   }
   MatrixXfR out = MatrixXfR::Zero(nv, 6);
   for (Index v = 0; v < nv; ++v) {

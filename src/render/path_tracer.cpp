@@ -370,15 +370,14 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
             [&] { return "render scene: face " + std::to_string(f) + " has material " + std::to_string(mat); });
     if (!s.materials[mat].visible) continue;
     const SegmentClass seg = face_segments.empty() ? s.materials[mat].segment : face_segments[f];
-    const Index b = mesh.face_offsets[f], e = mesh.face_offsets[f + 1];
-    for (Index c = b + 1; c + 1 < e; ++c) {
-      s.tri_vertices.push_back({mesh.face_vertices[b], mesh.face_vertices[c], mesh.face_vertices[c + 1]});
-      s.tri_corners.push_back({b, c, c + 1});
+    for_each_fan_triangle(mesh, f, [&](const std::array<Index, 3>& c) {
+      s.tri_vertices.push_back(corner_vertices(mesh, c));
+      s.tri_corners.push_back(c);
       s.tri_face.push_back(f);
       s.tri_material.push_back(mat);
       s.tri_segment.push_back(seg);
-    }
-    for (Index c = b; c < e; ++c) {
+    });
+    for (Index c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
       const Eigen::Vector3d p = mesh.positions.row(mesh.face_vertices[c]).cast<double>();
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);

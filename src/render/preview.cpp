@@ -2,6 +2,7 @@
 
 #include <furrow/core/color.h>
 #include <furrow/core/error.h>
+#include <furrow/geometry/normals.h>
 
 #include <Eigen/Geometry>
 
@@ -103,19 +104,8 @@ Image8 render_preview(const Mesh& topology, PositionsRef positions, const Colors
   const Eigen::Vector3f right = up.cross(eye).normalized();
   up = eye.cross(right).normalized();
 
-  // Smooth vertex normals (area weighted, from the polygon fans).
-  MatrixX3fR normals = MatrixX3fR::Zero(nv, 3);
-  for (Index f = 0; f < topology.face_count(); ++f) {
-    const Index b = topology.face_offsets[f], e = topology.face_offsets[f + 1];
-    Eigen::Vector3f n = Eigen::Vector3f::Zero();
-    const Eigen::Vector3f p0 = positions.row(topology.face_vertices[b]).transpose();
-    for (Index c = b + 1; c + 1 < e; ++c) {
-      const Eigen::Vector3f p1 = positions.row(topology.face_vertices[c]).transpose();
-      const Eigen::Vector3f p2 = positions.row(topology.face_vertices[c + 1]).transpose();
-      n += (p1 - p0).cross(p2 - p0);
-    }
-    for (Index c = b; c < e; ++c) normals.row(topology.face_vertices[c]) += n.transpose();
-  }
+  // Smooth vertex normals, area weighted.
+  const MatrixX3fR normals = area_weighted_normals(topology, positions);
 
   // Projection fitted to the mesh's projected bounds.
   std::vector<Eigen::Vector3f> screen(nv);
@@ -160,12 +150,11 @@ Image8 render_preview(const Mesh& topology, PositionsRef positions, const Colors
   };
 
   for (Index f = draw_lo; f < draw_hi; ++f) {
-    const Index b = topology.face_offsets[f], e = topology.face_offsets[f + 1];
-    for (Index c = b + 1; c + 1 < e; ++c) {
-      const Index i0 = topology.face_vertices[b], i1 = topology.face_vertices[c], i2 = topology.face_vertices[c + 1];
+    for_each_fan_triangle(topology, f, [&](const std::array<Index, 3>& corners) {
+      const auto [i0, i1, i2] = corner_vertices(topology, corners);
       const Eigen::Vector3f &a = screen[i0], &bb = screen[i1], &cc = screen[i2];
       const float area = (bb.x() - a.x()) * (cc.y() - a.y()) - (bb.y() - a.y()) * (cc.x() - a.x());
-      if (std::abs(area) < 1e-12f) continue;
+      if (std::abs(area) < 1e-12f) return;
       const int x0 = std::max(0, int(std::floor(std::min({a.x(), bb.x(), cc.x()}))));
       const int x1 = std::min(int(W) - 1, int(std::ceil(std::max({a.x(), bb.x(), cc.x()}))));
       const int y0 = std::max(0, int(std::floor(std::min({a.y(), bb.y(), cc.y()}))));
@@ -184,7 +173,7 @@ Image8 render_preview(const Mesh& topology, PositionsRef positions, const Colors
           rgb[k] = shade(i0, i1, i2, w0, w1, w2);
         }
       }
-    }
+    });
   }
 
   Image8 img(options.height, options.width, 3, ColorSpace::srgb);

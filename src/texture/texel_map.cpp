@@ -37,23 +37,19 @@ TexelMap::TexelMap(const Mesh& mesh, Index width, Index height, const TexelMapOp
   std::vector<UvTriangle> uv;
   for (Index f = 0; f < mesh.face_count(); ++f) {
     if (!selected[static_cast<std::size_t>(f)]) continue;
-    const Index b = mesh.face_offsets[f], e = mesh.face_offsets[f + 1];
-    for (Index c = b + 1; c + 1 < e; ++c) {
-      const Index corners[3] = {b, c, c + 1};
+    for_each_fan_triangle(mesh, f, [&](const std::array<Index, 3>& corners) {
       UvTriangle t;
       t.id = static_cast<Index>(triangles_.size());
-      std::array<Index, 3> verts;
       for (int k = 0; k < 3; ++k) {
-        verts[k] = mesh.face_vertices[corners[k]];
         const Index uvi = mesh.face_uvs[corners[k]];
         t.x[k] = double(mesh.uvs(uvi, 0)) * width;
         t.y[k] = (1.0 - double(mesh.uvs(uvi, 1))) * height;
       }
-      triangles_.push_back(verts);
-      corners_.push_back({corners[0], corners[1], corners[2]});
+      triangles_.push_back(corner_vertices(mesh, corners));
+      corners_.push_back(corners);
       faces_.push_back(f);
       uv.push_back(t);
-    }
+    });
   }
 
   const std::size_t n = static_cast<std::size_t>(width) * height;

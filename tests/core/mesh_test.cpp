@@ -3,7 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <vector>
 
 namespace furrow {
 namespace {
@@ -33,6 +35,26 @@ TEST(Mesh, ValidQuadPasses) {
   EXPECT_EQ(m.face_count(), 1);
   EXPECT_EQ(m.face_size(0), 4);
   EXPECT_FALSE(m.has_uvs());
+}
+
+// The one fan triangulation: a triangle, a quad and a pentagon split from each face's first corner,
+// in corner order (0-1-2, 0-2-3, ...), as Blender splits a quad.
+TEST(Mesh, FanTrianglesSplitEachFaceFromItsFirstCorner) {
+  Mesh m;
+  m.positions = MatrixX3fR::Zero(8, 3);
+  m.face_vertices = {0, 1, 2, /**/ 3, 4, 5, 6, /**/ 7, 6, 5, 4, 3};
+  m.face_offsets = {0, 3, 7, 12};
+  std::vector<std::array<Index, 3>> corners, vertices;
+  for (Index f = 0; f < m.face_count(); ++f)
+    for_each_fan_triangle(m, f, [&](const std::array<Index, 3>& c) {
+      corners.push_back(c);
+      vertices.push_back(corner_vertices(m, c));
+    });
+  const std::vector<std::array<Index, 3>> want_corners = {{0, 1, 2}, {3, 4, 5}, {3, 5, 6}, {7, 8, 9}, {7, 9, 10}, {7, 10, 11}};
+  const std::vector<std::array<Index, 3>> want_vertices = {{0, 1, 2}, {3, 4, 5}, {3, 5, 6}, {7, 6, 5}, {7, 5, 4}, {7, 4, 3}};
+  EXPECT_EQ(corners, want_corners);
+  EXPECT_EQ(vertices, want_vertices);
+  EXPECT_EQ(fan_triangle_count(m), 6);
 }
 
 TEST(Mesh, EmptyMeshIsRejected) {

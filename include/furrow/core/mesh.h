@@ -7,6 +7,7 @@
 
 #include <furrow/core/types.h>
 
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -58,6 +59,24 @@ void require_same_faces(const Mesh& a, const Mesh& b, const std::string& a_name,
 /// of a mesh without materials otherwise). \throws InvalidInput naming a material the mesh does not
 /// have, with the ones it has.
 std::vector<std::uint8_t> material_faces(const Mesh& mesh, const std::vector<std::string>& materials);
+
+/// Fan triangulation, the one furrow uses wherever a polygon is split (as Blender and most bakers
+/// split a quad: corners 0-1-2 and 0-2-3): for k = 1 .. face_size(f) - 2, face f's triangle k - 1 is
+/// its corners {o, o + k, o + k + 1}, o = face_offsets[f] (indices into face_vertices and face_uvs).
+/// Calls fn(corners) for each of face f's triangles in that order.
+template <class Fn>
+void for_each_fan_triangle(const Mesh& mesh, Index f, Fn&& fn) {
+  const Index o = mesh.face_offsets[f], e = mesh.face_offsets[f + 1];
+  for (Index c = o + 1; c + 1 < e; ++c) fn(std::array<Index, 3>{o, c, c + 1});
+}
+
+/// The vertices of a triangle's corners.
+inline std::array<Index, 3> corner_vertices(const Mesh& mesh, const std::array<Index, 3>& corners) {
+  return {mesh.face_vertices[corners[0]], mesh.face_vertices[corners[1]], mesh.face_vertices[corners[2]]};
+}
+
+/// The number of fan triangles of the whole mesh: the sum of face_size(f) - 2.
+Index fan_triangle_count(const Mesh& mesh);
 
 /// The vertices (sorted, each once) of the faces material_faces() selects.
 /// \throws InvalidInput as material_faces.
