@@ -52,6 +52,8 @@ struct RenderCommand {
   bool export_blender = false;  ///< `furrow export-blender`: write the scene for Cycles instead of rendering
   bool bump = true;             ///< shade the displacement by bump as well (--no-bump: not)
   double pixels_per_edge = 1.5; ///< with the bump and the automatic level: the image's limit
+  bool meso = false;            ///< meso detail from the albedo in the bump (--meso)
+  double meso_depth = 0.2;      ///< its depth at the clamp, mm
   bool baked = false;           ///< export the displaced geometry itself instead of Blender modifiers
 };
 
@@ -160,7 +162,6 @@ void write_blender_scene(const RenderCommand& cmd, const Identity& id, const Pre
     // with the bump, the shading normals are the undisplaced surface's, bent in Cycles by a Bump node
     write_obj_with_normals(dir / "mesh.obj", face.geometry.mesh, bump ? face.shading_normals : face.geometry.normals);
     geo = {{"mode", "baked"}, {"level", face.subdivision_level}};
-    if (bump) write_image(dir / "displacement.exr", face.displacement, PixelFormat::float32);
   } else {
     const Mesh& base = face.posed;
     write_obj(dir / "mesh.obj", base);
@@ -181,12 +182,18 @@ void write_blender_scene(const RenderCommand& cmd, const Identity& id, const Pre
            {"mid_level", 0.0}, {"scale", 1.0}, {"displaced_vertices", displaced_vertices}};
   }
   geo["mesh"] = (final_dir / "mesh.obj").string();
+  // the Bump node's heights: the frame's displacement, with the meso detail when it is on
+  for (const SurfaceMaterial& m : face.materials)
+    if (m.bump_map) {
+      write_image(dir / "bump.exr", *m.bump_map, PixelFormat::float32);
+      break;
+    }
   nlohmann::json mats = nlohmann::json::array();
   for (const SurfaceMaterial& m : face.materials) {
     nlohmann::json e = {{"name", m.name}, {"albedo", {m.albedo.x(), m.albedo.y(), m.albedo.z()}},
                         {"roughness", m.roughness}, {"ior", m.ior}, {"specular", m.specular}, {"visible", m.visible}};
     if (m.albedo_map) e["albedo_map"] = (final_dir / "albedo.exr").string();
-    if (m.bump_map) e["bump"] = {{"map", (final_dir / "displacement.exr").string()}, {"distance", m.bump_scale}};
+    if (m.bump_map) e["bump"] = {{"map", (final_dir / "bump.exr").string()}, {"distance", m.bump_scale}};
     mats.push_back(e);
   }
   const nlohmann::json config = {
@@ -308,6 +315,8 @@ void run_render(const RenderCommand& cmd) {
   fo.max_auto_level = cmd.max_level;
   fo.bump = cmd.bump;
   fo.pixels_per_edge = cmd.pixels_per_edge;
+  fo.meso.enabled = cmd.meso;
+  fo.meso.depth_mm = cmd.meso_depth;
   fo.uv_materials = id.uv_materials;
   fo.landmark_vertices = ibug68;
   fo.synthesis.tension = tension;
@@ -390,7 +399,10 @@ void run_render(const RenderCommand& cmd) {
                    {"displacement_units", id.displacement_units},
                    {"eyelid_vertices_moved", face.eyelid_vertices_moved},
                    {"eyelid_vertices_closed", face.eyelid_vertices_closed},
-                   {"bump", cmd.bump}};
+                   {"bump", cmd.bump},
+                   {"meso", face.meso ? nlohmann::json{{"depth_mm", cmd.meso_depth}, {"sigma_mm", fo.meso.sigma_mm},
+                                                       {"origin", "generated"}}
+                                      : nlohmann::json(false)}};
   if (fixed_level < 0) {
     j["geometry"]["median_edge_texels"] = renderer.auto_level().median_edge_texels;
     j["geometry"]["texel_level"] = renderer.subdivision_level();  // the most the maps' density asks for
@@ -466,6 +478,10 @@ void add_frame_flags(CLI::App* sub, const std::shared_ptr<RenderCommand>& cmd) {
   sub->add_flag("--bump,!--no-bump", cmd->bump,
                 "Also shade the displacement by bump (the default; --no-bump: not): the undisplaced surface's normals "
                 "bent by the whole map, on the displaced geometry, so detail finer than the mesh shows (docs/render.md#bump)");
+  sub->add_flag("--meso,!--no-meso", cmd->meso,
+                "With the bump, add meso-scale detail from the albedo (pores and fine lines as recesses, generated; off "
+                "by default; docs/texture.md#meso)");
+  sub->add_option("--meso-depth", cmd->meso_depth, "Depth of the meso detail at full contrast, mm")->capture_default_str();
   cmd->tension.add_to(*sub, TensionFlags::Defaults::identity);
   sub->add_flag("--exr", cmd->exr, "Also write the linear image.exr");
   sub->add_flag("--transparent", cmd->transparent, "Transparent background (alpha in image.png)");

@@ -44,6 +44,8 @@ struct WrinklesCommand {
   std::string subdivision = "auto";
   bool bump = true;
   double pixels_per_edge = 1.5;
+  bool meso = false;
+  double meso_depth = 0.2;
   TensionFlags tension;
   bool force = false, quiet = false;
 };
@@ -103,6 +105,8 @@ void run_wrinkles(const WrinklesCommand& cmd) {
   fo.max_auto_level = cmd.max_level;
   fo.bump = cmd.bump;
   fo.pixels_per_edge = cmd.pixels_per_edge;
+  fo.meso.enabled = cmd.meso;
+  fo.meso.depth_mm = cmd.meso_depth;
   fo.uv_materials = id.uv_materials;
   fo.landmark_vertices = ibug68;
   fo.synthesis.tension = apply_overrides(id.tension, overrides);
@@ -142,7 +146,7 @@ void run_wrinkles(const WrinklesCommand& cmd) {
                  {"noise_target", cmd.noise}, {"bounces", cmd.bounces}, {"seeds", {cmd.seed, cmd.seed + 1}},
                  {"environment", env_path.string()}, {"fov_x_deg", cmd.fov}, {"fill", cmd.fill},
                  {"subdivision_level", result.empty() ? renderer.subdivision_level() : result.front().subdivision_level},
-                 {"bump", cmd.bump}};
+                 {"bump", cmd.bump}, {"meso", cmd.bump && cmd.meso ? json(cmd.meso_depth) : json(false)}};
   if (cmd.bump && level < 0) j["render"]["pixels_per_edge"] = cmd.pixels_per_edge;
   j["metric"] = {{"definition", "RMS(with - without) / RMS(without - without at the second seed), 8-bit sRGB, over the "
                                 "region's skin pixels; high-passed: each difference minus its Gaussian blur"},
@@ -217,6 +221,8 @@ void add_eval_wrinkles_command(CLI::App& eval) {
   w->add_option("--pixels-per-edge", cmd->pixels_per_edge,
                 "With the bump and --subdivision auto: the image's level limit (furrow render --pixels-per-edge)")
       ->capture_default_str();
+  w->add_flag("--meso,!--no-meso", cmd->meso, "With the bump, meso detail from the albedo (furrow render --meso)");
+  w->add_option("--meso-depth", cmd->meso_depth, "Depth of the meso detail at full contrast, mm")->capture_default_str();
   w->add_option("--seed", cmd->seed, "First seed (the noise is the difference of seeds SEED and SEED + 1)")->capture_default_str();
   w->add_option("--highpass-sigma", cmd->sigma, "High-pass Gaussian sigma in pixels (default: size / 128)");
   cmd->tension.add_to(*w, TensionFlags::Defaults::identity);

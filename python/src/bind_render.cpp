@@ -79,6 +79,13 @@ void bind_render(py::module_& m) {
       .def_readwrite("fov_x_deg", &FaceView::fov_x_deg)
       .def_readwrite("fill", &FaceView::fill);
 
+  py::class_<MesoOptions>(m, "MesoOptions", "Meso detail from the albedo, in the bump (texture/meso.h, docs/texture.md#meso)")
+      .def(py::init<>())
+      .def_readwrite("enabled", &MesoOptions::enabled)
+      .def_readwrite("sigma_mm", &MesoOptions::sigma_mm)
+      .def_readwrite("depth_mm", &MesoOptions::depth_mm)
+      .def_readwrite("units_per_mm", &MesoOptions::units_per_mm);
+
   py::class_<FaceRendererOptions>(m, "FaceRendererOptions")
       .def(py::init<>())
       .def_readwrite("subdivision_level", &FaceRendererOptions::subdivision_level, "-1 = from the displacement map")
@@ -88,6 +95,7 @@ void bind_render(py::module_& m) {
       .def_readwrite("pixels_per_edge", &FaceRendererOptions::pixels_per_edge,
                      "with the bump and the automatic level: a subdivided edge spans at most this many pixels "
                      "(0 = the texel density alone; docs/render.md#levels)")
+      .def_readwrite("meso", &FaceRendererOptions::meso, "MesoOptions (off by default; shading only, with the bump)")
       .def_readwrite("uv_materials", &FaceRendererOptions::uv_materials)
       .def_readwrite("landmark_vertices", &FaceRendererOptions::landmark_vertices, "the 68 iBUG vertices, or empty")
       .def_property(

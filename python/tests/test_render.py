@@ -72,6 +72,7 @@ def test_bump_changes_the_shading_not_the_geometry(ict):
     assert np.array_equal(np.asarray(plain["segmentation"]), np.asarray(bumped["segmentation"]))
     assert not np.array_equal(np.asarray(plain["normals"]), np.asarray(bumped["normals"]))
     assert furrow.FaceRendererOptions().bump, "on by default"
+    assert not furrow.FaceRendererOptions().meso.enabled and furrow.FaceRendererOptions().meso.depth_mm == 0.2
     assert plain["subdivision_level"] == bumped["subdivision_level"] == 1
     assert plain["edge_pixels"] == 0.0, "measured only for the automatic level"
 

@@ -514,6 +514,7 @@ struct Shared {
       o.max_auto_level = config.max_level;
       o.bump = config.bump;
       o.pixels_per_edge = config.pixels_per_edge;
+      o.meso = config.meso;
       o.uv_materials = id.uv_materials;
       o.landmark_vertices = ibug68;
       o.synthesis.tension = id.tension;
@@ -678,6 +679,7 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
                      {"eyelid_vertices_closed", prepared.eyelid_vertices_closed},
                      {"bump", c.bump}};
     if (c.subdivision < 0) j["geometry"]["edge_pixels"] = prepared.edge_pixels;
+    j["geometry"]["meso"] = prepared.meso;
     if (c.bump && c.subdivision < 0) j["geometry"]["pixels_per_edge"] = c.pixels_per_edge;
     json pts = json::array();
     for (Index k = 0; k < r.landmarks.pixels.rows(); ++k)

@@ -219,6 +219,13 @@ DatasetConfig parse_dataset_config(std::string_view text, const std::string& sou
     c.skin_ita_deg = st.range("ita_deg", {}, -70.0, 80.0);
     st.finish();
   }
+  if (root.has("meso")) {
+    Section m = root.child("meso");
+    c.meso.enabled = m.flag("enabled", true);  // a "meso" section turns it on unless it says otherwise
+    c.meso.depth_mm = m.number("depth_mm", c.meso.depth_mm, 0.0, 10.0);
+    c.meso.sigma_mm = m.number("sigma_mm", c.meso.sigma_mm, 0.0, 100.0, true);
+    m.finish();
+  }
 
   {
     Section e = root.child("expression");
@@ -353,6 +360,8 @@ std::string canonical_json(const DatasetConfig& c) {
   j["model"] = c.model;
   if (!c.landmarks.empty()) j["landmarks"] = c.landmarks;
   if (c.skin_ita_deg) j["skin_tone"] = {{"ita_deg", range_json(*c.skin_ita_deg)}};
+  // "meso" only when it acts (on, with the bump): other configs keep their text
+  if (c.bump && c.meso.enabled) j["meso"] = {{"depth_mm", c.meso.depth_mm}, {"sigma_mm", c.meso.sigma_mm}};
   // "shape" only when drawn from the model: a library config's text is what it was before the key.
   if (c.shape.source == DatasetShape::Source::model) {
     j["shape"] = {{"source", "model"}, {"scale", c.shape.scale}, {"truncation", c.shape.truncation}};

@@ -64,6 +64,7 @@ struct FaceRenderer::Impl {
     }
     return *p;
   }
+  ImageF meso;  // the meso heights at the displacement map's size; empty = none
   FaceLandmarkVertices landmarks;
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
   EyelidCollision eyelids;
@@ -93,6 +94,15 @@ FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRend
   SynthesisOptions so = options.synthesis;
   so.texels.materials = options.uv_materials;
   const Index disp_w = maps.displacement_neutral.width, disp_h = maps.displacement_neutral.height;
+  validate(options.meso);
+  if (options.bump && options.meso.enabled && options.meso.depth_mm > 0) {
+    // the layout's density on the skin from the faces owning the maps: texels and mesh units per side
+    AutoLevelOptions ao;
+    ao.materials = options.uv_materials;
+    const AutoLevel density = auto_subdivision_level(neutral, disp_w, disp_h, ao);
+    const double texels_per_mm = density.median_edge_texels / density.median_edge_length * options.meso.units_per_mm;
+    s.meso = meso_displacement(maps.albedo_neutral, disp_w, disp_h, texels_per_mm, options.meso);
+  }
   s.synth = std::make_unique<WrinkleSynthesizer>(neutral, std::move(maps), so);
 
   s.eyelids = EyelidCollision(neutral, options.eyelid_collision);  // before the corneas leave the ball's material
@@ -194,7 +204,12 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
   if (s.options.bump) {
     // the maps' faces (those with the frame's albedo) shaded by the undisplaced surface's normals bent
     // by the displacement (mid-level 0, scale 1: the frame's heights are in mesh units)
-    const auto bump = std::make_shared<const ImageF>(f.displacement);
+    ImageF heights = f.displacement;
+    if (!s.meso.pixels.empty()) {
+      for (std::size_t i = 0; i < heights.pixels.size(); ++i) heights.pixels[i] += s.meso.pixels[i];
+      f.meso = true;
+    }
+    const auto bump = std::make_shared<const ImageF>(std::move(heights));
     for (SurfaceMaterial& m : f.materials)
       if (m.albedo_map == f.albedo) {
         m.bump_map = bump;

@@ -120,6 +120,24 @@ TEST_F(CliRender, BumpChangesTheShadingNotTheGeometry) {
   EXPECT_TRUE(nlohmann::json::parse(test::read_text(*tmp_ / "bump1" / "metadata.json"))["geometry"]["bump"].get<bool>());
 }
 
+// The meso detail (--meso; off by default) changes the shading only: the image and the normals
+// differ, depth, classes and landmarks are byte for byte the same; without the bump there is none.
+TEST_F(CliRender, MesoDetailChangesTheShadingOnly) {
+  test::expect_ok(render("meso1", {"--seed", "3", "--meso"}));
+  test::expect_ok(render("meso0", {"--seed", "3"}));
+  for (const char* f : {"depth.exr", "seg.png", "ldmks.txt", "dense_landmarks.npy"})
+    EXPECT_EQ(test::read_text(*tmp_ / "meso0" / f), test::read_text(*tmp_ / "meso1" / f)) << f;
+  for (const char* f : {"image.png", "normals.exr"})
+    EXPECT_NE(test::read_text(*tmp_ / "meso0" / f), test::read_text(*tmp_ / "meso1" / f)) << f;
+  const auto geometry = [&](const char* d) {
+    return nlohmann::json::parse(test::read_text(*tmp_ / d / "metadata.json"))["geometry"];
+  };
+  EXPECT_EQ(geometry("meso1")["meso"]["origin"], "generated");
+  EXPECT_EQ(geometry("meso0")["meso"], false);
+  test::expect_ok(render("meso_nobump", {"--seed", "3", "--no-bump", "--meso"}));
+  EXPECT_EQ(geometry("meso_nobump")["meso"], false) << "the meso detail lives in the bump";
+}
+
 TEST_F(CliRender, TheIdentitysRecordedTensionReachesTheRendererAndExport) {
   // A copy of the fixture identity whose manifest records strength 6 and one compression dilation:
   // rendered as the same values given as flags to the identity without them, byte for byte.

@@ -64,11 +64,22 @@ TEST(DatasetConfig, TheBumpIsOnByDefaultAndItsTextSaysSo) {
   const json won = json::parse(canonical_json(on))["wrinkles"];
   EXPECT_EQ(won["bump"], true);
   EXPECT_EQ(won["pixels_per_edge"], 1.5);
+  EXPECT_FALSE(on.meso.enabled) << "the meso detail is off by default";
+  EXPECT_EQ(json::parse(canonical_json(on)).count("meso"), 0u);
+  json nm = minimal();
+  nm["meso"] = {{"depth_mm", 0.1}};
+  const DatasetConfig with_meso = parse(nm);
+  EXPECT_TRUE(with_meso.meso.enabled);
+  EXPECT_EQ(json::parse(canonical_json(with_meso))["meso"]["depth_mm"], 0.1);
+  EXPECT_EQ(canonical_json(parse_dataset_config(canonical_json(with_meso), "canonical")), canonical_json(with_meso));
+  nm["meso"] = {{"enabled", false}};
+  EXPECT_FALSE(parse(nm).meso.enabled);
   json j = minimal();
   j["wrinkles"] = {{"bump", false}};
   const json woff = json::parse(canonical_json(parse(j)))["wrinkles"];
   EXPECT_EQ(woff.count("bump"), 0u);
   EXPECT_EQ(woff.count("pixels_per_edge"), 0u);
+  EXPECT_EQ(json::parse(canonical_json(parse(j))).count("meso"), 0u) << "no bump, no meso";
 }
 
 TEST(DatasetConfig, FullConfigRoundTripsThroughCanonicalJson) {
@@ -175,6 +186,8 @@ TEST(DatasetConfig, RejectsImpossibleValuesNamingTheKey) {
       {"wrinkles.max_level", {{"wrinkles", {{"max_level", -1}}}}},
       {"wrinkles.bump", {{"wrinkles", {{"bump", 1}}}}},
       {"wrinkles.pixels_per_edge", {{"wrinkles", {{"pixels_per_edge", -1}}}}},
+      {"meso.depth_mm", {{"meso", {{"depth_mm", -1}}}}},
+      {"meso.sigma", {{"meso", {{"sigma", 1}}}}},
       {"pose.roll.limit_deg", {{"pose", {{"roll", {{"limit_deg", 0}}}}}}},
       {"pose.yaw.sigma_deg", {{"pose", {{"yaw", {{"sigma_deg", -1}}}}}}},
       {"camera.fov_deg", {{"camera", {{"fov_deg", 120}}}}},

@@ -15,6 +15,7 @@
 ///       "shape": {"source": "model", "identity_modes": "identity_modes_100.npy", "modes": 100,
 ///                 "scale": 1, "truncation": 3},           (optional; default {"source": "library"})
 ///       "skin_tone": {"ita_deg": [-50, 65]},              (optional; default the sources' own tones)
+///       "meso": {"depth_mm": 0.2, "sigma_mm": 0.5},      (optional; default off)
 ///       "landmarks": "vertex_indices.json",                (optional; default MODEL/vertex_indices.json)
 ///       "expression": {"source": "prior", "shapes": [...], "neutral_share": 0.1}
 ///                  or {"source": "capture", "captures": ["capture.json", ...]},
@@ -40,6 +41,7 @@
 /// "identities" and "model" has a default (docs/dataset.md). Unknown keys, wrong types and impossible
 /// values are rejected naming the key (`camera.fov_deg[1]`), before any file is opened.
 #include <furrow/geometry/tension.h>
+#include <furrow/texture/meso.h>
 #include <furrow/texture/wrinkle_synthesis.h>
 
 #include <cstdint>
@@ -137,6 +139,10 @@ struct DatasetConfig {
   /// drawn per identity (texture/skin_tone.h), its ITA in degrees within [-70, 80]; unset = the
   /// source's own tone.
   std::optional<UniformRange> skin_ita_deg;
+  /// "meso": {"enabled": true, "depth_mm": 0.2, "sigma_mm": 0.5}: meso detail from each identity's
+  /// albedo in the bump (texture/meso.h; shading only, with the bump). Absent: off (MesoOptions); a
+  /// "meso" section turns it on unless its "enabled" is false.
+  MesoOptions meso;
 
   enum class ExpressionSource { prior, capture };
   ExpressionSource expression_source = ExpressionSource::prior;

@@ -14,6 +14,7 @@
 #include <furrow/render/environment.h>
 #include <furrow/render/face_scene.h>
 #include <furrow/render/path_tracer.h>
+#include <furrow/texture/meso.h>
 #include <furrow/texture/wrinkle_synthesis.h>
 
 #include <memory>
@@ -53,6 +54,10 @@ struct FaceRendererOptions {
   /// default framing) gets level 1 at 256 x 256 and 2 at 512 x 512, about 1 px per subdivided side
   /// (docs/render.md#levels). 0 = the texel density's level alone.
   double pixels_per_edge = 1.5;
+  /// Meso-scale detail from the neutral albedo (texture/meso.h), built once per renderer at the
+  /// displacement map's size and added to the bump map of every frame: shading only (the geometry,
+  /// depth and classes are the same with it as without). Needs the bump; off by default.
+  MesoOptions meso;
 };
 
 /// Settings of one frame's view.
@@ -81,6 +86,7 @@ struct PreparedFace {
   /// The median base face side (AutoLevel::median_edge_length) in pixels at the framed face's centre
   /// when the level is automatic (what FaceRendererOptions::pixels_per_edge is judged by); 0 otherwise.
   double edge_pixels = 0;
+  bool meso = false;  ///< the bump map carries the meso detail (FaceRendererOptions::meso)
   std::vector<Index> sparse_vertices;  ///< 68 iBUG, then right and left pupil (when the model has eyes)
   TensionOptions tension;      ///< the tension settings this frame's wrinkles were blended with
   Index eyelid_vertices_moved = 0;  ///< skin vertices the eyelid collision moved out of an eyeball
