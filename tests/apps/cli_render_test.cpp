@@ -106,36 +106,37 @@ TEST_F(CliRender, StrengthZeroRendersAsNoWrinklesByteForByte) {
   EXPECT_EQ(j["wrinkles"]["tension"]["overridden"], nlohmann::json::array({"strength"}));
 }
 
-TEST_F(CliRender, BumpChangesTheShadingNotTheGeometry) {
-  // The bump (the default; --no-bump turns it off) shades the displacement by bump on the same
-  // displaced geometry: the image and the normals change, the depth, the classes and the landmarks do
-  // not; the metadata says so.
-  test::expect_ok(render("bump0", {"--seed", "3", "--no-bump"}));
-  test::expect_ok(render("bump1", {"--seed", "3"}));
+// Two renders of one frame that differ in their shading only: the image and the normals differ, the
+// depth, the classes and the landmarks are byte for byte the same.
+void expect_shading_only(const fs::path& a, const fs::path& b) {
   for (const char* f : {"depth.exr", "seg.png", "ldmks.txt", "dense_landmarks.npy"})
-    EXPECT_EQ(test::read_text(*tmp_ / "bump0" / f), test::read_text(*tmp_ / "bump1" / f)) << f;
-  for (const char* f : {"image.png", "normals.exr"})
-    EXPECT_NE(test::read_text(*tmp_ / "bump0" / f), test::read_text(*tmp_ / "bump1" / f)) << f;
-  EXPECT_FALSE(nlohmann::json::parse(test::read_text(*tmp_ / "bump0" / "metadata.json"))["geometry"]["bump"].get<bool>());
-  EXPECT_TRUE(nlohmann::json::parse(test::read_text(*tmp_ / "bump1" / "metadata.json"))["geometry"]["bump"].get<bool>());
+    EXPECT_EQ(test::read_text(a / f), test::read_text(b / f)) << f;
+  for (const char* f : {"image.png", "normals.exr"}) EXPECT_NE(test::read_text(a / f), test::read_text(b / f)) << f;
 }
 
-// The meso detail (--meso; off by default) changes the shading only: the image and the normals
-// differ, depth, classes and landmarks are byte for byte the same; without the bump there is none.
+nlohmann::json geometry_record(const fs::path& render_dir) {
+  return nlohmann::json::parse(test::read_text(render_dir / "metadata.json"))["geometry"];
+}
+
+// The bump (the default; --no-bump turns it off) shades the displacement by bump on the same
+// displaced geometry; the metadata says so.
+TEST_F(CliRender, BumpChangesTheShadingNotTheGeometry) {
+  test::expect_ok(render("bump0", {"--seed", "3", "--no-bump"}));
+  test::expect_ok(render("bump1", {"--seed", "3"}));
+  expect_shading_only(*tmp_ / "bump0", *tmp_ / "bump1");
+  EXPECT_FALSE(geometry_record(*tmp_ / "bump0")["bump"].get<bool>());
+  EXPECT_TRUE(geometry_record(*tmp_ / "bump1")["bump"].get<bool>());
+}
+
+// The meso detail (--meso; off by default) changes the shading only; without the bump there is none.
 TEST_F(CliRender, MesoDetailChangesTheShadingOnly) {
   test::expect_ok(render("meso1", {"--seed", "3", "--meso"}));
   test::expect_ok(render("meso0", {"--seed", "3"}));
-  for (const char* f : {"depth.exr", "seg.png", "ldmks.txt", "dense_landmarks.npy"})
-    EXPECT_EQ(test::read_text(*tmp_ / "meso0" / f), test::read_text(*tmp_ / "meso1" / f)) << f;
-  for (const char* f : {"image.png", "normals.exr"})
-    EXPECT_NE(test::read_text(*tmp_ / "meso0" / f), test::read_text(*tmp_ / "meso1" / f)) << f;
-  const auto geometry = [&](const char* d) {
-    return nlohmann::json::parse(test::read_text(*tmp_ / d / "metadata.json"))["geometry"];
-  };
-  EXPECT_EQ(geometry("meso1")["meso"]["origin"], "generated");
-  EXPECT_EQ(geometry("meso0")["meso"], false);
+  expect_shading_only(*tmp_ / "meso0", *tmp_ / "meso1");
+  EXPECT_EQ(geometry_record(*tmp_ / "meso1")["meso"]["origin"], "generated");
+  EXPECT_EQ(geometry_record(*tmp_ / "meso0")["meso"], false);
   test::expect_ok(render("meso_nobump", {"--seed", "3", "--no-bump", "--meso"}));
-  EXPECT_EQ(geometry("meso_nobump")["meso"], false) << "the meso detail lives in the bump";
+  EXPECT_EQ(geometry_record(*tmp_ / "meso_nobump")["meso"], false) << "the meso detail lives in the bump";
 }
 
 TEST_F(CliRender, TheIdentitysRecordedTensionReachesTheRendererAndExport) {
