@@ -240,6 +240,7 @@ void run_render(const RenderCommand& cmd) {
   const HeadPose given_pose = cmd.pose.empty() ? HeadPose{} : parse_pose(cmd.pose);
   const fs::path env_path = resolve_environment(cmd.env);
   require(std::isfinite(cmd.pixels_per_edge) && cmd.pixels_per_edge >= 0, "--pixels-per-edge must be >= 0");
+  require(std::isfinite(cmd.meso_depth) && cmd.meso_depth >= 0 && cmd.meso_depth <= 10, "--meso-depth must be 0 to 10 mm");
   const TensionOverrides overrides = cmd.tension.overrides();
   prepare_output_dir(cmd.output, cmd.force);
 

@@ -54,6 +54,7 @@ void run_wrinkles(const WrinklesCommand& cmd) {
   // --- check everything before any work ---
   require(cmd.size >= 16 && cmd.size <= 8192, "--size must be 16 to 8192 pixels");
   require(std::isfinite(cmd.pixels_per_edge) && cmd.pixels_per_edge >= 0, "--pixels-per-edge must be >= 0");
+  require(std::isfinite(cmd.meso_depth) && cmd.meso_depth >= 0 && cmd.meso_depth <= 10, "--meso-depth must be 0 to 10 mm");
   require(cmd.spp >= 1 && cmd.min_spp >= 1 && cmd.min_spp <= cmd.spp, "--spp and --min-spp must be >= 1 with --min-spp <= --spp");
   require(cmd.bounces >= 0 && cmd.bounces <= 64, "--bounces must be 0 to 64");
   require(std::isfinite(cmd.noise) && cmd.noise >= 0, "--noise must be >= 0");
