@@ -55,6 +55,37 @@ TensionOverrides TensionFlags::overrides() const {
   return o;
 }
 
+void SurfaceFlags::add_to(CLI::App& app) {
+  app.add_flag("--bump,!--no-bump", bump,
+               "Also shade the displacement by bump (the default; --no-bump: not): the undisplaced surface's normals "
+               "bent by the whole map, on the displaced geometry, so detail finer than the mesh shows (docs/render.md#bump)");
+  app.add_option("--pixels-per-edge", pixels_per_edge,
+                 "With the bump and --subdivision auto: the level at which a subdivided edge spans at most this many "
+                 "pixels, if below the texel density's (0 = the texel density alone; docs/render.md#levels)")
+      ->capture_default_str();
+  app.add_flag("--meso,!--no-meso", meso,
+               "With the bump, add meso-scale detail from the albedo (pores and fine lines as recesses, generated; off "
+               "by default; docs/texture.md#meso)");
+  app.add_option("--meso-depth", meso_depth, "Depth of the meso detail at full contrast, mm")->capture_default_str();
+}
+
+void SurfaceFlags::validate() const {
+  require(std::isfinite(pixels_per_edge) && pixels_per_edge >= 0, "--pixels-per-edge must be >= 0");
+  require(std::isfinite(meso_depth) && meso_depth >= 0 && meso_depth <= 10, "--meso-depth must be 0 to 10 mm");
+}
+
+void SurfaceFlags::apply(FaceRendererOptions& o) const {
+  o.bump = bump;
+  o.pixels_per_edge = pixels_per_edge;
+  o.meso.enabled = meso;
+  o.meso.depth_mm = meso_depth;
+}
+
+nlohmann::json SurfaceFlags::meso_record(bool applied) const {
+  if (!applied) return false;
+  return {{"depth_mm", meso_depth}, {"sigma_mm", MesoOptions{}.sigma_mm}, {"origin", "generated"}};
+}
+
 int parse_subdivision_level(const std::string& text) {
   if (text == "auto") return -1;
   const std::string what = "--subdivision " + text + ": expected 'auto' or a level 0 to " + std::to_string(kMaxSubdivisionLevel);

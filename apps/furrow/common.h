@@ -8,8 +8,10 @@
 #include <furrow/io/output_dir.h>
 #include <furrow/model/face_model.h>
 #include <furrow/render/environment.h>
+#include <furrow/render/face_render.h>
 
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <optional>
@@ -38,6 +40,23 @@ struct TensionFlags {
   TensionOverrides overrides() const;
   /// `base` with the given flags applied (the add-on's defaults for a default base).
   TensionOptions to_options(const TensionOptions& base = {}) const { return apply_overrides(base, overrides()); }
+};
+
+/// The shading flags of `render`, `export-blender` and `eval wrinkles`: --bump/--no-bump,
+/// --pixels-per-edge, --meso/--no-meso, --meso-depth; defaults are FaceRendererOptions'.
+struct SurfaceFlags {
+  bool bump = FaceRendererOptions{}.bump;
+  double pixels_per_edge = FaceRendererOptions{}.pixels_per_edge;
+  bool meso = MesoOptions{}.enabled;
+  double meso_depth = MesoOptions{}.depth_mm;
+
+  void add_to(CLI::App& app);
+  /// \throws InvalidInput naming the flag that is out of range (before any output is made).
+  void validate() const;
+  /// Sets the bump, the image's level limit and the meso options of `o`.
+  void apply(FaceRendererOptions& o) const;
+  /// The metadata record of the meso detail: its settings and origin when `applied`, else false.
+  nlohmann::json meso_record(bool applied) const;
 };
 
 /// `--subdivision`: "auto" (-1) or a Catmull-Clark level 0 to kMaxSubdivisionLevel.

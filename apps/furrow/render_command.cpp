@@ -50,10 +50,7 @@ struct RenderCommand {
   TensionFlags tension;  ///< overrides of the identity's recorded tension settings
   bool random_pose = false, exr = false, transparent = false, force = false, quiet = false;
   bool export_blender = false;  ///< `furrow export-blender`: write the scene for Cycles instead of rendering
-  bool bump = true;             ///< shade the displacement by bump as well (--no-bump: not)
-  double pixels_per_edge = 1.5; ///< with the bump and the automatic level: the image's limit
-  bool meso = false;            ///< meso detail from the albedo in the bump (--meso)
-  double meso_depth = 0.2;      ///< its depth at the clamp, mm
+  SurfaceFlags surface;         ///< --bump, --pixels-per-edge, --meso, --meso-depth
   bool baked = false;           ///< export the displaced geometry itself instead of Blender modifiers
 };
 
@@ -239,8 +236,7 @@ void run_render(const RenderCommand& cmd) {
   const Ablation ablation = parse_ablation(cmd.ablation);
   const HeadPose given_pose = cmd.pose.empty() ? HeadPose{} : parse_pose(cmd.pose);
   const fs::path env_path = resolve_environment(cmd.env);
-  require(std::isfinite(cmd.pixels_per_edge) && cmd.pixels_per_edge >= 0, "--pixels-per-edge must be >= 0");
-  require(std::isfinite(cmd.meso_depth) && cmd.meso_depth >= 0 && cmd.meso_depth <= 10, "--meso-depth must be 0 to 10 mm");
+  cmd.surface.validate();
   const TensionOverrides overrides = cmd.tension.overrides();
   prepare_output_dir(cmd.output, cmd.force);
 
@@ -314,10 +310,7 @@ void run_render(const RenderCommand& cmd) {
   FaceRendererOptions fo;
   fo.subdivision_level = fixed_level;
   fo.max_auto_level = cmd.max_level;
-  fo.bump = cmd.bump;
-  fo.pixels_per_edge = cmd.pixels_per_edge;
-  fo.meso.enabled = cmd.meso;
-  fo.meso.depth_mm = cmd.meso_depth;
+  cmd.surface.apply(fo);
   fo.uv_materials = id.uv_materials;
   fo.landmark_vertices = ibug68;
   fo.synthesis.tension = tension;
@@ -400,15 +393,13 @@ void run_render(const RenderCommand& cmd) {
                    {"displacement_units", id.displacement_units},
                    {"eyelid_vertices_moved", face.eyelid_vertices_moved},
                    {"eyelid_vertices_closed", face.eyelid_vertices_closed},
-                   {"bump", cmd.bump},
-                   {"meso", face.meso ? nlohmann::json{{"depth_mm", cmd.meso_depth}, {"sigma_mm", fo.meso.sigma_mm},
-                                                       {"origin", "generated"}}
-                                      : nlohmann::json(false)}};
+                   {"bump", cmd.surface.bump},
+                   {"meso", cmd.surface.meso_record(face.meso)}};
   if (fixed_level < 0) {
     j["geometry"]["median_edge_texels"] = renderer.auto_level().median_edge_texels;
     j["geometry"]["texel_level"] = renderer.subdivision_level();  // the most the maps' density asks for
     j["geometry"]["edge_pixels"] = face.edge_pixels;  // the median base side at the face's centre
-    if (cmd.bump) j["geometry"]["pixels_per_edge"] = cmd.pixels_per_edge;
+    if (cmd.surface.bump) j["geometry"]["pixels_per_edge"] = cmd.surface.pixels_per_edge;
   }
   j["camera"] = {{"K", matrix_json(camera.intrinsics())},
                  {"world_to_camera", matrix_json(camera.world_to_camera())},
@@ -470,19 +461,9 @@ void add_frame_flags(CLI::App* sub, const std::shared_ptr<RenderCommand>& cmd) {
                   "Catmull-Clark level, or 'auto': from the displacement map's texel density, and with the bump no finer "
                   "than the image shows (--pixels-per-edge)")
       ->capture_default_str();
-  sub->add_option("--pixels-per-edge", cmd->pixels_per_edge,
-                  "With the bump and --subdivision auto: the level at which a subdivided edge spans at most this many "
-                  "pixels, if below the texel density's (0 = the texel density alone; docs/render.md#levels)")
-      ->capture_default_str();
   sub->add_option("--max-level", cmd->max_level, "Cap of the automatic level")->capture_default_str();
   sub->add_option("--ablation", cmd->ablation, "Wrinkles: full, albedo, displacement or none")->capture_default_str();
-  sub->add_flag("--bump,!--no-bump", cmd->bump,
-                "Also shade the displacement by bump (the default; --no-bump: not): the undisplaced surface's normals "
-                "bent by the whole map, on the displaced geometry, so detail finer than the mesh shows (docs/render.md#bump)");
-  sub->add_flag("--meso,!--no-meso", cmd->meso,
-                "With the bump, add meso-scale detail from the albedo (pores and fine lines as recesses, generated; off "
-                "by default; docs/texture.md#meso)");
-  sub->add_option("--meso-depth", cmd->meso_depth, "Depth of the meso detail at full contrast, mm")->capture_default_str();
+  cmd->surface.add_to(*sub);
   cmd->tension.add_to(*sub, TensionFlags::Defaults::identity);
   sub->add_flag("--exr", cmd->exr, "Also write the linear image.exr");
   sub->add_flag("--transparent", cmd->transparent, "Transparent background (alpha in image.png)");

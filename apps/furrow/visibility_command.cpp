@@ -42,10 +42,7 @@ struct WrinklesCommand {
   double noise = 0.02, fov = 30, fill = 0.6, sigma = 0, env_rotation = 0, env_strength = 1;
   std::uint64_t seed = 0;
   std::string subdivision = "auto";
-  bool bump = true;
-  double pixels_per_edge = 1.5;
-  bool meso = false;
-  double meso_depth = 0.2;
+  SurfaceFlags surface;
   TensionFlags tension;
   bool force = false, quiet = false;
 };
@@ -53,8 +50,7 @@ struct WrinklesCommand {
 void run_wrinkles(const WrinklesCommand& cmd) {
   // --- check everything before any work ---
   require(cmd.size >= 16 && cmd.size <= 8192, "--size must be 16 to 8192 pixels");
-  require(std::isfinite(cmd.pixels_per_edge) && cmd.pixels_per_edge >= 0, "--pixels-per-edge must be >= 0");
-  require(std::isfinite(cmd.meso_depth) && cmd.meso_depth >= 0 && cmd.meso_depth <= 10, "--meso-depth must be 0 to 10 mm");
+  cmd.surface.validate();
   require(cmd.spp >= 1 && cmd.min_spp >= 1 && cmd.min_spp <= cmd.spp, "--spp and --min-spp must be >= 1 with --min-spp <= --spp");
   require(cmd.bounces >= 0 && cmd.bounces <= 64, "--bounces must be 0 to 64");
   require(std::isfinite(cmd.noise) && cmd.noise >= 0, "--noise must be >= 0");
@@ -104,10 +100,7 @@ void run_wrinkles(const WrinklesCommand& cmd) {
   FaceRendererOptions fo;
   fo.subdivision_level = level;
   fo.max_auto_level = cmd.max_level;
-  fo.bump = cmd.bump;
-  fo.pixels_per_edge = cmd.pixels_per_edge;
-  fo.meso.enabled = cmd.meso;
-  fo.meso.depth_mm = cmd.meso_depth;
+  cmd.surface.apply(fo);
   fo.uv_materials = id.uv_materials;
   fo.landmark_vertices = ibug68;
   fo.synthesis.tension = apply_overrides(id.tension, overrides);
@@ -147,8 +140,8 @@ void run_wrinkles(const WrinklesCommand& cmd) {
                  {"noise_target", cmd.noise}, {"bounces", cmd.bounces}, {"seeds", {cmd.seed, cmd.seed + 1}},
                  {"environment", env_path.string()}, {"fov_x_deg", cmd.fov}, {"fill", cmd.fill},
                  {"subdivision_level", result.empty() ? renderer.subdivision_level() : result.front().subdivision_level},
-                 {"bump", cmd.bump}, {"meso", cmd.bump && cmd.meso ? json(cmd.meso_depth) : json(false)}};
-  if (cmd.bump && level < 0) j["render"]["pixels_per_edge"] = cmd.pixels_per_edge;
+                 {"bump", cmd.surface.bump}, {"meso", cmd.surface.meso_record(cmd.surface.bump && cmd.surface.meso && cmd.surface.meso_depth > 0)}};
+  if (cmd.surface.bump && level < 0) j["render"]["pixels_per_edge"] = cmd.surface.pixels_per_edge;
   j["metric"] = {{"definition", "RMS(with - without) / RMS(without - without at the second seed), 8-bit sRGB, over the "
                                 "region's skin pixels; high-passed: each difference minus its Gaussian blur"},
                  {"highpass_sigma_px", sigma}};
@@ -218,12 +211,7 @@ void add_eval_wrinkles_command(CLI::App& eval) {
   w->add_option("--fill", cmd->fill, "Share of the image the landmarks' box spans")->capture_default_str();
   w->add_option("--subdivision", cmd->subdivision, "Catmull-Clark level or 'auto'")->capture_default_str();
   w->add_option("--max-level", cmd->max_level, "Cap of the automatic level")->capture_default_str();
-  w->add_flag("--bump,!--no-bump", cmd->bump, "Also shade the displacement by bump (the default; furrow render --bump)");
-  w->add_option("--pixels-per-edge", cmd->pixels_per_edge,
-                "With the bump and --subdivision auto: the image's level limit (furrow render --pixels-per-edge)")
-      ->capture_default_str();
-  w->add_flag("--meso,!--no-meso", cmd->meso, "With the bump, meso detail from the albedo (furrow render --meso)");
-  w->add_option("--meso-depth", cmd->meso_depth, "Depth of the meso detail at full contrast, mm")->capture_default_str();
+  cmd->surface.add_to(*w);
   w->add_option("--seed", cmd->seed, "First seed (the noise is the difference of seeds SEED and SEED + 1)")->capture_default_str();
   w->add_option("--highpass-sigma", cmd->sigma, "High-pass Gaussian sigma in pixels (default: size / 128)");
   cmd->tension.add_to(*w, TensionFlags::Defaults::identity);

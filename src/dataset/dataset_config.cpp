@@ -261,8 +261,8 @@ DatasetConfig parse_dataset_config(std::string_view text, const std::string& sou
       }
     }
     c.max_level = static_cast<int>(w.integer("max_level", 2, 0, 4));
-    c.bump = w.flag("bump", true);
-    c.pixels_per_edge = w.number("pixels_per_edge", 1.5, 0.0, 1e3);
+    c.bump = w.flag("bump", c.bump);
+    c.pixels_per_edge = w.number("pixels_per_edge", c.pixels_per_edge, 0.0, 1e3);
     DatasetTension& t = c.tension;
     if (w.has("strength")) t.strength = w.range("strength", {}, -1e6, 1e6);
     if (w.has("strength_scale")) t.strength_scale = w.range("strength_scale", {}, 0.0, 1e6);

@@ -95,12 +95,17 @@ FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRend
   so.texels.materials = options.uv_materials;
   const Index disp_w = maps.displacement_neutral.width, disp_h = maps.displacement_neutral.height;
   validate(options.meso);
-  if (options.bump && options.meso.enabled && options.meso.depth_mm > 0) {
-    // the layout's density on the skin from the faces owning the maps: texels and mesh units per side
+  // The layout measured once (texels and mesh units per face side of the faces owning the maps): the
+  // automatic level and the meso detail's scale both read it.
+  const bool with_meso = options.bump && options.meso.enabled && options.meso.depth_mm > 0;
+  if (options.subdivision_level < 0 || with_meso) {
     AutoLevelOptions ao;
+    ao.max_level = options.max_auto_level;
     ao.materials = options.uv_materials;
-    const AutoLevel density = auto_subdivision_level(neutral, disp_w, disp_h, ao);
-    const double texels_per_mm = density.median_edge_texels / density.median_edge_length * options.meso.units_per_mm;
+    s.auto_level = auto_subdivision_level(neutral, disp_w, disp_h, ao);
+  }
+  if (with_meso) {
+    const double texels_per_mm = s.auto_level.median_edge_texels / s.auto_level.median_edge_length * options.meso.units_per_mm;
     s.meso = meso_displacement(maps.albedo_neutral, disp_w, disp_h, texels_per_mm, options.meso);
   }
   s.synth = std::make_unique<WrinkleSynthesizer>(neutral, std::move(maps), so);
@@ -113,15 +118,10 @@ FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRend
   find_pupil_vertices(s.neutral, s.landmarks);
 
   if (options.subdivision_level >= 0) {
-    s.level = options.subdivision_level;
-    s.auto_level.level = s.level;
-  } else {
-    AutoLevelOptions ao;
-    ao.max_level = options.max_auto_level;
-    ao.materials = options.uv_materials;
-    s.auto_level = auto_subdivision_level(neutral, disp_w, disp_h, ao);
-    s.level = s.auto_level.level;
+    s.auto_level = AutoLevel{};  // the level was given: nothing measured for it
+    s.auto_level.level = options.subdivision_level;
   }
+  s.level = s.auto_level.level;
   // The level every frame gets is built now (a topology OpenSubdiv refuses fails here); with the
   // image's limit a frame's level is known at prepare(), which builds it then.
   if (options.subdivision_level >= 0 || !options.bump || options.pixels_per_edge == 0) (void)s.subdivider(s.level);
