@@ -415,7 +415,7 @@ void run_render(const RenderCommand& cmd) {
                  {"nonfinite_samples", r.nonfinite_samples}, {"transparent_background", cmd.transparent},
                  {"faces", geometry.face_count()}};
   nlohmann::json classes = nlohmann::json::object();
-  for (int c : {0, 1, 3, 4, 9}) classes[std::to_string(c)] = segment_class_name(static_cast<SegmentClass>(c));
+  for (SegmentClass c : face_segment_classes()) classes[std::to_string(static_cast<int>(c))] = segment_class_name(c);
   j["segmentation_classes"] = classes;
   nlohmann::json pts = nlohmann::json::array();
   for (Index k = 0; k < sp.pixels.rows(); ++k) {

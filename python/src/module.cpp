@@ -13,6 +13,7 @@ void bind_wrinkle_synthesis(py::module_& m);
 void bind_io(py::module_& m);
 void bind_model(py::module_& m);
 void bind_render(py::module_& m);
+void bind_regions(py::module_& m);
 }  // namespace furrow::python
 
 PYBIND11_MODULE(furrow, m) {
@@ -36,4 +37,5 @@ PYBIND11_MODULE(furrow, m) {
   furrow::python::bind_io(m);
   furrow::python::bind_model(m);
   furrow::python::bind_render(m);
+  furrow::python::bind_regions(m);
 }

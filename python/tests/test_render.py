@@ -45,6 +45,10 @@ def test_face_renderer_gives_an_image_and_its_ground_truth(ict):
         if v:
             assert seg[int(y), int(x)] != 0
     assert furrow.segment_class_name(4) == "left_eye"
+    # the face's parts (docs/regions.md#parts): the nose's tip is nose, the lips lips
+    x, y = out["landmarks"][30]
+    assert seg[int(y), int(x)] == 2
+    assert {10, 11} <= set(np.unique(seg).tolist())
     with pytest.raises(ValueError):
         renderer.render(np.zeros((5, 3), dtype=np.float32), env, view, ro)
 
@@ -133,3 +137,19 @@ def test_tension_settings_per_renderer_and_per_frame(ict):
     assert faces.shape == (40, 40)
     assert ((faces >= 0) == (seg != 0)).all()
     assert faces.max() < neutral.face_count()
+
+
+def test_face_parts_match_the_segmentation_names(ict):
+    """furrow.face_parts (docs/regions.md#parts): the nose's landmarks are nose, the lips' their lip."""
+    neutral, _, landmarks = ict
+    weights, labels = furrow.face_parts(neutral, list(landmarks), ["M_Face"], ["M_BackHead"])
+    names = furrow.face_part_names()
+    assert list(weights) == names
+    assert labels.shape == (neutral.vertex_count(),)
+    assert all(names[labels[landmarks[k]]] == "nose" for k in range(27, 36))
+    assert names[labels[landmarks[51]]] == "top_lip" and names[labels[landmarks[57]]] == "bottom_lip"
+    assert labels[landmarks[36]] == -1
+    regions = furrow.face_regions(neutral, list(landmarks), ["M_Face"])
+    assert "forehead" in regions and regions["forehead"].shape == (neutral.vertex_count(),)
+    with pytest.raises(ValueError, match="landmark vertices given"):
+        furrow.face_parts(neutral, [1, 2, 3])

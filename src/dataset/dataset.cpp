@@ -687,7 +687,7 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
                      {"vertex", k < static_cast<Index>(prepared.sparse_vertices.size()) ? prepared.sparse_vertices[k] : -1}});
     j["landmarks"] = {{"order", "68 iBUG (0-based), then right and left pupil"}, {"points", pts}};
     json classes = json::object();
-    for (int k : {0, 1, 3, 4, 9}) classes[std::to_string(k)] = segment_class_name(static_cast<SegmentClass>(k));
+    for (SegmentClass c : face_segment_classes()) classes[std::to_string(static_cast<int>(c))] = segment_class_name(c);
     j["segmentation_classes"] = classes;
     j["files"] = files;
     write_file_atomically(dir / files[7], Overwrite::allow, [&](std::ostream& o) {

@@ -149,21 +149,32 @@ std::vector<float> FaceRegions::group_weight(const std::string& group) const {
   return w;
 }
 
-FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, const FaceRegionOptions& options) {
+namespace {
+
+// The mesh and its 68 landmark vertices checked (`what` names the caller); returns D.
+double outer_canthal_distance(const Mesh& mesh, const std::vector<Index>& ibug68, const std::string& what) {
   validate(mesh, "face mesh");
-  require(ibug68.size() == 68, "face regions: " + std::to_string(ibug68.size()) +
+  require(ibug68.size() == 68, what + ": " + std::to_string(ibug68.size()) +
                                    " landmark vertices given; expected the 68 iBUG points");
   const Index nv = mesh.vertex_count();
   for (std::size_t k = 0; k < ibug68.size(); ++k)
-    require(ibug68[k] >= 0 && ibug68[k] < nv, "face regions: landmark " + std::to_string(k) + " is vertex " +
+    require(ibug68[k] >= 0 && ibug68[k] < nv, what + ": landmark " + std::to_string(k) + " is vertex " +
                                                   std::to_string(ibug68[k]) + "; the mesh has " + std::to_string(nv) +
                                                   " vertices");
+  const double D = (mesh.positions.row(ibug68[36]) - mesh.positions.row(ibug68[45])).cast<double>().norm();
+  require(D > 0 && std::isfinite(D), what + ": the outer eye corners (landmarks 36 and 45) coincide");
+  return D;
+}
+
+}  // namespace
+
+FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, const FaceRegionOptions& options) {
+  const double D = outer_canthal_distance(mesh, ibug68, "face regions");
+  const Index nv = mesh.vertex_count();
   const auto L = [&](int k) -> Eigen::Vector3d {
     return mesh.positions.row(ibug68[static_cast<std::size_t>(k)]).cast<double>().transpose();
   };
   const auto L2 = [&](int k) -> Vec2 { return L(k).head<2>(); };
-  const double D = (L(36) - L(45)).norm();
-  require(D > 0 && std::isfinite(D), "face regions: the outer eye corners (landmarks 36 and 45) coincide");
   const double m = kMargin * D;
 
   // Candidate vertices and their normals.
@@ -316,6 +327,164 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
     }
   }
   return out;
+}
+
+// ---- Parts for segmentation (docs/regions.md#parts) ----
+
+namespace {
+
+// Margin of the parts' soft constraints, in D: a vertex belongs to a part at weight 0.5, half a
+// margin outside each constraint.
+constexpr double kPartMargin = 0.02;
+
+// A piecewise-linear function through (x, y) knots sorted by x, constant beyond its ends.
+double piecewise(const std::vector<Vec2>& knots, double x) {
+  if (x <= knots.front().x()) return knots.front().y();
+  for (std::size_t k = 1; k < knots.size(); ++k)
+    if (x <= knots[k].x()) {
+      const double t = (x - knots[k - 1].x()) / std::max(knots[k].x() - knots[k - 1].x(), 1e-12);
+      return knots[k - 1].y() + t * (knots[k].y() - knots[k - 1].y());
+    }
+  return knots.back().y();
+}
+
+// Signed distance from q to the closed polygon `ring`: positive inside (even-odd rule).
+double polygon_signed_distance(const Vec2& q, const std::vector<Vec2>& ring) {
+  bool inside = false;
+  double d = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+    const Vec2& a = ring[i];
+    const Vec2& b = ring[j];
+    if ((a.y() > q.y()) != (b.y() > q.y()) && q.x() < (b.x() - a.x()) * (q.y() - a.y()) / (b.y() - a.y()) + a.x())
+      inside = !inside;
+    double t = 0;
+    d = std::min(d, std::abs(segment_offset(q, a, b, &t)));
+  }
+  return inside ? d : -d;
+}
+
+}  // namespace
+
+const std::vector<std::string>& face_part_names() {
+  static const std::vector<std::string> n = {"nose",     "top_lip",  "bottom_lip",     "brow_right", "brow_left",
+                                             "ear_right", "ear_left", "mouth_interior", "neck"};
+  return n;
+}
+
+FaceRegions face_parts(const Mesh& mesh, const std::vector<Index>& ibug68, const FacePartOptions& options) {
+  const double D = outer_canthal_distance(mesh, ibug68, "face parts");
+  const Index nv = mesh.vertex_count();
+  const auto L = [&](int k) -> Eigen::Vector3d {
+    return mesh.positions.row(ibug68[static_cast<std::size_t>(k)]).cast<double>().transpose();
+  };
+  const auto L2 = [&](int k) -> Vec2 { return L(k).head<2>(); };
+  const double m = kPartMargin * D;
+  // 1: the face's skin; 2: other skin (a vertex on both is the face's)
+  std::vector<char> candidate(static_cast<std::size_t>(nv), 0);
+  if (!options.other_skin_materials.empty())
+    for (Index v : material_vertices(mesh, options.other_skin_materials)) candidate[static_cast<std::size_t>(v)] = 2;
+  for (Index v : material_vertices(mesh, options.face_materials)) candidate[static_cast<std::size_t>(v)] = 1;
+
+  const double x_mid = 0.5 * (L(21).x() + L(22).x());
+  std::vector<Vec2> brow_points;
+  for (int k = 17; k <= 26; ++k) brow_points.push_back(L2(k));
+  const Polyline brow = polyline(brow_points);
+  // The mouth socket's box.
+  const double socket_half = 0.5 * std::abs(L(54).x() - L(48).x()) + 0.15 * D;
+  double lips_front = -std::numeric_limits<double>::infinity();
+  for (int k = 48; k <= 67; ++k) lips_front = std::max(lips_front, L(k).z());
+  const double socket_back = 0.5 * (L(0).z() + L(16).z()) - 0.5 * D;
+  // The nose: its base, and its half-width as a function of height.
+  const Polyline nose_base = polyline({L2(31), L2(32), L2(33), L2(34), L2(35)});
+  const double alar = 0.5 * std::abs(L(35).x() - L(31).x()) + 0.06 * D;
+  const double nose_top = L(27).y() + 0.06 * D;
+  std::vector<Vec2> nose_width = {{std::min(L(31).y(), L(35).y()) - 0.1 * D, alar}, {L(30).y(), alar},
+                                  {L(28).y(), 0.13 * D}, {nose_top, 0.07 * D}};
+  std::sort(nose_width.begin(), nose_width.end(), [](const Vec2& a, const Vec2& b) { return a.x() < b.x(); });
+  // The lips: the outer contour, and the mouth line between them.
+  std::vector<Vec2> lips;
+  for (int k = 48; k <= 59; ++k) lips.push_back(L2(k));
+  const Polyline mouth = polyline({L2(48), L2(60), 0.5 * (L2(61) + L2(67)), 0.5 * (L2(62) + L2(66)),
+                                   0.5 * (L2(63) + L2(65)), L2(64), L2(54)});
+  // The jaw line from one jaw angle to the other (4-12), in the frontal plane and in depth.
+  std::vector<Vec2> jaw_y, jaw_z;
+  for (int k = 4; k <= 12; ++k) {
+    jaw_y.push_back(L2(k));
+    jaw_z.push_back({L(k).x(), L(k).z()});
+  }
+  const Polyline jaw = polyline(jaw_y), jaw_depth = polyline(jaw_z);
+  const double jaw_angle_y = 0.5 * (L(4).y() + L(12).y());
+  const auto out_dir = [&](int landmark) { return L(landmark).x() > x_mid ? 1.0 : -1.0; };
+  struct Side {
+    const char* side;
+    int head, tail, jaw_top;
+  };
+  const Side sides[2] = {{"right", 21, 17, 0}, {"left", 22, 26, 16}};
+
+  FaceRegions out;
+  out.unit = D;
+  for (const std::string& name : face_part_names()) out.regions.push_back({name, std::vector<float>(static_cast<std::size_t>(nv), 0.0f), {}});
+  auto part = [&](const std::string& name) -> FaceRegion& {
+    for (FaceRegion& r : out.regions)
+      if (r.name == name) return r;
+    throw std::logic_error("face part " + name);
+  };
+
+  for (Index v = 0; v < nv; ++v) {
+    if (!candidate[static_cast<std::size_t>(v)]) continue;
+    const Eigen::Vector3d p = mesh.positions.row(v).cast<double>().transpose();
+    const Vec2 q = p.head<2>();
+    const auto set = [&](const std::string& name, double w) {
+      if (w > 0) part(name).weight[static_cast<std::size_t>(v)] = static_cast<float>(w);
+    };
+    // The neck: below the jaw line at the front; behind it the boundary rises to the jaw angles'
+    // height, over 0.25 D of depth.
+    const double behind = smooth(jaw_depth.at(q.x()) - p.z(), 0.0, 0.25 * D);
+    set("neck", below(q.y(), jaw.at(q.x()) + behind * (jaw_angle_y - jaw.at(q.x())), m));
+    if (candidate[static_cast<std::size_t>(v)] == 2) {
+      set("mouth_interior", below(std::abs(q.x() - x_mid), socket_half, m) *
+                                between(q.y(), L(57).y() - 0.25 * D, L(51).y() + 0.3 * D, m) *
+                                between(p.z(), socket_back, lips_front, m));
+      continue;
+    }
+    set("nose", between(q.y(), nose_base.at(q.x()) - 0.01 * D, nose_top, m) *
+                    below(std::abs(q.x() - x_mid), piecewise(nose_width, q.y()), m));
+    const double lip = above(polygon_signed_distance(q, lips), 0.0, m);
+    const double up = smooth(q.y() - mouth.at(q.x()), -0.005 * D, 0.005 * D);
+    set("top_lip", lip * up);
+    set("bottom_lip", lip * (1 - up));
+    for (const Side& sd : sides) {
+      const std::string side = sd.side;
+      const double o = out_dir(sd.tail);
+      const double along = (q.x() - L(sd.head).x()) * o;  // from the brow's head towards its tail
+      const double length = std::max((L(sd.tail).x() - L(sd.head).x()) * o, 1e-12);
+      const double thickness = (0.09 + (0.035 - 0.09) * std::clamp(along / length, 0.0, 1.0)) * D;
+      const double by = brow.at(q.x());
+      set("brow_" + side, between(along, -0.02 * D, length + 0.02 * D, m) *
+                              between(q.y(), by - thickness, by + 0.01 * D, m));
+      const Eigen::Vector3d j = L(sd.jaw_top);
+      set("ear_" + side, between(j.z() - p.z(), 0.24 * D, 0.7 * D, m) *
+                             between(q.y() - j.y(), -0.64 * D, 0.04 * D, m) *
+                             above((q.x() - x_mid) * o, 0.85 * (j.x() - x_mid) * o, m));
+    }
+  }
+  return out;
+}
+
+std::vector<int> face_part_labels(const FaceRegions& parts) {
+  const std::size_t nv = parts.regions.empty() ? 0 : parts.regions.front().weight.size();
+  std::vector<int> label(nv, -1);
+  for (std::size_t v = 0; v < nv; ++v) {
+    float best = -1.0f;
+    for (std::size_t r = 0; r < parts.regions.size(); ++r) {
+      const float w = parts.regions[r].weight[v];
+      if (w >= 0.5f && w > best) {
+        best = w;
+        label[v] = static_cast<int>(r);
+      }
+    }
+  }
+  return label;
 }
 
 }  // namespace furrow

@@ -69,6 +69,7 @@ struct FaceRenderer::Impl {
   Eigen::Vector3d pivot = Eigen::Vector3d::Zero();
   EyelidCollision eyelids;
   EyelidClosure closure;
+  std::vector<SegmentClass> base_segments;  // per base face; empty = the materials' classes
 };
 
 FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRendererOptions& options)
@@ -116,6 +117,18 @@ FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRend
   split_corneas(s.neutral);
   s.landmarks.ibug68 = options.landmark_vertices;
   find_pupil_vertices(s.neutral, s.landmarks);
+  if (!options.landmark_vertices.empty()) {
+    // the parts on the maps' faces, the mouth socket and the neck also on the other skin materials
+    const std::vector<SurfaceMaterial> materials = face_materials(s.neutral, nullptr, options.materials);
+    FacePartOptions po;
+    po.face_materials = options.uv_materials;
+    if (!po.face_materials.empty())
+      for (const SurfaceMaterial& m : materials)
+        if (m.visible && m.segment == SegmentClass::skin &&
+            std::find(po.face_materials.begin(), po.face_materials.end(), m.name) == po.face_materials.end())
+          po.other_skin_materials.push_back(m.name);
+    s.base_segments = face_segments(s.neutral, materials, face_parts(s.neutral, options.landmark_vertices, po));
+  }
 
   if (options.subdivision_level >= 0) {
     s.auto_level = AutoLevel{};  // the level was given: nothing measured for it
@@ -201,6 +214,11 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
   f.geometry = displace(refined, f.displacement, dopt);
   f.face_parent = std::move(refined.face_parent);
   f.materials = face_materials(f.geometry.mesh, f.albedo, s.options.materials);
+  if (!s.base_segments.empty()) {
+    f.face_segments.resize(static_cast<std::size_t>(f.geometry.mesh.face_count()));
+    for (std::size_t i = 0; i < f.face_segments.size(); ++i)
+      f.face_segments[i] = s.base_segments[static_cast<std::size_t>(f.face_parent.empty() ? static_cast<Index>(i) : f.face_parent[i])];
+  }
   if (s.options.bump) {
     // the maps' faces (those with the frame's albedo) shaded by the undisplaced surface's normals bent
     // by the displacement (mid-level 0, scale 1: the frame's heights are in mesh units)
@@ -233,7 +251,8 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
 
 RenderedFace FaceRenderer::render(const PreparedFace& f, const Environment& env, const RenderOptions& options) const {
   const auto start = std::chrono::steady_clock::now();
-  const RenderScene scene(f.geometry.mesh, f.materials, f.shading_normals.rows() > 0 ? f.shading_normals : f.geometry.normals);
+  const RenderScene scene(f.geometry.mesh, f.materials, f.shading_normals.rows() > 0 ? f.shading_normals : f.geometry.normals,
+                          f.face_segments);
   RenderedFace out;
   out.scene_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out.image = furrow::render(scene, f.camera, env, options);

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cctype>
+#include <map>
 #include <string>
 
 namespace furrow {
@@ -76,8 +77,9 @@ std::vector<SurfaceMaterial> face_materials(const Mesh& mesh, std::shared_ptr<co
     m.name = names[i];
     m.ior = o.ior;
     const std::string n = lower(names[i]);
-    const SegmentClass eye_side = material_mean_x(mesh, static_cast<Index>(i)) > 0 ? SegmentClass::left_eye
-                                                                                   : SegmentClass::right_eye;
+    // Face Synthetics names sides as a frontal image shows them: its right eye is the subject's left (+X)
+    const SegmentClass eye_side = material_mean_x(mesh, static_cast<Index>(i)) > 0 ? SegmentClass::right_eye
+                                                                                   : SegmentClass::left_eye;
     if (has(n, "lacrimal") || has(n, "eyeblend") || has(n, "occlusion") || has(n, "cornea")) {
       m.visible = false;
     } else if (has(n, "backhead")) {
@@ -234,6 +236,76 @@ void find_pupil_vertices(const Mesh& mesh, FaceLandmarkVertices& lm) {
     }
     (iris.centroid.x() > 0 ? lm.pupil_left : lm.pupil_right) = best;
   }
+}
+
+const std::vector<SegmentClass>& face_segment_classes() {
+  static const std::vector<SegmentClass> c = {
+      SegmentClass::background, SegmentClass::skin,      SegmentClass::nose,       SegmentClass::right_eye,
+      SegmentClass::left_eye,   SegmentClass::right_brow, SegmentClass::left_brow, SegmentClass::right_ear,
+      SegmentClass::left_ear,   SegmentClass::mouth_interior, SegmentClass::top_lip, SegmentClass::bottom_lip,
+      SegmentClass::neck};
+  return c;
+}
+
+bool is_skin_segment(SegmentClass c) {
+  switch (c) {
+    case SegmentClass::skin:
+    case SegmentClass::nose:
+    case SegmentClass::right_brow:
+    case SegmentClass::left_brow:
+    case SegmentClass::right_ear:
+    case SegmentClass::left_ear:
+    case SegmentClass::top_lip:
+    case SegmentClass::bottom_lip:
+    case SegmentClass::neck: return true;
+    default: return false;
+  }
+}
+
+SegmentClass part_segment_class(const std::string& part) {
+  // Face Synthetics' sides are the image's of a frontal view: its right brow and ear are the subject's left
+  static const std::map<std::string, SegmentClass> c = {
+      {"nose", SegmentClass::nose},         {"top_lip", SegmentClass::top_lip},
+      {"bottom_lip", SegmentClass::bottom_lip}, {"brow_right", SegmentClass::left_brow},
+      {"brow_left", SegmentClass::right_brow},  {"ear_right", SegmentClass::left_ear},
+      {"ear_left", SegmentClass::right_ear},    {"mouth_interior", SegmentClass::mouth_interior},
+      {"neck", SegmentClass::neck}};
+  const auto it = c.find(part);
+  require(it != c.end(), "segmentation: '" + part + "' is not a face part (geometry/face_regions.h face_part_names)");
+  return it->second;
+}
+
+std::vector<SegmentClass> face_segments(const Mesh& mesh, const std::vector<SurfaceMaterial>& materials,
+                                        const FaceRegions& parts) {
+  const std::size_t nm = mesh.material_names.empty() ? 1 : mesh.material_names.size();
+  require(materials.size() == nm, "segmentation: " + std::to_string(materials.size()) + " materials for a mesh with " +
+                                      std::to_string(nm));
+  for (const FaceRegion& r : parts.regions)
+    require(r.weight.size() == static_cast<std::size_t>(mesh.vertex_count()),
+            "segmentation: part '" + r.name + "' has " + std::to_string(r.weight.size()) + " weights for a mesh of " +
+                std::to_string(mesh.vertex_count()) + " vertices");
+  std::vector<SegmentClass> classes;
+  classes.reserve(parts.regions.size());
+  for (const FaceRegion& r : parts.regions) classes.push_back(part_segment_class(r.name));
+  const std::vector<int> label = face_part_labels(parts);
+  std::vector<SegmentClass> out(static_cast<std::size_t>(mesh.face_count()));
+  std::vector<int> count(parts.regions.size(), 0);
+  for (Index f = 0; f < mesh.face_count(); ++f) {
+    const SurfaceMaterial& mat = materials[mesh.face_materials.empty() ? 0 : static_cast<std::size_t>(mesh.face_materials[f])];
+    out[static_cast<std::size_t>(f)] = mat.segment;
+    if (mat.segment != SegmentClass::skin) continue;
+    std::fill(count.begin(), count.end(), 0);
+    for (Index c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
+      const int l = label[static_cast<std::size_t>(mesh.face_vertices[c])];
+      if (l >= 0) ++count[static_cast<std::size_t>(l)];
+    }
+    // the part most corners belong to, if at least half do (the earlier part on a tie)
+    const Index corners = mesh.face_offsets[f + 1] - mesh.face_offsets[f];
+    const auto best = std::max_element(count.begin(), count.end());
+    if (best != count.end() && 2 * *best >= corners && *best > 0)
+      out[static_cast<std::size_t>(f)] = classes[static_cast<std::size_t>(best - count.begin())];
+  }
+  return out;
 }
 
 }  // namespace furrow

@@ -1,5 +1,6 @@
 #include <furrow/core/color.h>
 #include <furrow/core/error.h>
+#include <furrow/render/face_scene.h>
 #include <furrow/render/wrinkle_visibility.h>
 
 namespace furrow {
@@ -34,8 +35,7 @@ std::vector<std::uint8_t> region_pixel_mask(const Mesh& base, const FaceRegions&
   for (std::size_t i = 0; i < mask.size(); ++i) {
     const Index f = pixel_faces[i];
     mask[i] = f >= 0 && f < base.face_count() && face_in[static_cast<std::size_t>(f)] &&
-              segmentation.pixels[i * static_cast<std::size_t>(segmentation.channels)] ==
-                  static_cast<std::uint8_t>(SegmentClass::skin);
+              is_skin_segment(static_cast<SegmentClass>(segmentation.pixels[i * static_cast<std::size_t>(segmentation.channels)]));
   }
   return mask;
 }

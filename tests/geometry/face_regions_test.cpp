@@ -11,7 +11,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <cstdio>
+#include <string>
 #include <tuple>
 
 namespace furrow {
@@ -199,6 +201,104 @@ TEST(FaceRegions, BadInputIsRefused) {
   same_corners[45] = same_corners[36];
   test::expect_invalid([&] { face_regions(f.neutral, same_corners); }, "outer eye corners");
   test::expect_invalid([&] { face_regions(f.neutral, f.landmarks, {{"M_Skin"}}); }, "no material 'M_Skin'");
+}
+
+// The parts for segmentation (docs/regions.md#parts) on ICT-FaceKit's neutral.
+struct IctParts {
+  const Ict& f = ict();
+  FaceRegions parts = face_parts(f.neutral, f.landmarks, {{"M_Face"}, {"M_BackHead"}});
+  std::vector<int> label = face_part_labels(parts);
+  std::string of(Index v) const {
+    const int l = label[static_cast<std::size_t>(v)];
+    return l < 0 ? "none" : parts.regions[static_cast<std::size_t>(l)].name;
+  }
+  std::string of_landmark(int k) const { return of(f.landmarks[static_cast<std::size_t>(k)]); }
+  // The vertex nearest to a point.
+  Index nearest(const Eigen::Vector3d& p) const {
+    Index best = 0;
+    double d = 1e300;
+    for (Index v = 0; v < f.neutral.vertex_count(); ++v) {
+      const double e = (f.neutral.positions.row(v).cast<double>().transpose() - p).squaredNorm();
+      if (e < d) d = e, best = v;
+    }
+    return best;
+  }
+};
+
+const IctParts& ict_parts() {
+  static const IctParts p;
+  return p;
+}
+
+TEST(FaceParts, EachPartHoldsItsLandmarks) {
+  const IctParts& p = ict_parts();
+  ASSERT_EQ(p.parts.regions.size(), face_part_names().size());
+  for (int k = 27; k <= 35; ++k) EXPECT_EQ(p.of_landmark(k), "nose") << "landmark " << k;
+  for (int k : {49, 50, 51, 52, 53, 61, 62, 63}) EXPECT_EQ(p.of_landmark(k), "top_lip") << "landmark " << k;
+  for (int k : {55, 56, 57, 58, 59, 65, 66, 67}) EXPECT_EQ(p.of_landmark(k), "bottom_lip") << "landmark " << k;
+  for (int k = 17; k <= 21; ++k) EXPECT_EQ(p.of_landmark(k), "brow_right") << "landmark " << k;  // -x: the subject's right
+  for (int k = 22; k <= 26; ++k) EXPECT_EQ(p.of_landmark(k), "brow_left") << "landmark " << k;
+  // none on the eyes' lids, the cheeks or the forehead
+  for (int k : {36, 37, 38, 39, 40, 41, 42, 43, 44, 45, 46, 47}) EXPECT_EQ(p.of_landmark(k), "none") << "landmark " << k;
+  const double D = p.parts.unit;
+  const Eigen::Vector3d chin = p.f.landmark(8);
+  EXPECT_EQ(p.of(p.nearest(chin + Eigen::Vector3d(0, 0.08 * D, 0))), "none") << "the chin above its landmark";
+  EXPECT_EQ(p.of(p.nearest(chin + Eigen::Vector3d(0, -0.1 * D, -0.1 * D))), "neck") << "under the chin";
+  EXPECT_EQ(p.of(p.nearest(0.5 * (p.f.landmark(19) + p.f.landmark(37)) + Eigen::Vector3d(0, 0.03 * D, 0))), "none")
+      << "between the brow and the lid";
+  EXPECT_EQ(p.of(p.nearest(p.f.landmark(19) + Eigen::Vector3d(0, 0.2 * D, 0))), "none") << "the forehead";
+}
+
+TEST(FaceParts, EarsMouthSocketAndNeckAreWhereTheyBelong) {
+  const IctParts& p = ict_parts();
+  const Mesh& m = p.f.neutral;
+  const double D = p.parts.unit;
+  std::map<std::string, int> count;
+  std::map<std::string, Eigen::Vector3d> centroid;
+  for (Index v = 0; v < m.vertex_count(); ++v) {
+    const std::string n = p.of(v);
+    count[n] += 1;
+    centroid[n] = centroid.count(n) ? Eigen::Vector3d(centroid[n] + m.positions.row(v).cast<double>().transpose())
+                                    : Eigen::Vector3d(m.positions.row(v).cast<double>().transpose());
+  }
+  for (auto& [n, c] : centroid) c /= count[n];
+  for (const auto& [n, c] : count)
+    std::printf("[face parts] %-14s %5d vertices, centroid (%.2f, %.2f, %.2f) D from landmark 30\n", n.c_str(), c,
+                (centroid[n].x() - p.f.landmark(30).x()) / D, (centroid[n].y() - p.f.landmark(30).y()) / D,
+                (centroid[n].z() - p.f.landmark(30).z()) / D);
+  for (const char* side : {"right", "left"}) {
+    const std::string ear = std::string("ear_") + side;
+    const Eigen::Vector3d jaw_top = p.f.landmark(std::string(side) == "right" ? 0 : 16);
+    ASSERT_GT(count[ear], 200) << ear;
+    EXPECT_GT(std::abs(centroid[ear].x()), std::abs(jaw_top.x())) << ear << " lateral of the jaw's top";
+    EXPECT_LT(centroid[ear].z(), jaw_top.z() - 0.25 * D) << ear << " behind it";
+    EXPECT_NEAR(centroid[ear].y(), jaw_top.y() - 0.3 * D, 0.15 * D) << ear << " below it, about the nose's height";
+  }
+  EXPECT_LT(centroid["ear_right"].x(), 0.0) << "the subject's right is -x";
+  // the mouth socket (M_BackHead's part behind the lips) is mouth interior; the eye sockets are not
+  EXPECT_GT(count["mouth_interior"], 1500);
+  EXPECT_NEAR(centroid["mouth_interior"].y(), 0.5 * (p.f.landmark(51).y() + p.f.landmark(57).y()), 0.15 * D);
+  EXPECT_LT(centroid["mouth_interior"].z(), p.f.landmark(57).z());
+  // the neck: below the jaw, in front and at the back (M_BackHead's lower part)
+  ASSERT_GT(count["neck"], 1000);
+  EXPECT_LT(centroid["neck"].y(), p.f.landmark(8).y());
+  int back_neck = 0;
+  for (Index v = 0; v < m.vertex_count(); ++v)
+    if (p.of(v) == "neck" && m.positions(v, 2) < p.f.landmark(0).z() - 0.6 * D) ++back_neck;
+  EXPECT_GT(back_neck, 100) << "the back of the neck";
+  for (const std::string& n : face_part_names()) EXPECT_GT(count[n], 0) << n;
+}
+
+TEST(FaceParts, ScaleAndBadInput) {
+  const IctParts& p = ict_parts();
+  Mesh scaled = p.f.neutral;
+  scaled.positions *= 10.0f;
+  const std::vector<int> l = face_part_labels(face_parts(scaled, p.f.landmarks, {{"M_Face"}, {"M_BackHead"}}));
+  std::size_t differ = 0;
+  for (std::size_t v = 0; v < l.size(); ++v) differ += l[v] != p.label[v];
+  EXPECT_LE(differ, l.size() / 1000) << "the parts scale with the face";
+  test::expect_invalid([&] { face_parts(p.f.neutral, {1, 2, 3}); }, "face parts: 3 landmark vertices given");
+  test::expect_invalid([&] { face_parts(p.f.neutral, p.f.landmarks, {{"M_Face"}, {"M_Scalp"}}); }, "no material 'M_Scalp'");
 }
 
 }  // namespace

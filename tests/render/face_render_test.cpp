@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 
 namespace furrow {
 namespace {
@@ -134,6 +135,65 @@ TEST(FaceRenderer, TheLevelFollowsTheImageWithTheBump) {
   EXPECT_EQ(levels(true, -1), (std::vector<int>{0, 1, 2}));
   EXPECT_EQ(levels(false, -1), (std::vector<int>{2, 2, 2}));
   EXPECT_EQ(levels(true, 2), (std::vector<int>{2, 2, 2}));
+}
+
+// The segmentation names the face's parts (geometry/face_regions.h face_parts) in Face Synthetics'
+// numbering and sides (a frontal image's: class 3, its right eye, is the subject's left); without
+// landmarks the skin is one class.
+TEST(FaceRenderer, SegmentationNamesTheFacePartsWithFaceSyntheticsSides) {
+  const IctWithModes& m = ict_with_modes();
+  const Mesh neutral = m.model.evaluate_mesh(VectorXf::Zero(m.model.identity_count()), VectorXf::Zero(m.model.expression_count()));
+  auto render = [&](bool with_landmarks) {
+    FaceRendererOptions o;
+    if (with_landmarks) o.landmark_vertices = m.ibug;
+    o.uv_materials = {"M_Face"};
+    const FaceRenderer renderer(neutral, flat_maps(), o);
+    FaceView view;
+    view.width = view.height = 256;
+    RenderOptions ro;
+    ro.min_samples = ro.max_samples = 1;
+    return renderer.render(renderer.prepare(neutral.positions, view), Environment::constant({1, 1, 1}), ro);
+  };
+  const RenderedFace r = render(true);
+  const Image8& seg = r.image.segmentation;
+  auto at = [&](const Eigen::Vector2d& p) {
+    return static_cast<SegmentClass>(seg.at(static_cast<Index>(p.y()), static_cast<Index>(p.x()), 0));
+  };
+  auto lm = [&](int k) { return Eigen::Vector2d(r.landmarks.pixels(k, 0), r.landmarks.pixels(k, 1)); };
+  EXPECT_EQ(at(lm(30)), SegmentClass::nose) << "the nose's tip";
+  EXPECT_EQ(at(0.5 * (lm(28) + lm(29))), SegmentClass::nose) << "the bridge";
+  EXPECT_EQ(at(lm(19) + Eigen::Vector2d(0, 2)), SegmentClass::left_brow) << "the subject's right brow";
+  EXPECT_EQ(at(lm(24) + Eigen::Vector2d(0, 2)), SegmentClass::right_brow) << "the subject's left brow";
+  EXPECT_EQ(at(0.5 * (lm(51) + lm(62))), SegmentClass::top_lip);
+  EXPECT_EQ(at(0.5 * (lm(57) + lm(66))), SegmentClass::bottom_lip);
+  EXPECT_EQ(at(lm(8) + Eigen::Vector2d(0, 0.1 * (lm(8) - lm(27)).norm())), SegmentClass::neck) << "below the chin";
+  EXPECT_TRUE(is_skin_segment(at(0.5 * (lm(3) + lm(30))))) << "the cheek";
+  EXPECT_EQ(at(0.5 * (lm(3) + lm(30))), SegmentClass::skin) << "the cheek";
+  // each class's mean column: Face Synthetics' right (3, 5, 7) on the image's right
+  std::map<int, std::pair<double, int>> column;
+  for (Index y = 0; y < seg.height; ++y)
+    for (Index x = 0; x < seg.width; ++x) {
+      auto& c = column[seg.at(y, x, 0)];
+      c.first += static_cast<double>(x);
+      c.second += 1;
+    }
+  for (const auto& [c, n] : column)
+    std::printf("[face render] class %2d %-14s %5d pixels\n", c, segment_class_name(static_cast<SegmentClass>(c)), n.second);
+  for (const auto& [right, left] : {std::pair{3, 4}, {5, 6}, {7, 8}}) {
+    ASSERT_GT(column[right].second, 5) << segment_class_name(static_cast<SegmentClass>(right));
+    ASSERT_GT(column[left].second, 5) << segment_class_name(static_cast<SegmentClass>(left));
+    EXPECT_GT(column[right].first / column[right].second, column[left].first / column[left].second)
+        << segment_class_name(static_cast<SegmentClass>(right)) << " is on the image's right";
+  }
+  for (const SegmentClass c : face_segment_classes())
+    if (c != SegmentClass::mouth_interior)  // the neutral's mouth is closed
+      EXPECT_GT(column[static_cast<int>(c)].second, 0) << segment_class_name(c);
+  // without landmarks: the materials' classes only
+  const Image8& plain = render(false).image.segmentation;
+  for (std::size_t i = 0; i < plain.pixels.size(); ++i) {
+    const int c = plain.pixels[i];
+    ASSERT_TRUE(c == 0 || c == 1 || c == 3 || c == 4 || c == 9) << "class " << c << " without landmarks";
+  }
 }
 
 }  // namespace

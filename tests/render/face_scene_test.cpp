@@ -37,8 +37,9 @@ TEST(FaceScene, IctMaterialsGetTheirClassesAndSides) {
   EXPECT_EQ(by.at("M_Teeth")->segment, SegmentClass::mouth_interior);
   EXPECT_EQ(by.at("M_GumsTongue")->segment, SegmentClass::mouth_interior);
   // ICT-FaceKit: "Left" is the subject's left, +X
-  EXPECT_EQ(by.at("M_ScleraLeft")->segment, SegmentClass::left_eye);
-  EXPECT_EQ(by.at("M_IrisRight")->segment, SegmentClass::right_eye);
+  // Face Synthetics' sides are a frontal image's: its right eye is the subject's left
+  EXPECT_EQ(by.at("M_ScleraLeft")->segment, SegmentClass::right_eye);
+  EXPECT_EQ(by.at("M_IrisRight")->segment, SegmentClass::left_eye);
   EXPECT_FALSE(by.at("M_EyeOcclusion")->visible);
   EXPECT_FALSE(by.at("M_LacrimalFluid")->visible);
   EXPECT_FALSE(by.at("M_EyeBlend")->visible);
@@ -112,7 +113,7 @@ TEST(FaceScene, FrontalIctNeutralShowsSkinEyesAndItsLandmarks) {
   EXPECT_GT(count[3], 5) << "right eye";
   EXPECT_GT(count[4], 5) << "left eye";
   EXPECT_GT(count[0], 1000) << "background";
-  // the left eye (+X) appears on the image's right
+  // Face Synthetics' right eye (3) is the one on the image's right: the subject's left (+X)
   double lx = 0, rx = 0;
   int ln = 0, rn = 0;
   for (Index y = 0; y < 128; ++y)
@@ -121,8 +122,8 @@ TEST(FaceScene, FrontalIctNeutralShowsSkinEyesAndItsLandmarks) {
       if (c == 4) lx += x, ++ln;
       if (c == 3) rx += x, ++rn;
     }
-  EXPECT_GT(lx / ln, 64);
-  EXPECT_LT(rx / rn, 64);
+  EXPECT_LT(lx / ln, 64);
+  EXPECT_GT(rx / rn, 64);
   // every iBUG landmark of a frontal neutral face is visible, and inside the skin or the eyes
   MatrixX3dR p(68, 3);
   for (int k = 0; k < 68; ++k) p.row(k) = m.positions.row(ict().ibug[k]).cast<double>();

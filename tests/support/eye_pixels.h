@@ -1,7 +1,8 @@
 #pragma once
 // Issue 19's rule for eyes that render cleanly: in a frontal render, eye-class pixels (Face
-// Synthetics' 3 = right eye, 4 = left eye) lie inside the polygon of that eye's six iBUG landmarks
-// (36-41 right, 42-47 left) grown by 3 % of the outer-canthal distance; a blink has none.
+// Synthetics' 3 = right eye, 4 = left eye, named by the sides of a frontal image: 3 is the subject's
+// left) lie inside the polygon of that eye's six iBUG landmarks (42-47 for class 3, the subject's
+// left; 36-41 for class 4) grown by 3 % of the outer-canthal distance; a blink has none.
 
 #include <Eigen/Core>
 
@@ -45,7 +46,7 @@ inline EyePixels count_eye_pixels(const std::vector<std::uint8_t>& classes, int 
     for (int x = 0; x < width; ++x) {
       const int cls = classes[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)];
       if (cls != 3 && cls != 4) continue;
-      (inside_grown_polygon(cls == 3 ? right : left, Eigen::Vector2d(x + 0.5, y + 0.5), grow) ? c.inside : c.outside) += 1;
+      (inside_grown_polygon(cls == 3 ? left : right, Eigen::Vector2d(x + 0.5, y + 0.5), grow) ? c.inside : c.outside) += 1;
     }
   return c;
 }

@@ -83,4 +83,38 @@ struct FaceRegionOptions {
 /// eye corners, or an unknown material.
 FaceRegions face_regions(const Mesh& neutral, const std::vector<Index>& ibug68, const FaceRegionOptions& options = {});
 
+/// The face's parts for segmentation (docs/regions.md#parts): nose, top_lip, bottom_lip,
+/// brow_right, brow_left, ear_right, ear_left, mouth_interior, neck ("right" the subject's, as
+/// above). Defined as the regions are, from the same landmarks, in units of D, in the face's frame
+/// (B(x) the brow polyline 17-26, J(x) the jaw polyline 4-12, M(x) the mouth line through 48, 60,
+/// the inner lips' midpoints, 64 and 54):
+///
+/// | part | on | constraints |
+/// |---|---|---|
+/// | nose | face | from the nose's base (the polyline 31-35) 0.01 D down, up to 0.06 D above landmark 27; \|x - x_mid\| under a half-width through 0.07 D at the top, 0.13 D at landmark 28, and from landmark 30 down the alae's, \|x35 - x31\| / 2 + 0.06 D |
+/// | top_lip, bottom_lip | face | inside the outer lip contour 48-59; above / below M(x) |
+/// | brow_{right,left} | face | from 0.02 D beyond the brow's head (21, 22) to 0.02 D beyond its tail (17, 26); from 0.01 D above B(x) down to 0.09 D below it at the head, 0.035 D at the tail (linearly between) |
+/// | ear_{right,left} | face | behind the jaw's top landmark (0, 16) by 0.24 D to 0.7 D, from 0.64 D below it to 0.04 D above, outside 0.85 of its distance from the midline |
+/// | mouth_interior | other skin | within 0.15 D of the mouth's corners across, from 0.25 D below landmark 57 to 0.3 D above 51, behind the lips' front and in front of 0.5 D behind landmark 0 (a mouth socket) |
+/// | neck | face, other skin | below J(x) at the front, rising to the jaw angles' height (landmarks 4, 12) over 0.25 D behind the jaw line |
+///
+/// Weights are soft over a margin of 0.02 D; face_part_labels() gives each vertex one part.
+const std::vector<std::string>& face_part_names();
+
+struct FacePartOptions {
+  /// The face's skin, where every part may lie (ICT-FaceKit: M_Face); empty = all faces.
+  std::vector<std::string> face_materials;
+  /// Other skin the mouth socket and the neck may lie on (ICT-FaceKit: M_BackHead, whose parts are
+  /// the scalp with the back of the neck, the mouth socket and the eye sockets); empty = none.
+  std::vector<std::string> other_skin_materials;
+};
+
+/// The parts of `neutral` (rest positions) with its 68 iBUG landmark vertices.
+/// \throws InvalidInput as face_regions().
+FaceRegions face_parts(const Mesh& neutral, const std::vector<Index>& ibug68, const FacePartOptions& options = {});
+
+/// Per vertex, the index into `parts.regions` of the part with the largest weight when that weight
+/// is at least 0.5 (the earlier part on a tie), else -1.
+std::vector<int> face_part_labels(const FaceRegions& parts);
+
 }  // namespace furrow

@@ -30,7 +30,10 @@ struct FaceRendererOptions {
   int max_auto_level = 2;       ///< cap of the automatic level (2: a subdivided ICT-FaceKit face edge spans
                                 ///< about 1 pixel at 512 x 512; raise it for larger images)
   std::vector<std::string> uv_materials;  ///< faces that own the maps' UV tile (ICT-FaceKit: M_Face); empty = all
-  std::vector<Index> landmark_vertices;   ///< the 68 iBUG vertices (ICT: idx_to_landmark_verts), or empty
+  /// The 68 iBUG vertices (ICT: idx_to_landmark_verts), or empty. They also define the face's parts
+  /// in the segmentation (nose, lips, brows, ears, neck: geometry/face_regions.h face_parts, on the
+  /// uv_materials); without them the skin is one class.
+  std::vector<Index> landmark_vertices;
   FaceMaterialOptions materials;
   SynthesisOptions synthesis;   ///< tension and texel-map settings of the wrinkle maps (uv_materials is applied)
   /// Lids kept outside the eyeballs after the expression (on by default; a mesh without the eye
@@ -96,6 +99,10 @@ struct PreparedFace {
   MatrixX3fR shading_normals;
   /// #F of geometry.mesh: the base face (of `posed`) each subdivided face comes from.
   std::vector<Index> face_parent;
+  /// #F of geometry.mesh: each face's segmentation class, its base face's (render/face_scene.h
+  /// face_segments: the materials' classes, the skin refined into the face's parts where the
+  /// renderer has landmark_vertices); empty = the materials' classes.
+  std::vector<SegmentClass> face_segments;
 };
 
 /// A rendered frame and its 2D ground truth.

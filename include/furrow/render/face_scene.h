@@ -18,12 +18,16 @@
 /// | `cornea` (made by split_corneas())         | not rendered                                 | -                  |
 ///
 /// All use ior 1.4 (skin's, Weyrich et al. 2006). Left and right come from where the material's
-/// vertices are, not its name: the side of +X (the subject's left in ICT-FaceKit) is left_eye.
+/// vertices are, not its name, and are Face Synthetics': the sides of a frontal image, so the side of
+/// +X (the subject's left in ICT-FaceKit) is right_eye. face_segments() refines the skin into the
+/// face's parts (geometry/face_regions.h face_parts: nose, lips, brows, ears, neck).
 
 #include <furrow/core/mesh.h>
+#include <furrow/geometry/face_regions.h>
 #include <furrow/render/path_tracer.h>
 
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace furrow {
@@ -49,6 +53,25 @@ std::vector<SurfaceMaterial> face_materials(const Mesh& mesh, std::shared_ptr<co
 /// sclera face is moved when all its vertices are inside. Returns the number of faces moved; meshes
 /// without an iris and a sclera on the same side are left unchanged.
 Index split_corneas(Mesh& mesh);
+
+/// The classes a face's renders use: 0 to 12 (background, skin, nose, the eyes, brows and ears,
+/// mouth interior, top and bottom lip, neck); the metadata's class list.
+const std::vector<SegmentClass>& face_segment_classes();
+
+/// True for the classes of skin: skin and the face's parts (nose, brows, ears, lips, neck).
+bool is_skin_segment(SegmentClass c);
+
+/// The class of a face part (face_part_names()): nose, top_lip, bottom_lip, mouth_interior and neck as named;
+/// brow_right (the subject's right) -> left_brow, brow_left -> right_brow, ear_right -> left_ear,
+/// ear_left -> right_ear (Face Synthetics' sides are the image's). \throws InvalidInput for another name.
+SegmentClass part_segment_class(const std::string& part);
+
+/// A class per face of `mesh`: its material's (`materials`, one per material as face_materials()
+/// gives them), and for faces whose material is skin, the part (face_part_labels(parts)) that at
+/// least half of its corners belong to, the most of them (the earlier part on a tie).
+/// \throws InvalidInput for a material count or part size that does not match the mesh.
+std::vector<SegmentClass> face_segments(const Mesh& mesh, const std::vector<SurfaceMaterial>& materials,
+                                        const FaceRegions& parts);
 
 /// Landmark vertices of a face model.
 struct FaceLandmarkVertices {

@@ -4,7 +4,8 @@
 /// ablation pair (wrinkles full and none, one seed) and a second seed without wrinkles are rendered
 /// with one FaceRenderer, and the visibility (eval/wrinkle_visibility.h) is taken over the skin pixels
 /// of each face-region group (geometry/face_regions.h): the pixels whose centre ray hits a base face
-/// with mean region weight >= 0.5 and whose segmentation is skin, in the render without wrinkles.
+/// with mean region weight >= 0.5 and whose segmentation is skin (render/face_scene.h is_skin_segment:
+/// the face's parts count as skin), in the render without wrinkles.
 
 #include <furrow/eval/wrinkle_visibility.h>
 #include <furrow/geometry/face_regions.h>
