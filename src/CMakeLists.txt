@@ -40,7 +40,8 @@ add_library(furrow_texture
   texture/furrows.cpp
   texture/procedural_maps.cpp
   texture/skin_tone.cpp
-  texture/meso.cpp)
+  texture/meso.cpp
+  texture/eye_texture.cpp)
 target_link_libraries(furrow_texture PUBLIC furrow_core furrow_geometry PRIVATE TBB::tbb)
 # clean: Zivkovic's MOG2 background subtraction and morphology (OpenCV, private to the texture layer)
 target_link_libraries(furrow_texture PRIVATE opencv_core opencv_imgproc opencv_video)

@@ -49,7 +49,8 @@ furrow_add_test(render_tests render/preview_test.cpp render/camera_test.cpp rend
                 render/path_tracer_test.cpp render/face_scene_test.cpp render/face_render_test.cpp)
 furrow_add_test(texture_tests texture/texel_map_test.cpp texture/wrinkle_synthesis_test.cpp texture/ict_synthesis_test.cpp
                 texture/wrinkle_map_builder_test.cpp texture/graft_test.cpp texture/clean_test.cpp
-                texture/furrows_test.cpp texture/ict_furrows_test.cpp texture/skin_tone_test.cpp texture/meso_test.cpp)
+                texture/furrows_test.cpp texture/ict_furrows_test.cpp texture/skin_tone_test.cpp texture/meso_test.cpp
+                texture/eye_texture_test.cpp)
 target_link_libraries(texture_tests PRIVATE furrow_texture)
 furrow_add_test(cli_tests apps/cli_tension_test.cpp apps/cli_bad_input_test.cpp apps/cli_viz_test.cpp
                 apps/cli_texture_test.cpp)

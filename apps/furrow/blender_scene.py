@@ -42,11 +42,44 @@ def image(path, colorspace):
     return img
 
 
+def dielectric(m, spec):
+    """furrow's smooth dielectric (the cornea): a sharp Glass BSDF for camera rays and the rays that
+    only passed dielectrics since, a Transparent BSDF for shadow rays and for rays after a diffuse or
+    glossy bounce, as furrow's path tracer passes them straight through (docs/render.md#eyes)."""
+    nt = m.node_tree
+    out = nt.nodes.new("ShaderNodeOutputMaterial")
+    glass = nt.nodes.new("ShaderNodeBsdfGlass")
+    glass.distribution = "SHARP"
+    glass.inputs["IOR"].default_value = spec["ior"]
+    glass.inputs["Color"].default_value = (1, 1, 1, 1)
+    clear = nt.nodes.new("ShaderNodeBsdfTransparent")
+    path = nt.nodes.new("ShaderNodeLightPath")
+    fac = path.outputs["Is Shadow Ray"]
+    for depth in ("Diffuse Depth", "Glossy Depth"):
+        seen = nt.nodes.new("ShaderNodeMath")
+        seen.operation = "GREATER_THAN"
+        seen.inputs[1].default_value = 0.5
+        nt.links.new(path.outputs[depth], seen.inputs[0])
+        either = nt.nodes.new("ShaderNodeMath")
+        either.operation = "MAXIMUM"
+        nt.links.new(fac, either.inputs[0])
+        nt.links.new(seen.outputs["Value"], either.inputs[1])
+        fac = either.outputs["Value"]
+    mix = nt.nodes.new("ShaderNodeMixShader")
+    nt.links.new(fac, mix.inputs["Fac"])
+    nt.links.new(glass.outputs["BSDF"], mix.inputs[1])
+    nt.links.new(clear.outputs["BSDF"], mix.inputs[2])
+    nt.links.new(mix.outputs["Shader"], out.inputs["Surface"])
+    return m
+
+
 def material(spec):
     m = bpy.data.materials.new(spec["name"])
     m.use_nodes = True
     nt = m.node_tree
     nt.nodes.clear()
+    if spec.get("transmissive"):
+        return dielectric(m, spec)
     out = nt.nodes.new("ShaderNodeOutputMaterial")
     mix = nt.nodes.new("ShaderNodeMixShader")
     diffuse = nt.nodes.new("ShaderNodeBsdfDiffuse")
@@ -220,13 +253,15 @@ def build():
     nt.links.new(tex.outputs["Color"], bg.inputs["Color"])
     nt.links.new(bg.outputs["Background"], out.inputs["Surface"])
     # Cycles, set to furrow's integrator: box filter of one pixel, no clamping, no glossy blur,
-    # the same bounce limit for every kind, no denoiser, linear EXR out
+    # the same bounce limit for every kind (transmission too: the cornea), no denoiser, linear EXR out
     scene.render.engine = "CYCLES"
     c = scene.cycles
     c.device = "CPU"
     rr = CONFIG["render"]
-    c.max_bounces = c.diffuse_bounces = c.glossy_bounces = rr["max_bounces"]
-    c.transmission_bounces = c.volume_bounces = c.transparent_max_bounces = 0
+    c.max_bounces = c.diffuse_bounces = c.glossy_bounces = c.transmission_bounces = rr["max_bounces"]
+    c.volume_bounces = 0
+    # the cornea's Transparent BSDF (shadow rays, rays after a bounce) passes them through
+    c.transparent_max_bounces = 8
     c.sample_clamp_direct = c.sample_clamp_indirect = 0.0
     c.blur_glossy = 0.0
     c.caustics_reflective = True

@@ -67,11 +67,20 @@ void SurfaceFlags::add_to(CLI::App& app) {
                "With the bump, add meso-scale detail from the albedo (pores and fine lines as recesses, generated; off "
                "by default; docs/texture.md#meso)");
   app.add_option("--meso-depth", meso_depth, "Depth of the meso detail at full contrast, mm")->capture_default_str();
+  app.add_option("--iris-melanin", eyes.iris_melanin,
+                 "The irises' melanin, 0 (blue) to 1 (dark brown) (docs/render.md#eyes)")
+      ->capture_default_str();
+  app.add_option("--pupil", eyes.pupil, "Pupil radius over the iris radius, 0.1 to 0.7")->capture_default_str();
+  app.add_option("--eye-seed", eyes.seed, "Seed of the irises' and scleras' pattern")->capture_default_str();
 }
 
 void SurfaceFlags::validate() const {
   require(std::isfinite(pixels_per_edge) && pixels_per_edge >= 0, "--pixels-per-edge must be >= 0");
   require(std::isfinite(meso_depth) && meso_depth >= 0 && meso_depth <= 10, "--meso-depth must be 0 to 10 mm");
+  require(std::isfinite(eyes.iris_melanin) && eyes.iris_melanin >= 0 && eyes.iris_melanin <= 1,
+          "--iris-melanin must be 0 to 1; found " + std::to_string(eyes.iris_melanin));
+  require(std::isfinite(eyes.pupil) && eyes.pupil >= 0.1 && eyes.pupil <= 0.7,
+          "--pupil must be 0.1 to 0.7 (of the iris radius); found " + std::to_string(eyes.pupil));
 }
 
 void SurfaceFlags::apply(FaceRendererOptions& o) const {
@@ -79,6 +88,13 @@ void SurfaceFlags::apply(FaceRendererOptions& o) const {
   o.pixels_per_edge = pixels_per_edge;
   o.meso.enabled = meso;
   o.meso.depth_mm = meso_depth;
+  o.materials.eyes = eyes;
+}
+
+nlohmann::json SurfaceFlags::eyes_record() const {
+  return {{"iris_melanin", eyes.iris_melanin}, {"pupil", eyes.pupil}, {"central_pigment", eyes.central_pigment},
+          {"limbal_ring", eyes.limbal_ring}, {"sclera_tint", eyes.sclera_tint}, {"vessels", eyes.vessels},
+          {"seed", eyes.seed}, {"cornea_ior", FaceMaterialOptions{}.cornea_ior}, {"origin", "generated"}};
 }
 
 nlohmann::json SurfaceFlags::meso_record(bool applied) const {

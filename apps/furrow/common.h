@@ -49,6 +49,7 @@ struct SurfaceFlags {
   double pixels_per_edge = FaceRendererOptions{}.pixels_per_edge;
   bool meso = MesoOptions{}.enabled;
   double meso_depth = MesoOptions{}.depth_mm;
+  EyeTextureParameters eyes;
 
   void add_to(CLI::App& app);
   /// \throws InvalidInput naming the flag that is out of range (before any output is made).
@@ -57,6 +58,8 @@ struct SurfaceFlags {
   void apply(FaceRendererOptions& o) const;
   /// The metadata record of the meso detail: its settings and origin when `applied`, else false.
   nlohmann::json meso_record(bool applied) const;
+  /// The metadata record of the eyes' texture parameters (generated).
+  nlohmann::json eyes_record() const;
 };
 
 /// `--subdivision`: "auto" (-1) or a Catmull-Clark level 0 to kMaxSubdivisionLevel.

@@ -186,10 +186,17 @@ void write_blender_scene(const RenderCommand& cmd, const Identity& id, const Pre
       break;
     }
   nlohmann::json mats = nlohmann::json::array();
-  for (const SurfaceMaterial& m : face.materials) {
+  for (std::size_t k = 0; k < face.materials.size(); ++k) {
+    const SurfaceMaterial& m = face.materials[k];
     nlohmann::json e = {{"name", m.name}, {"albedo", {m.albedo.x(), m.albedo.y(), m.albedo.z()}},
                         {"roughness", m.roughness}, {"ior", m.ior}, {"specular", m.specular}, {"visible", m.visible}};
     if (m.albedo_map) e["albedo_map"] = (final_dir / "albedo.exr").string();
+    if (m.eye) {  // the procedural eye, baked into the material's UV layout (generated)
+      const std::string file = "eye_" + std::to_string(k) + ".exr";
+      write_image(dir / file, bake_eye_albedo(face.posed, static_cast<Index>(k), *m.eye, 1024), PixelFormat::float32);
+      e["albedo_map"] = (final_dir / file).string();
+    }
+    if (m.transmissive) e["transmissive"] = true;
     if (m.bump_map) e["bump"] = {{"map", (final_dir / "bump.exr").string()}, {"distance", m.bump_scale}};
     mats.push_back(e);
   }
@@ -395,6 +402,7 @@ void run_render(const RenderCommand& cmd) {
                    {"eyelid_vertices_closed", face.eyelid_vertices_closed},
                    {"bump", cmd.surface.bump},
                    {"meso", cmd.surface.meso_record(face.meso)}};
+  j["eyes"] = cmd.surface.eyes_record();
   if (fixed_level < 0) {
     j["geometry"]["median_edge_texels"] = renderer.auto_level().median_edge_texels;
     j["geometry"]["texel_level"] = renderer.subdivision_level();  // the most the maps' density asks for

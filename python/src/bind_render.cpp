@@ -77,7 +77,20 @@ void bind_render(py::module_& m) {
       .def_readwrite("width", &FaceView::width)
       .def_readwrite("height", &FaceView::height)
       .def_readwrite("fov_x_deg", &FaceView::fov_x_deg)
-      .def_readwrite("fill", &FaceView::fill);
+      .def_readwrite("fill", &FaceView::fill)
+      .def_readwrite("eyes", &FaceView::eyes, "This frame's EyeTextureParameters, or None (the renderer's)");
+
+  py::class_<EyeTextureParameters>(m, "EyeTextureParameters",
+                                   "The irises' and scleras' procedural texture (texture/eye_texture.h, docs/render.md#eyes)")
+      .def(py::init<>())
+      .def_readwrite("iris_melanin", &EyeTextureParameters::iris_melanin, "0 (blue) to 1 (dark brown)")
+      .def_readwrite("pupil", &EyeTextureParameters::pupil, "pupil radius over the iris radius, 0.1 to 0.7")
+      .def_readwrite("iris_angle_deg", &EyeTextureParameters::iris_angle_deg)
+      .def_readwrite("central_pigment", &EyeTextureParameters::central_pigment)
+      .def_readwrite("limbal_ring", &EyeTextureParameters::limbal_ring)
+      .def_readwrite("sclera_tint", &EyeTextureParameters::sclera_tint)
+      .def_readwrite("vessels", &EyeTextureParameters::vessels)
+      .def_readwrite("seed", &EyeTextureParameters::seed);
 
   py::class_<MesoOptions>(m, "MesoOptions", "Meso detail from the albedo, in the bump (texture/meso.h, docs/texture.md#meso)")
       .def(py::init<>())
@@ -97,6 +110,13 @@ void bind_render(py::module_& m) {
                      "(0 = the texel density alone; docs/render.md#levels)")
       .def_readwrite("meso", &FaceRendererOptions::meso, "MesoOptions (off by default; shading only, with the bump)")
       .def_readwrite("uv_materials", &FaceRendererOptions::uv_materials)
+      .def_property(
+          "eyes", [](const FaceRendererOptions& o) { return o.materials.eyes; },
+          [](FaceRendererOptions& o, const EyeTextureParameters& e) {
+            validate(e);
+            o.materials.eyes = e;
+          },
+          "EyeTextureParameters of every frame (FaceView.eyes overrides it)")
       .def_readwrite("landmark_vertices", &FaceRendererOptions::landmark_vertices, "the 68 iBUG vertices, or empty")
       .def_property(
           "tension", [](const FaceRendererOptions& o) { return o.synthesis.tension; },

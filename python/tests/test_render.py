@@ -16,14 +16,19 @@ def ict():
     return neutral, expression, landmarks
 
 
-def test_face_renderer_gives_an_image_and_its_ground_truth(ict):
-    neutral, expression, landmarks = ict
-    maps = furrow.make_fixture_maps(128, 128, 3)
+def ict_options(landmarks):
+    """FaceRendererOptions for ICT-FaceKit at level 0, with its landmarks."""
     options = furrow.FaceRendererOptions()
     options.subdivision_level = 0
     options.uv_materials = ["M_Face"]
     options.landmark_vertices = list(landmarks)
-    renderer = furrow.FaceRenderer(neutral, maps, options)
+    return options
+
+
+def test_face_renderer_gives_an_image_and_its_ground_truth(ict):
+    neutral, expression, landmarks = ict
+    maps = furrow.make_fixture_maps(128, 128, 3)
+    renderer = furrow.FaceRenderer(neutral, maps, ict_options(landmarks))
     view = furrow.FaceView()
     view.width = view.height = 48
     ro = furrow.RenderOptions()
@@ -153,3 +158,39 @@ def test_face_parts_match_the_segmentation_names(ict):
     assert "forehead" in regions and regions["forehead"].shape == (neutral.vertex_count(),)
     with pytest.raises(ValueError, match="landmark vertices given"):
         furrow.face_parts(neutral, [1, 2, 3])
+
+
+def test_eyes_take_the_identitys_iris(ict):
+    """EyeTextureParameters on FaceRendererOptions.eyes and FaceView.eyes (docs/render.md#eyes)."""
+    neutral, _, landmarks = ict
+    maps = furrow.make_fixture_maps(64, 64, 3)
+    options = ict_options(landmarks)
+    blue = furrow.EyeTextureParameters()
+    blue.iris_melanin = 0.0
+    options.eyes = blue
+    assert options.eyes.iris_melanin == 0.0
+    renderer = furrow.FaceRenderer(neutral, maps, options)
+    view = furrow.FaceView()
+    view.width = view.height = 96
+    view.fill = 2.0
+    ro = furrow.RenderOptions()
+    ro.min_samples = ro.max_samples = 4
+    env = furrow.Environment.constant(np.array([1.0, 1.0, 1.0], dtype=np.float32))
+
+    def iris_colour(out):
+        seg = np.asarray(out["segmentation"])[:, :, 0]
+        color = np.asarray(out["color"])[:, :, :3]
+        eye = (seg == 3) | (seg == 4)
+        assert eye.sum() > 50
+        return color[eye].mean(axis=0)
+
+    b = iris_colour(renderer.render(np.asarray(neutral.positions), env, view, ro))
+    brown = furrow.EyeTextureParameters()
+    brown.iris_melanin = 1.0
+    view.eyes = brown
+    r = iris_colour(renderer.render(np.asarray(neutral.positions), env, view, ro))
+    assert b[2] / b[0] > r[2] / r[0] + 0.1, (b, r)
+    bad = furrow.EyeTextureParameters()
+    bad.pupil = 0.9
+    with pytest.raises(ValueError, match="pupil"):
+        options.eyes = bad

@@ -56,6 +56,7 @@ constexpr std::uint64_t kStreamSeverity = 0x73657672;  // "sevr"
 constexpr std::uint64_t kStreamShape = 0x73686170;     // "shap"
 constexpr std::uint64_t kStreamTexture = 0x74657874;   // "text"
 constexpr std::uint64_t kStreamTone = 0x746f6e65;      // "tone"
+constexpr std::uint64_t kStreamEyes = 0x65796573;      // "eyes"
 
 std::string id6(std::int64_t i) {
   char b[32];
@@ -318,6 +319,12 @@ SampleSpec SampleDrawer::draw(std::int64_t index) const {
   s.render_seed = Rng::for_stream(c.seed, kStreamRender, static_cast<std::uint64_t>(index)).next();
   if (c.skin_ita_deg)
     s.skin_ita_deg = c.skin_ita_deg->at(Rng::for_stream(c.seed, kStreamTone, static_cast<std::uint64_t>(s.identity)).uniform());
+  {
+    Rng eyes = Rng::for_stream(c.seed, kStreamEyes, static_cast<std::uint64_t>(s.identity));
+    s.eyes.iris_melanin = c.iris_melanin.at(eyes.uniform());
+    s.eyes.pupil = c.pupil.at(eyes.uniform());
+    s.eyes.seed = eyes.next();
+  }
   if (c.procedural.enabled) {
     // One severity per dataset identity, rounded to a level so that identities share builds.
     Rng rng = Rng::for_stream(c.seed, kStreamSeverity, static_cast<std::uint64_t>(s.identity));
@@ -591,6 +598,7 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
                               {"made", "procedural creases, GENERATED (docs/procedural.md), built per identity and severity"}};
   }
   view.head_rotation = rotation_matrix(s.pose);
+  view.eyes = s.eyes;
   view.width = view.height = c.size;
   view.fov_x_deg = s.fov_deg;
   view.fill = s.fill;
@@ -686,6 +694,8 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
       pts.push_back({{"x", r.landmarks.pixels(k, 0)}, {"y", r.landmarks.pixels(k, 1)}, {"visible", r.landmarks.visible[k] != 0},
                      {"vertex", k < static_cast<Index>(prepared.sparse_vertices.size()) ? prepared.sparse_vertices[k] : -1}});
     j["landmarks"] = {{"order", "68 iBUG (0-based), then right and left pupil"}, {"points", pts}};
+    j["eyes"] = {{"iris_melanin", s.eyes.iris_melanin}, {"pupil", s.eyes.pupil}, {"seed", s.eyes.seed},
+                 {"cornea_ior", FaceMaterialOptions{}.cornea_ior}, {"origin", "generated, drawn per identity"}};
     json classes = json::object();
     for (SegmentClass c : face_segment_classes()) classes[std::to_string(static_cast<int>(c))] = segment_class_name(c);
     j["segmentation_classes"] = classes;

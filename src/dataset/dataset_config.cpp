@@ -219,6 +219,12 @@ DatasetConfig parse_dataset_config(std::string_view text, const std::string& sou
     c.skin_ita_deg = st.range("ita_deg", {}, -70.0, 80.0);
     st.finish();
   }
+  if (root.has("eyes")) {
+    Section e = root.child("eyes");
+    c.iris_melanin = e.range("iris_melanin", c.iris_melanin, 0.0, 1.0);
+    c.pupil = e.range("pupil", c.pupil, 0.1, 0.7);
+    e.finish();
+  }
   if (root.has("meso")) {
     Section m = root.child("meso");
     c.meso.enabled = m.flag("enabled", true);  // a "meso" section turns it on unless it says otherwise
@@ -360,6 +366,9 @@ std::string canonical_json(const DatasetConfig& c) {
   j["model"] = c.model;
   if (!c.landmarks.empty()) j["landmarks"] = c.landmarks;
   if (c.skin_ita_deg) j["skin_tone"] = {{"ita_deg", range_json(*c.skin_ita_deg)}};
+  // always: the eyes (a refracting cornea and drawn irises, 2026-12-21) render differently from
+  // before, so a dataset made earlier is not resumed with them
+  j["eyes"] = {{"iris_melanin", range_json(c.iris_melanin)}, {"pupil", range_json(c.pupil)}};
   // "meso" only when it acts (on, with the bump): other configs keep their text
   if (c.bump && c.meso.enabled) j["meso"] = {{"depth_mm", c.meso.depth_mm}, {"sigma_mm", c.meso.sigma_mm}};
   // "shape" only when drawn from the model: a library config's text is what it was before the key.

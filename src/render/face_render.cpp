@@ -213,7 +213,9 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
   SubdividedMesh refined = s.subdivider(f.subdivision_level).evaluate(f.posed.positions);
   f.geometry = displace(refined, f.displacement, dopt);
   f.face_parent = std::move(refined.face_parent);
-  f.materials = face_materials(f.geometry.mesh, f.albedo, s.options.materials);
+  FaceMaterialOptions material_options = s.options.materials;
+  if (view.eyes) material_options.eyes = *view.eyes;
+  f.materials = face_materials(f.geometry.mesh, f.albedo, material_options);
   if (!s.base_segments.empty()) {
     f.face_segments.resize(static_cast<std::size_t>(f.geometry.mesh.face_count()));
     for (std::size_t i = 0; i < f.face_segments.size(); ++i)

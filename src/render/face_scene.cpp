@@ -1,6 +1,8 @@
 #include <furrow/render/face_scene.h>
 
 #include <furrow/core/error.h>
+#include <furrow/core/hash.h>
+#include <furrow/texture/texel_map.h>
 
 #include <algorithm>
 #include <cctype>
@@ -51,6 +53,10 @@ Eigen::Vector3f mean_albedo_over(const Mesh& mesh, const ImageF& albedo, const s
 
 }  // namespace
 
+namespace {
+void attach_eye_shading(const Mesh& mesh, const EyeTextureParameters& texture, std::vector<SurfaceMaterial>& materials);
+}  // namespace
+
 std::vector<SurfaceMaterial> face_materials(const Mesh& mesh, std::shared_ptr<const ImageF> albedo,
                                             const FaceMaterialOptions& o) {
   if (albedo) {
@@ -80,7 +86,13 @@ std::vector<SurfaceMaterial> face_materials(const Mesh& mesh, std::shared_ptr<co
     // Face Synthetics names sides as a frontal image shows them: its right eye is the subject's left (+X)
     const SegmentClass eye_side = material_mean_x(mesh, static_cast<Index>(i)) > 0 ? SegmentClass::right_eye
                                                                                    : SegmentClass::left_eye;
-    if (has(n, "lacrimal") || has(n, "eyeblend") || has(n, "occlusion") || has(n, "cornea")) {
+    if (has(n, "cornea")) {
+      m.transmissive = true;
+      m.ior = o.cornea_ior;
+      m.roughness = 0.0f;
+      m.segment = eye_side;
+      m.occludes_points = false;  // the iris and its pupil landmark are seen through it
+    } else if (has(n, "lacrimal") || has(n, "eyeblend") || has(n, "occlusion")) {
       m.visible = false;
     } else if (has(n, "backhead")) {
       m.albedo = skin_mean;
@@ -101,6 +113,7 @@ std::vector<SurfaceMaterial> face_materials(const Mesh& mesh, std::shared_ptr<co
     } else if (has(n, "iris")) {
       m.albedo = {0.10f, 0.06f, 0.035f};
       m.roughness = 0.08f;
+      m.specular = 0.0f;  // the stroma is matte: the cornea in front of it is what shines
       m.segment = eye_side;
     } else if (has(n, "eyelash")) {  // alpha-textured cards, and ICT-FaceKit ships no texture for them
       m.visible = false;
@@ -113,6 +126,7 @@ std::vector<SurfaceMaterial> face_materials(const Mesh& mesh, std::shared_ptr<co
       m.specular = o.skin_specular;
     }
   }
+  attach_eye_shading(mesh, o.eyes, out);
   return out;
 }
 
@@ -193,6 +207,39 @@ double cosine_to(const EyeAxis& a, const Eigen::Vector3d& world) {
   const Eigen::Vector3d p = world - a.centre;
   const double n = p.norm();
   return n > 0 ? p.dot(a.gaze) / n : -1.0;
+}
+
+void attach_eye_shading(const Mesh& mesh, const EyeTextureParameters& texture, std::vector<SurfaceMaterial>& materials) {
+  validate(texture);
+  // each eye's frame: the iris ball's centre, the axis through its front dome's centroid
+  struct Eye {
+    Index iris, sclera;
+    EyeShading shading;
+  };
+  std::vector<Eye> found;
+  for (const auto& [iris, sclera] : eyes(mesh)) {
+    const EyeAxis a = eye_axis(mesh, iris, sclera);
+    if (a.dome.empty()) continue;
+    Eye e{iris.material, sclera.material, {}};
+    e.shading.centre = iris.centroid;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    for (Index v : a.dome) sum += mesh.positions.row(v).cast<double>().transpose() - iris.centroid;
+    e.shading.axis = sum.norm() > 0 ? Eigen::Vector3d(sum.normalized()) : a.gaze;
+    found.push_back(e);
+  }
+  for (std::size_t k = 0; k < found.size(); ++k) {
+    EyeShading& e = found[k].shading;
+    // theta = 0 towards the other eye (+X with one), so the pattern turns with the head
+    Eigen::Vector3d ref = found.size() == 2 ? Eigen::Vector3d(found[1 - k].shading.centre - e.centre) : Eigen::Vector3d::UnitX();
+    ref -= ref.dot(e.axis) * e.axis;
+    e.reference = ref.norm() > 1e-9 ? Eigen::Vector3d(ref.normalized()) : e.axis.unitOrthogonal();
+    e.texture = texture;
+    e.texture.seed = splitmix64(texture.seed + k);  // each eye its own pattern
+    e.part = EyeShading::Part::iris;
+    materials[static_cast<std::size_t>(found[k].iris)].eye = std::make_shared<const EyeShading>(e);
+    e.part = EyeShading::Part::sclera;
+    materials[static_cast<std::size_t>(found[k].sclera)].eye = std::make_shared<const EyeShading>(e);
+  }
 }
 }  // namespace
 
@@ -304,6 +351,26 @@ std::vector<SegmentClass> face_segments(const Mesh& mesh, const std::vector<Surf
     const auto best = std::max_element(count.begin(), count.end());
     if (best != count.end() && 2 * *best >= corners && *best > 0)
       out[static_cast<std::size_t>(f)] = classes[static_cast<std::size_t>(best - count.begin())];
+  }
+  return out;
+}
+
+ImageF bake_eye_albedo(const Mesh& mesh, Index material, const EyeShading& eye, Index size) {
+  require(mesh.has_uvs(), "bake eye albedo: the mesh has no UVs");
+  require(material >= 0 && static_cast<std::size_t>(material) < mesh.material_names.size(),
+          "bake eye albedo: material " + std::to_string(material) + " of a mesh with " +
+              std::to_string(mesh.material_names.size()));
+  require(size >= 1 && size <= 8192, "bake eye albedo: size must be 1 to 8192; found " + std::to_string(size));
+  TexelMapOptions o;
+  o.materials = {mesh.material_names[static_cast<std::size_t>(material)]};
+  const TexelMap texels(mesh, size, size, o);
+  const ImageF positions = texels.bake(mesh.positions.cast<float>());
+  ImageF out(size, size, 3, ColorSpace::linear, 0.0f);
+  for (std::size_t i = 0; i < static_cast<std::size_t>(size) * size; ++i) {
+    if (texels.coverage()[i] == TexelMap::empty) continue;
+    const Eigen::Vector3d p(positions.pixels[3 * i], positions.pixels[3 * i + 1], positions.pixels[3 * i + 2]);
+    const Eigen::Vector3f a = eye.albedo(p);
+    for (int c = 0; c < 3; ++c) out.pixels[3 * i + c] = a[c];
   }
   return out;
 }

@@ -152,6 +152,7 @@ double ggx_g1(double cos_v, double a2) {
 
 struct Shading {
   Vec3 p, ng, ns;     // point, geometric and BSDF normals (both facing the incoming ray's origin)
+  bool front = true;  // the ray arrives on the side the triangle's winding faces (counter-clockwise)
   Vec3 n_truth;       // the interpolated normal facing the viewer: the ground-truth normal
   Vec3 albedo;
   double alpha2 = 0;  // GGX alpha^2
@@ -297,6 +298,13 @@ const char* segment_class_name(SegmentClass c) {
   return "unknown";
 }
 
+namespace {
+// Embree's occlusion filter of the transmissive geometry: shadow rays pass through it.
+void pass_shadow_rays(const RTCFilterFunctionNArguments* args) {
+  for (unsigned i = 0; i < args->N; ++i) args->valid[i] = 0;
+}
+}  // namespace
+
 struct RenderScene::Impl {
   detail::EmbreeErrors errors;  // before the device: outlives it
   RTCDevice device = nullptr;
@@ -312,6 +320,9 @@ struct RenderScene::Impl {
   std::vector<Index> face_uvs;
   std::vector<SurfaceMaterial> materials;
   double extent = 1.0;
+  // Triangles [0, opaque) are Embree geometry 0; [opaque, size) the transmissive ones, geometry 1,
+  // which shadow rays pass through (its occlusion filter rejects every hit).
+  std::size_t opaque = 0;
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -364,25 +375,35 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
   s.face_uvs = mesh.face_uvs;
 
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+  std::vector<Index> opaque_faces, transmissive_faces;
   for (Index f = 0; f < mesh.face_count(); ++f) {
     const Index mat = mesh.face_materials.empty() ? 0 : mesh.face_materials[f];
     require(mat >= 0 && static_cast<std::size_t>(mat) < s.materials.size(),
             [&] { return "render scene: face " + std::to_string(f) + " has material " + std::to_string(mat); });
     if (!s.materials[mat].visible) continue;
-    const SegmentClass seg = face_segments.empty() ? s.materials[mat].segment : face_segments[f];
-    for_each_fan_triangle(mesh, f, [&](const std::array<Index, 3>& c) {
-      s.tri_vertices.push_back(corner_vertices(mesh, c));
-      s.tri_corners.push_back(c);
-      s.tri_face.push_back(f);
-      s.tri_material.push_back(mat);
-      s.tri_segment.push_back(seg);
-    });
+    (s.materials[mat].transmissive ? transmissive_faces : opaque_faces).push_back(f);
     for (Index c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
       const Eigen::Vector3d p = mesh.positions.row(mesh.face_vertices[c]).cast<double>();
       lo = lo.cwiseMin(p);
       hi = hi.cwiseMax(p);
     }
   }
+  const auto add_triangles = [&](const std::vector<Index>& faces) {
+    for (const Index f : faces) {
+      const Index mat = mesh.face_materials.empty() ? 0 : mesh.face_materials[f];
+      const SegmentClass seg = face_segments.empty() ? s.materials[mat].segment : face_segments[f];
+      for_each_fan_triangle(mesh, f, [&](const std::array<Index, 3>& c) {
+        s.tri_vertices.push_back(corner_vertices(mesh, c));
+        s.tri_corners.push_back(c);
+        s.tri_face.push_back(f);
+        s.tri_material.push_back(mat);
+        s.tri_segment.push_back(seg);
+      });
+    }
+  };
+  add_triangles(opaque_faces);
+  s.opaque = s.tri_vertices.size();
+  add_triangles(transmissive_faces);
   require(!s.tri_vertices.empty(), "render scene: no visible faces");
   s.extent = std::max((hi - lo).norm(), 1e-12);
 
@@ -394,17 +415,22 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
   s.scene = rtcNewScene(s.device);
   rtcSetSceneFlags(s.scene, RTC_SCENE_FLAG_ROBUST);
   rtcSetSceneBuildQuality(s.scene, RTC_BUILD_QUALITY_HIGH);
-  RTCGeometry geom = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                         3 * sizeof(float), mesh.vertex_count()));
-  std::copy(mesh.positions.data(), mesh.positions.data() + 3 * static_cast<std::size_t>(mesh.vertex_count()), vb);
-  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                            3 * sizeof(unsigned), s.tri_vertices.size()));
-  for (std::size_t t = 0; t < s.tri_vertices.size(); ++t)
-    for (int k = 0; k < 3; ++k) ib[3 * t + k] = static_cast<unsigned>(s.tri_vertices[t][k]);
-  rtcCommitGeometry(geom);
-  rtcAttachGeometry(s.scene, geom);
-  rtcReleaseGeometry(geom);
+  const auto attach = [&](std::size_t begin, std::size_t end, unsigned id) {
+    RTCGeometry geom = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                           3 * sizeof(float), mesh.vertex_count()));
+    std::copy(mesh.positions.data(), mesh.positions.data() + 3 * static_cast<std::size_t>(mesh.vertex_count()), vb);
+    auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                              3 * sizeof(unsigned), end - begin));
+    for (std::size_t t = begin; t < end; ++t)
+      for (int k = 0; k < 3; ++k) ib[3 * (t - begin) + k] = static_cast<unsigned>(s.tri_vertices[t][k]);
+    if (id == 1) rtcSetGeometryOccludedFilterFunction(geom, pass_shadow_rays);
+    rtcCommitGeometry(geom);
+    rtcAttachGeometryByID(s.scene, geom, id);
+    rtcReleaseGeometry(geom);
+  };
+  if (s.opaque > 0) attach(0, s.opaque, 0);
+  if (s.opaque < s.tri_vertices.size()) attach(s.opaque, s.tri_vertices.size(), 1);
   rtcCommitScene(s.scene);
   s.errors.check(s.device, "render scene of " + std::to_string(s.tri_vertices.size()) + " triangles");
 }
@@ -436,7 +462,7 @@ RenderScene::Hit RenderScene::intersect(const Eigen::Vector3d& o, const Eigen::V
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
   h.hit = true;
   h.t = rh.ray.tfar;
-  h.triangle = static_cast<Index>(rh.hit.primID);
+  h.triangle = static_cast<Index>(rh.hit.primID) + (rh.hit.geomID == 1 ? static_cast<Index>(impl_->opaque) : 0);
   h.b1 = rh.hit.u;
   h.b2 = rh.hit.v;
   return h;
@@ -522,14 +548,17 @@ Shading shade(const RenderScene::Impl& s, const RenderScene::Hit& h, const Vec3&
     uv = b0 * t0 + h.b1 * t1 + h.b2 * t2;
   }
   if (m.bump_map) ns = bumped_normal(*m.bump_map, m.bump_scale, t0, t1, t2, uv, p1 - p0, p2 - p0, ns);
-  if (ng.dot(wo) < 0) ng = -ng;
+  sh.front = ng.dot(wo) >= 0;
+  if (!sh.front) ng = -ng;
   if (ns.dot(ng) < 0) ns = -ns;
   const Vec3 ns_fresnel = ns;    // Cycles' Fresnel node reads the interpolated normal as it is
   sh.ns = valid_reflection_normal(ng, wo, ns);
   if (ns.dot(wo) <= 0) ns = ng;  // ground truth: a shading normal turned away from the viewer falls back
   sh.ng = ng;
   sh.n_truth = ns;
-  if (m.albedo_map) {
+  if (m.eye) {
+    sh.albedo = m.eye->albedo(sh.p).cast<double>();
+  } else if (m.albedo_map) {
     sh.albedo = sample_texture(*m.albedo_map, uv.x(), uv.y()).cwiseMax(0.0).cwiseMin(1.0);
   } else {
     sh.albedo = m.albedo.cast<double>();
@@ -544,6 +573,21 @@ Shading shade(const RenderScene::Impl& s, const RenderScene::Hit& h, const Vec3&
   return sh;
 }
 
+}  // namespace
+
+Eigen::Vector3f EyeShading::albedo(const Eigen::Vector3d& p) const {
+  const Eigen::Vector3d v = p - centre;
+  const double along = v.dot(axis);
+  const Eigen::Vector3d perp = v - along * axis;
+  const double phi = std::atan2(perp.norm(), along);
+  const double theta = std::atan2(perp.dot(axis.cross(reference)), perp.dot(reference));
+  const double limbus = texture.iris_angle_deg * kPi / 180;
+  if (part == Part::iris && phi < limbus) return iris_albedo(std::tan(phi) / std::tan(limbus), theta, texture);
+  return sclera_albedo((phi - limbus) / (0.5 * kPi - limbus), theta, texture);
+}
+
+namespace {
+
 struct PathSample {
   Vec3 radiance = Vec3::Zero();
   bool hit = false;
@@ -556,11 +600,15 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
   PathSample out;
   Vec3 throughput = Vec3::Ones();
   double bsdf_pdf = 0;  // of the ray being traced, 0 for the camera ray
+  bool specular = false;  // the ray being traced left a dielectric
+  bool diffuse_seen = false;  // the path has bounced off a non-dielectric surface
   for (int bounce = 0;; ++bounce) {
     const RenderScene::Hit h = scene.intersect(o, d, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
     if (!h.hit) {
       if (bounce == 0) {
         if (!opt.transparent_background) out.radiance += env.eval(d).cast<double>();
+      } else if (specular) {  // after a dielectric: no light sample could have found this direction
+        out.radiance += throughput.cwiseProduct(env.eval(d).cast<double>());
       } else {
         double env_pdf = 0;
         const Eigen::Vector3f radiance = env.eval_with_pdf(d, env_pdf);
@@ -572,6 +620,50 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
     if (bounce > opt.max_bounces) break;
     const Vec3 wo = -d;
     const Shading sh = shade(s, h, wo);
+    if (s.materials[s.tri_material[h.triangle]].transmissive && diffuse_seen) {
+      // After a diffuse or glossy bounce a dielectric is passed straight through, as the light
+      // samples' shadow rays pass it: the two estimators of that light then agree, and MIS weighs
+      // them (the cornea refracts what the camera sees, not the light reaching the iris).
+      o = sh.p - sh.ng * (4 * eps);
+      continue;
+    }
+    if (s.materials[s.tri_material[h.triangle]].transmissive) {
+      // A smooth dielectric seen from the camera, directly or through other dielectrics. The reflection is split off: where its ray leaves the scene it adds the
+      // environment exactly (a delta lobe: no light sample can find it, so no MIS) and the path goes on
+      // refracted with weight 1 - F; where it hits the scene, reflection or refraction is chosen with
+      // probability F.
+      const double ior = s.materials[s.tri_material[h.triangle]].ior;
+      const double eta = sh.front ? ior : 1.0 / ior;  // n_t / n_i
+      const double cos_i = std::clamp(sh.ns.dot(wo), 0.0, 1.0);
+      const double F = fresnel_dielectric(cos_i, eta);
+      const Vec3 reflected = 2 * cos_i * sh.ns - wo;
+      const double sin2_t = (1 - cos_i * cos_i) / (eta * eta);
+      const Vec3 refl_origin = sh.p + sh.ng * (4 * eps), refr_origin = sh.p - sh.ng * (4 * eps);
+      bool reflect = sin2_t >= 1 || F >= 1;  // total internal reflection
+      if (!reflect) {
+        const bool reflected_escapes =
+            F > 0 && reflected.dot(sh.ng) > 0 &&
+            !scene.intersect(refl_origin, reflected, 0.0, std::numeric_limits<double>::infinity()).hit;
+        if (reflected_escapes) {
+          out.radiance += throughput.cwiseProduct(env.eval(reflected).cast<double>()) * F;
+          throughput *= 1 - F;
+        } else {
+          reflect = rng.uniform() < F;
+        }
+      }
+      if (reflect) {
+        o = refl_origin;
+        d = reflected;
+      } else {
+        const double cos_t = std::sqrt(std::max(0.0, 1 - sin2_t));
+        o = refr_origin;
+        d = (-wo / eta + (cos_i / eta - cos_t) * sh.ns).normalized();
+      }
+      specular = true;
+      continue;
+    }
+    specular = false;
+    diffuse_seen = true;
     const Vec3 origin = sh.p + sh.ng * (4 * eps);
     // next-event estimation of the environment
     {

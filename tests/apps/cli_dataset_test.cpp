@@ -462,6 +462,15 @@ TEST_F(CliDataset, ShapesDrawnFromTheModelWearTheLibrarysTextures) {
   }
   EXPECT_EQ(meta[0]["identity"]["shape"]["coefficients"], meta[1]["identity"]["shape"]["coefficients"]);
   EXPECT_NE(meta[0]["identity"]["shape"]["coefficients"], meta[2]["identity"]["shape"]["coefficients"]);
+  // so are the eyes, drawn per identity within the defaults' ranges (docs/render.md#eyes)
+  for (const json& m : meta) {
+    EXPECT_GE(m["eyes"]["iris_melanin"].get<double>(), 0.0);
+    EXPECT_LE(m["eyes"]["iris_melanin"].get<double>(), 1.0);
+    EXPECT_GE(m["eyes"]["pupil"].get<double>(), 0.2);
+    EXPECT_LE(m["eyes"]["pupil"].get<double>(), 0.45);
+  }
+  EXPECT_EQ(meta[0]["eyes"], meta[1]["eyes"]);
+  EXPECT_NE(meta[0]["eyes"]["seed"], meta[2]["eyes"]["seed"]);
   // The two identities are different heads: their dense landmarks' pixels differ, and differ from
   // the library identity's own shape rendered with the same draws.
   const std::string d0 = test::read_text(*tmp_ / "shaped" / "000000_dense_ldmks.npy");

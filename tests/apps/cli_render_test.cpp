@@ -290,6 +290,14 @@ bool have_blender() { return std::system("blender --version > /dev/null 2>&1") =
   } while (0)
 
 // PSNR of the sRGB-encoded RGB of two linear EXRs, and their mean colours.
+// head, then scene, then tail: one command line from its parts.
+std::vector<std::string> joined(std::vector<std::string> head, const std::vector<std::string>& scene,
+                                const std::vector<std::string>& tail) {
+  head.insert(head.end(), scene.begin(), scene.end());
+  head.insert(head.end(), tail.begin(), tail.end());
+  return head;
+}
+
 double psnr_srgb(const fs::path& a, const fs::path& b, Eigen::Vector3d& mean_a, Eigen::Vector3d& mean_b) {
   const ImageF x = read_image(a, ColorSpace::linear), y = read_image(b, ColorSpace::linear);
   EXPECT_EQ(x.width, y.width);
@@ -364,11 +372,7 @@ TEST_F(CliRender, CyclesRendersTheExportedSceneAsFurrowDoes) {
                                           test::ict_path("browInnerUp_L.obj").string(), "--landmarks",
                                           test::ict_path("vertex_indices.json").string(), "--size", "48", "--spp", "128",
                                           "--subdivision", "2", "--quiet"};
-  auto with = [&](std::vector<std::string> head, std::vector<std::string> tail) {
-    head.insert(head.end(), scene.begin(), scene.end());
-    head.insert(head.end(), tail.begin(), tail.end());
-    return head;
-  };
+  auto with = [&](std::vector<std::string> head, const std::vector<std::string>& tail) { return joined(head, scene, tail); };
   test::expect_ok(test::run_furrow(with({"render"}, {"--min-spp", "128", "--noise", "0", "--exr", "-o", (*tmp_ / "fr").string()})));
   test::expect_ok(test::run_furrow(with({"export-blender"}, {"--baked", "-o", (*tmp_ / "bk").string()})));
   test::expect_ok(test::run_furrow(with({"export-blender"}, {"-o", (*tmp_ / "md").string()})));
@@ -384,6 +388,41 @@ TEST_F(CliRender, CyclesRendersTheExportedSceneAsFurrowDoes) {
     for (int k = 0; k < 3; ++k) EXPECT_NEAR(mf[k], mc[k], 0.02 * mc[k] + 1e-3) << mode << " channel " << k;
     EXPECT_GT(p, std::string(mode) == "bk" ? 30.0 : 26.0) << mode;
   }
+}
+
+// The eyes in Cycles (docs/render.md#eyes): the cornea as Glass mixed with Transparent for shadow
+// rays and rays after a bounce, the iris and sclera baked; a close-up of the eyes has the same mean
+// colour over the eye pixels in both renderers.
+TEST_F(CliRender, CyclesSeesTheEyesAsFurrowDoes) {
+  FURROW_NEEDS_BLENDER();
+  const std::vector<std::string> scene = {"--identity", (*tmp_ / "id").string(), "--expression",
+                                          test::ict_path("generic_neutral_mesh.obj").string(), "--landmarks",
+                                          test::ict_path("vertex_indices.json").string(), "--size", "96", "--fill", "2",
+                                          "--spp", "128", "--subdivision", "1", "--iris-melanin", "0.1", "--quiet"};
+  auto with = [&](std::vector<std::string> head, const std::vector<std::string>& tail) { return joined(head, scene, tail); };
+  test::expect_ok(test::run_furrow(with({"render"}, {"--min-spp", "128", "--noise", "0", "--exr", "-o", (*tmp_ / "ef").string()})));
+  test::expect_ok(test::run_furrow(with({"export-blender"}, {"--baked", "-o", (*tmp_ / "eb").string()})));
+  EXPECT_TRUE(fs::exists(*tmp_ / "eb" / "eye_5.exr")) << "the iris baked";
+  const fs::path out = *tmp_ / "eb_cycles.exr";
+  const std::string cmd = "blender -b --factory-startup -P '" + (*tmp_ / "eb" / "scene.py").string() +
+                          "' -- --samples 128 --threads 2 --output '" + out.string() + "' > /dev/null 2>&1";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+  const ImageF f = read_image(*tmp_ / "ef" / "image.exr", ColorSpace::linear), c = read_image(out, ColorSpace::linear);
+  const Image8 seg = read_image8(*tmp_ / "ef" / "seg.png");
+  Eigen::Vector3d mf = Eigen::Vector3d::Zero(), mc = Eigen::Vector3d::Zero();
+  int n = 0;
+  for (Index y = 0; y < seg.height; ++y)
+    for (Index x = 0; x < seg.width; ++x) {
+      if (seg.at(y, x, 0) != 3 && seg.at(y, x, 0) != 4) continue;
+      for (int k = 0; k < 3; ++k) mf[k] += f.at(y, x, k), mc[k] += c.at(y, x, k);
+      ++n;
+    }
+  ASSERT_GT(n, 100) << "eye pixels in the close-up";
+  mf /= n;
+  mc /= n;
+  std::cout << "[eyes] " << n << " eye pixels, mean furrow " << mf.transpose() << " vs Cycles " << mc.transpose() << "\n";
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(mf[k], mc[k], 0.05 * mc[k] + 2e-3) << "channel " << k;
+  EXPECT_GT(mf.z(), mf.x()) << "a blue iris";
 }
 
 // furrow's bump (on by default; --no-bump) and the Bump node that export-blender writes change the
@@ -407,11 +446,7 @@ TEST_F(CliRender, CyclesBumpsTheExportedSceneAsFurrowDoes) {
                                           test::ict_path("browInnerUp_L.obj").string(), "--landmarks",
                                           test::ict_path("vertex_indices.json").string(), "--size", "96", "--spp", "256",
                                           "--bounces", "1", "--subdivision", "1", "--quiet"};
-  auto with = [&](std::vector<std::string> head, std::vector<std::string> tail) {
-    head.insert(head.end(), scene.begin(), scene.end());
-    head.insert(head.end(), tail.begin(), tail.end());
-    return head;
-  };
+  auto with = [&](std::vector<std::string> head, const std::vector<std::string>& tail) { return joined(head, scene, tail); };
   std::map<std::string, ImageF> img;
   for (const bool bump : {false, true}) {
     const std::string tag = bump ? "bump" : "plain";

@@ -196,5 +196,63 @@ TEST(FaceRenderer, SegmentationNamesTheFacePartsWithFaceSyntheticsSides) {
   }
 }
 
+// The eyes (docs/render.md#eyes): the iris seen through the refracting cornea takes the identity's
+// colour, a light in the environment puts a catchlight in the cornea, and the pupil landmarks stay
+// visible through it.
+TEST(FaceRenderer, EyesShowTheirIrisColourAndACatchlight) {
+  const IctWithModes& m = ict_with_modes();
+  const Mesh neutral = m.model.evaluate_mesh(VectorXf::Zero(m.model.identity_count()), VectorXf::Zero(m.model.expression_count()));
+  FaceRendererOptions o;
+  o.landmark_vertices = m.ibug;
+  o.uv_materials = {"M_Face"};
+  const FaceRenderer renderer(neutral, flat_maps(), o);
+  // a dim sky with one small bright light above the camera
+  ImageF sky(64, 128, 3, ColorSpace::linear, 0.3f);
+  for (Index y = 20; y < 23; ++y)
+    for (Index x = 94; x < 97; ++x)
+      for (int c = 0; c < 3; ++c) sky.at(y, x, c) = 200.0f;
+  const Environment env(sky);
+  auto render = [&](double melanin) {
+    FaceView view;
+    view.width = view.height = 256;
+    view.fill = 2.0;  // the eyes larger
+    EyeTextureParameters e;
+    e.iris_melanin = melanin;
+    view.eyes = e;
+    RenderOptions ro;
+    ro.min_samples = ro.max_samples = 32;
+    ro.noise_target = 0;
+    return renderer.render(renderer.prepare(neutral.positions, view), env, ro);
+  };
+  for (const double melanin : {0.0, 1.0}) {
+    const RenderedFace r = render(melanin);
+    ASSERT_EQ(r.landmarks.pixels.rows(), 70);
+    EXPECT_TRUE(r.landmarks.visible[68] && r.landmarks.visible[69]) << "the pupils are seen through the corneas";
+    // the iris: eye pixels 5 to 10 px from the pupil landmark (outside the pupil, inside the limbus)
+    Eigen::Vector3d iris = Eigen::Vector3d::Zero();
+    int n = 0;
+    double brightest = 0;
+    for (int k : {68, 69}) {
+      const Eigen::Vector2d c(r.landmarks.pixels(k, 0), r.landmarks.pixels(k, 1));
+      for (Index y = 0; y < 256; ++y)
+        for (Index x = 0; x < 256; ++x) {
+          const int cls = r.image.segmentation.at(y, x, 0);
+          if (cls != 3 && cls != 4) continue;
+          const double d = (Eigen::Vector2d(x + 0.5, y + 0.5) - c).norm();
+          const Eigen::Vector3d v(r.image.color.at(y, x, 0), r.image.color.at(y, x, 1), r.image.color.at(y, x, 2));
+          if (d < 14) brightest = std::max(brightest, v.maxCoeff());
+          if (d > 5 && d < 10) iris += v, ++n;
+        }
+    }
+    ASSERT_GT(n, 20);
+    iris /= n;
+    std::printf("[face render] iris melanin %.0f: mean (%.3f, %.3f, %.3f) over %d pixels; brightest eye pixel %.2f\n",
+                melanin, iris.x(), iris.y(), iris.z(), n, brightest);
+    if (melanin == 0.0) EXPECT_GT(iris.z(), 1.2 * iris.x()) << "blue";
+    if (melanin == 1.0) EXPECT_GT(iris.x(), 1.5 * iris.z()) << "brown";
+    EXPECT_GT(brightest, 4 * iris.maxCoeff()) << "a catchlight of the light in the cornea";
+  }
+}
+
 }  // namespace
 }  // namespace furrow

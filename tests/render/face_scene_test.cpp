@@ -54,12 +54,24 @@ TEST(FaceScene, CorneasLetTheIrisShowThrough) {
   EXPECT_EQ(m.material_names[before], "M_ScleraLeft_Cornea");
   EXPECT_GT(moved, 20);
   EXPECT_LT(moved, 800) << "the front cap only: each sclera has 800 faces";
+  int corneas = 0;
   for (const SurfaceMaterial& s : face_materials(m, nullptr)) {
     if (s.name.find("Cornea") != std::string::npos) {
-      EXPECT_FALSE(s.visible);
+      ++corneas;
+      EXPECT_TRUE(s.visible && s.transmissive) << "a clear dielectric";
+      EXPECT_FLOAT_EQ(s.ior, 1.376f);
+      EXPECT_FALSE(s.occludes_points) << "the pupil landmark is seen through it";
+      EXPECT_EQ(s.segment, s.name.find("Left") != std::string::npos ? SegmentClass::right_eye : SegmentClass::left_eye);
+    }
+    if (s.name.find("Iris") != std::string::npos || (s.name.find("Sclera") != std::string::npos && s.name.find("Cornea") == std::string::npos)) {
+      ASSERT_TRUE(s.eye) << s.name << ": a procedural eye albedo";
+      EXPECT_EQ(s.eye->part, s.name.find("Iris") != std::string::npos ? EyeShading::Part::iris : EyeShading::Part::sclera);
+      EXPECT_GT(s.eye->axis.z(), 0.9) << "the eyes look forward";
+      EXPECT_NEAR(s.eye->axis.dot(s.eye->reference), 0.0, 1e-9);
     }
   }
-  // seen from the front, the centre of each eye is now iris, not sclera
+  EXPECT_EQ(corneas, 2);
+  // seen from the front, the centre of each eye is the cornea, and behind it the iris
   const RenderScene scene(m, face_materials(m, nullptr));
   FaceLandmarkVertices lm;
   find_pupil_vertices(m, lm);
@@ -67,8 +79,23 @@ TEST(FaceScene, CorneasLetTheIrisShowThrough) {
     const Eigen::Vector3d p = m.positions.row(pupil).cast<double>().transpose();
     const RenderScene::Hit h = scene.intersect(p + Eigen::Vector3d(0, 0, 20), {0, 0, -1}, 0, 1e9);
     ASSERT_TRUE(h.hit);
-    EXPECT_NE(scene.triangle_material(h.triangle).name.find("Iris"), std::string::npos)
+    EXPECT_NE(scene.triangle_material(h.triangle).name.find("Cornea"), std::string::npos)
         << scene.triangle_material(h.triangle).name;
+    const RenderScene::Hit behind = scene.intersect(p + Eigen::Vector3d(0, 0, 20), {0, 0, -1}, h.t * (1 + 1e-6) + 1e-6, 1e9);
+    ASSERT_TRUE(behind.hit);
+    EXPECT_NE(scene.triangle_material(behind.triangle).name.find("Iris"), std::string::npos)
+        << scene.triangle_material(behind.triangle).name;
+  }
+  // the melanin reaches the iris' albedo: blue at 0, brown at 1, at the same point
+  FaceMaterialOptions blue, brown;
+  blue.eyes.iris_melanin = 0;
+  brown.eyes.iris_melanin = 1;
+  for (std::size_t i = 0; i < m.material_names.size(); ++i) {
+    if (m.material_names[i].find("Iris") == std::string::npos) continue;
+    const auto b = face_materials(m, nullptr, blue)[i].eye, r = face_materials(m, nullptr, brown)[i].eye;
+    const Eigen::Vector3d at = b->centre + (b->axis + 0.35 * b->reference).normalized();  // mid-iris
+    EXPECT_GT(b->albedo(at).z(), b->albedo(at).x()) << "blue";
+    EXPECT_GT(r->albedo(at).x(), 2 * r->albedo(at).z()) << "brown";
   }
   Mesh plain = make_grid(2, 2, 1, 1);
   EXPECT_EQ(split_corneas(plain), 0);

@@ -22,6 +22,14 @@ SurfaceMaterial diffuse(float albedo, SegmentClass segment = SegmentClass::skin)
   return m;
 }
 
+SurfaceMaterial clear_glass(float ior) {
+  SurfaceMaterial m;
+  m.name = "glass";
+  m.transmissive = true;
+  m.ior = ior;
+  return m;
+}
+
 // A unit sphere at the origin seen from +Z at distance 4.
 struct SphereScene {
   Mesh mesh = make_uv_sphere(192, 96);
@@ -381,6 +389,88 @@ TEST(PathTracer, NonFiniteSamplesAreCountedNotHidden) {
   const RenderResult r = render(scene, s.camera, overflowing, o);
   EXPECT_EQ(r.nonfinite_samples, 4 * 16 * 16) << "every sample sees the infinite sky";
   for (float v : r.color.pixels) ASSERT_TRUE(std::isfinite(v)) << "the image stays finite";
+}
+
+// A smooth dielectric (SurfaceMaterial::transmissive). Under a uniform white sky a clear glass ball
+// neither absorbs nor emits: every pixel on it is the sky's 1.
+TEST(PathTracer, AGlassBallInTheWhiteFurnaceIsInvisible) {
+  SphereScene s;
+  const SurfaceMaterial glass = clear_glass(1.5f);
+  const RenderScene scene(s.mesh, {glass});
+  RenderOptions o;
+  o.min_samples = o.max_samples = 32;
+  o.noise_target = 0;
+  o.max_bounces = 16;
+  const RenderResult r = render(scene, s.camera, Environment::constant({1, 1, 1}), o);
+  double sum = 0, worst = 0;
+  int n = 0;
+  for (Index y = 0; y < 64; ++y)
+    for (Index x = 0; x < 64; ++x) {
+      if (r.segmentation.at(y, x, 0) == 0) continue;
+      sum += r.color.at(y, x, 1);
+      worst = std::max(worst, std::abs(r.color.at(y, x, 1) - 1.0));
+      ++n;
+    }
+  ASSERT_GT(n, 500);
+  std::printf("[path tracer] glass ball in the furnace: mean %.4f, worst pixel off by %.4f\n", sum / n, worst);
+  EXPECT_NEAR(sum / n, 1.0, 0.01);
+  EXPECT_LT(worst, 0.1);
+}
+
+// A ball lens inverts what lies behind it: under a sky bright above (y > 0) and dark below, the
+// refracted rays through the ball's upper half come out heading down and see the dark half (the
+// winding tells the ray's side: make_uv_sphere's faces are counter-clockwise from outside). Its
+// shadow rays pass through: a floor under a glass ball is lit as if the ball were not there.
+TEST(PathTracer, GlassRefractsTheCameraRaysAndLetsShadowRaysThrough) {
+  SphereScene s;
+  const SurfaceMaterial glass = clear_glass(1.5f);
+  ImageF sky(32, 64, 3, ColorSpace::linear, 0.0f);
+  for (Index y = 0; y < 16; ++y)
+    for (Index x = 0; x < 64; ++x)
+      for (int c = 0; c < 3; ++c) sky.at(y, x, c) = 1.0f;
+  const Environment env(sky);
+  RenderOptions o;
+  o.min_samples = o.max_samples = 16;
+  o.noise_target = 0;
+  o.max_bounces = 8;
+  const RenderResult r = render(RenderScene(s.mesh, {glass}), s.camera, env, o);
+  double upper = 0, lower = 0;
+  int nu = 0, nl = 0;
+  for (Index y = 0; y < 64; ++y)
+    for (Index x = 20; x < 44; ++x) {
+      if (r.segmentation.at(y, x, 0) == 0) continue;
+      const double dy = 31.5 - y;  // > 0 above the centre
+      if (dy > 4 && dy < 10) upper += r.color.at(y, x, 1), ++nu;
+      if (dy < -4 && dy > -10) lower += r.color.at(y, x, 1), ++nl;
+    }
+  ASSERT_GT(nu, 50);
+  ASSERT_GT(nl, 50);
+  std::printf("[path tracer] ball lens: upper half %.3f, lower half %.3f\n", upper / nu, lower / nl);
+  EXPECT_LT(upper / nu, 0.3) << "the upper half shows the dark sky below";
+  EXPECT_GT(lower / nl, 0.7) << "the lower half shows the bright sky above";
+
+  // a diffuse floor below the ball, lit from straight above: its shadow rays pass through the glass
+  Mesh floor = make_grid(4, 4, 8.0f, 8.0f);  // in the xy plane: turn it into y = -1.2
+  for (Index v = 0; v < floor.vertex_count(); ++v) {
+    const float x = floor.positions(v, 0), y = floor.positions(v, 1);
+    floor.positions.row(v) = Eigen::Vector3f(x, -1.2f, -y);
+  }
+  Mesh both = s.mesh;
+  const Index base = both.vertex_count();
+  both.positions.conservativeResize(base + floor.vertex_count(), 3);
+  both.positions.bottomRows(floor.vertex_count()) = floor.positions;
+  both.material_names = {"glass", "floor"};
+  both.face_materials.assign(static_cast<std::size_t>(s.mesh.face_count()), 0);
+  for (Index f = 0; f < floor.face_count(); ++f) {
+    for (Index c = floor.face_offsets[f]; c < floor.face_offsets[f + 1]; ++c) both.face_vertices.push_back(base + floor.face_vertices[c]);
+    both.face_offsets.push_back(static_cast<Index>(both.face_vertices.size()));
+    both.face_materials.push_back(1);
+  }
+  both.uvs.resize(0, 2);
+  both.face_uvs.clear();
+  const RenderScene with_ball(both, {glass, diffuse(0.5f)});
+  EXPECT_FALSE(with_ball.occluded({0, -1.1, 0}, {0, 1, 0}, 0.0, 100.0)) << "a shadow ray through the ball";
+  EXPECT_TRUE(with_ball.intersect({0, -1.1, 0}, {0, 1, 0}, 0.0, 100.0).hit) << "a camera ray meets it";
 }
 
 TEST(PathTracer, RejectsBadScenesAndOptions) {

@@ -20,6 +20,7 @@
 /// camera, lighting and render seed) with each wrinkle ablation.
 #include <furrow/dataset/dataset_config.h>
 #include <furrow/model/sampling.h>
+#include <furrow/texture/eye_texture.h>
 
 #include <cstdint>
 #include <filesystem>
@@ -43,6 +44,8 @@ struct SampleSpec {
   VectorXf shape;
   /// "skin_tone": the identity's drawn ITA (degrees), per dataset identity; unset without the key.
   std::optional<double> skin_ita_deg;
+  /// The identity's eyes: melanin, pupil and pattern seed drawn per dataset identity ("eyes").
+  EyeTextureParameters eyes;
   VectorXf expression;              ///< prior: drawn; capture: mapped from the captured frame
   std::size_t capture = 0;          ///< capture source only: which file and frame
   std::int64_t capture_frame = -1;

@@ -16,6 +16,7 @@
 ///                 "scale": 1, "truncation": 3},           (optional; default {"source": "library"})
 ///       "skin_tone": {"ita_deg": [-50, 65]},              (optional; default the sources' own tones)
 ///       "meso": {"depth_mm": 0.2, "sigma_mm": 0.5},      (optional; default off)
+///       "eyes": {"iris_melanin": [0, 1], "pupil": [0.2, 0.45]},  (optional; these defaults)
 ///       "landmarks": "vertex_indices.json",                (optional; default MODEL/vertex_indices.json)
 ///       "expression": {"source": "prior", "shapes": [...], "neutral_share": 0.1}
 ///                  or {"source": "capture", "captures": ["capture.json", ...]},
@@ -143,6 +144,11 @@ struct DatasetConfig {
   /// albedo in the bump (texture/meso.h; shading only, with the bump). Absent: off (MesoOptions); a
   /// "meso" section turns it on unless its "enabled" is false.
   MesoOptions meso;
+  /// "eyes": {"iris_melanin": range, "pupil": range}: each dataset identity's irises, drawn per
+  /// identity (texture/eye_texture.h; the pattern's seed too). Defaults: melanin [0, 1] (blue to dark
+  /// brown, uniform), pupil [0.2, 0.45] of the iris radius (about 2.3 to 5.3 mm).
+  UniformRange iris_melanin{0.0, 1.0};
+  UniformRange pupil{0.2, 0.45};
 
   enum class ExpressionSource { prior, capture };
   ExpressionSource expression_source = ExpressionSource::prior;

@@ -70,6 +70,8 @@ struct FaceView {
   /// This frame's tension settings (strength, bias, propagation, mask); empty = the renderer's
   /// (FaceRendererOptions::synthesis.tension, normally the identity's recorded ones).
   std::optional<TensionOptions> tension;
+  /// This frame's eyes (iris colour, pupil, pattern); empty = FaceRendererOptions::materials.eyes.
+  std::optional<EyeTextureParameters> eyes;
   Index width = 512, height = 512;
   double fov_x_deg = 30;               ///< horizontal field of view
   double fill = 0.6;                   ///< share of the image the landmarks' (or mesh's) box spans, on the

@@ -27,6 +27,7 @@
 #include <furrow/core/mesh.h>
 #include <furrow/render/camera.h>
 #include <furrow/render/environment.h>
+#include <furrow/texture/eye_texture.h>
 
 #include <cstdint>
 #include <memory>
@@ -62,6 +63,21 @@ enum class SegmentClass : std::uint8_t {
 /// The snake_case name of a class ("left_eye"); "unknown" for values outside the list.
 const char* segment_class_name(SegmentClass c);
 
+/// An eye's procedural albedo (texture/eye_texture.h) on an iris or sclera material: the eye's frame
+/// in world space and its texture's parameters.
+struct EyeShading {
+  enum class Part : std::uint8_t { iris, sclera };
+  Part part = Part::iris;
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();    ///< the eyeball's centre
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();     ///< unit, through the pupil
+  Eigen::Vector3d reference = Eigen::Vector3d::UnitX();  ///< unit, orthogonal to axis: theta = 0
+  EyeTextureParameters texture;
+  /// The albedo at world point p, phi the angle of p - centre from the axis and L the iris' angle
+  /// (texture.iris_angle_deg): on the iris part, within L the iris at r = tan(phi) / tan(L) (a flat
+  /// iris), beyond it the sclera; on the sclera part the sclera, at a = (phi - L) / (pi / 2 - L).
+  Eigen::Vector3f albedo(const Eigen::Vector3d& p) const;
+};
+
 /// One surface material (see the file comment for the BSDF).
 struct SurfaceMaterial {
   std::string name;
@@ -79,6 +95,14 @@ struct SurfaceMaterial {
   float roughness = 0.45f;                     ///< Cycles roughness in [0, 1]; GGX alpha = roughness^2
   float ior = 1.4f;                            ///< index of refraction of the Fresnel weight, > 1
   float specular = 1.0f;                       ///< scales the Fresnel weight, in [0, 1]; 0 = diffuse only
+  /// A procedural eye albedo, in place of `albedo` and `albedo_map` (face_materials() sets it on
+  /// ICT-FaceKit's irises and scleras).
+  std::shared_ptr<const EyeShading> eye;
+  /// true: a smooth dielectric of index `ior` (the cornea) in place of the BSDF above: Fresnel
+  /// reflection and refraction (the side the ray comes from is read from the triangle's winding:
+  /// counter-clockwise seen from outside). Shadow rays pass through it unrefracted and unattenuated,
+  /// as Cycles renders a Glass BSDF mixed with a Transparent BSDF for shadow rays (docs/render.md#eyes).
+  bool transmissive = false;
   SegmentClass segment = SegmentClass::skin;   ///< its class in the segmentation map
   bool visible = true;                         ///< false: left out of the scene entirely
   /// false: rendered, but not an occluder for landmark visibility (eyelashes in front of the eyelid
