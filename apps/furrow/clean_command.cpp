@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <iostream>
 #include <set>
 #include <sstream>
@@ -73,6 +74,11 @@ void run_clean(const CleanCommand& cmd) {
   // Everything is checked, and every input read once, before anything is written.
   require(!cmd.expressions.empty(), "no expression textures given: pass --expressions X1.png X2.png ...");
   require(cmd.background_median >= 0 && cmd.background_median <= 127, "--background-median must be 1 to 127 texels");
+  require(std::isfinite(cmd.options.mid_level), "--mid-level must be finite");
+  require(std::isfinite(cmd.options.scale) && cmd.options.scale > 0,
+          "--scale must be > 0 (the heights' scale onto MOG2's levels); found " + std::to_string(cmd.options.scale));
+  require(cmd.data || (cmd.options.mid_level == CleanOptions{}.mid_level && cmd.options.scale == CleanOptions{}.scale),
+          "--mid-level and --scale are for data textures: add --data (displacement)");
   require(cmd.clean_neutral.empty() != (cmd.background_median == 0),
           cmd.clean_neutral.empty() ? "give the artist-cleaned neutral: --clean-neutral B (or --background-median R "
                                       "for a scan that has none)"
@@ -103,7 +109,7 @@ void run_clean(const CleanCommand& cmd) {
   const Texture raw = read_texture(cmd.raw_neutral, cmd.data);
   Texture clean;
   if (cmd.background_median > 0) {
-    clean.image = median_background(raw.image, cmd.background_median);
+    clean.image = median_background(raw.image, cmd.background_median, cmd.options);
     clean.format = raw.format;
   } else {
     clean = read_texture(cmd.clean_neutral, cmd.data);
@@ -181,6 +187,7 @@ void run_clean(const CleanCommand& cmd) {
                               {"open_radius", cmd.options.open_radius},
                               {"close_radius", cmd.options.close_radius},
                               {"dilate_radius", cmd.options.dilate_radius}};
+    if (cmd.data) j["fine_mask_options"]["data_levels"] = {{"mid_level", cmd.options.mid_level}, {"scale", cmd.options.scale}};
     const double n = static_cast<double>(combined.pixels.size());
     j["coarse_kept_fraction"] = coarse_kept / n;
     j["fine_mask_fraction"] = fine_count / n;
@@ -227,6 +234,13 @@ void add_clean_command(CLI::App& app) {
   sub->add_option("--gutter", cmd->gutter, "Texels of gutter around the UV islands when baking regions")->capture_default_str();
   sub->add_option("--expressions", cmd->expressions, "Raw expression textures to clean (same layout as the neutrals)");
   sub->add_flag("--data", cmd->data, "The textures are data (displacement): no colour conversion for the fine mask");
+  sub->add_option("--mid-level", cmd->options.mid_level,
+                  "With --data: the value of height 0 (heights = (value - mid) x scale, [-0.5, 0.5] spanning MOG2's 8 bits; "
+                  "0 for furrow's signed displacement)")
+      ->capture_default_str();
+  sub->add_option("--scale", cmd->options.scale,
+                  "With --data: the heights' scale (0.5 / the largest |height|, e.g. 10 for +-0.05 cm)")
+      ->capture_default_str();
   sub->add_option("--var-threshold", cmd->options.var_threshold, "MOG2 varThreshold")->capture_default_str();
   sub->add_option("--var-init", cmd->options.var_init, "MOG2 varInit, the learned variance (8-bit levels squared)")
       ->capture_default_str();

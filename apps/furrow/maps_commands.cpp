@@ -166,7 +166,8 @@ struct BuildMapsCommand {
   std::string neutral, expressions, output, name;
   TensionFlags tension;
   TensionCalibrationOptions calibration;
-  double temperature = 0.05, neutral_score = 0.02;
+  double temperature = std::nan(""), neutral_score = 0.02;  // NaN: the aggregation's default T
+  std::string aggregation = "furrow";
   Index gutter = 4;
   bool no_weight_maps = false, force = false, quiet = false;
 };
@@ -175,7 +176,13 @@ void run_build_maps(const BuildMapsCommand& cmd) {
   require(cmd.gutter >= 0 && cmd.gutter <= 64, "--gutter must be 0 to 64");
   WrinkleMapOptions options;
   options.tension = cmd.tension.to_options();
-  options.temperature = cmd.temperature;
+  if (cmd.aggregation == "paper") {
+    options.aggregation = WrinkleAggregation::paper;
+    if (!std::isnan(cmd.temperature)) options.paper_temperature = cmd.temperature;
+  } else {
+    require(cmd.aggregation == "furrow", "--aggregation " + cmd.aggregation + ": expected furrow or paper");
+    if (!std::isnan(cmd.temperature)) options.temperature = cmd.temperature;
+  }
   options.neutral_score = cmd.neutral_score;
   options.keep_weights = !cmd.no_weight_maps;
   validate(options);
@@ -318,8 +325,9 @@ void run_build_maps(const BuildMapsCommand& cmd) {
                {"neutral_identity", fs::absolute(cmd.neutral).lexically_normal().string()},
                {"expression_list", fs::absolute(cmd.expressions).lexically_normal().string()},
                {"generated_textures", set.generated},
-               {"temperature", options.temperature},
-               {"neutral_score", options.neutral_score},
+               {"aggregation", cmd.aggregation},
+               {"temperature", options.aggregation == WrinkleAggregation::paper ? options.paper_temperature : options.temperature},
+               {"neutral_score", options.aggregation == WrinkleAggregation::paper ? nlohmann::json(nullptr) : nlohmann::json(options.neutral_score)},
                {"gutter", options.texels.gutter},
                {"tension", json::parse(tension_settings_json(options.tension))},
                {"expressions", expressions},
@@ -607,8 +615,12 @@ void add_maps_commands(CLI::App& app) {
                                        "Aggregate an identity's expression scans into compressed and expanded wrinkle maps");
     sub->add_option("--neutral", cmd->neutral, "Identity directory with the neutral mesh and maps")->required();
     sub->add_option("--expressions", cmd->expressions, "Expression list (.json, docs/maps.md)")->required();
-    sub->add_option("--temperature", cmd->temperature, "Softmax temperature T in weight units (default 0.05)");
-    sub->add_option("--neutral-score", cmd->neutral_score, "The neutral's score s (default 0.02; 0 = only where nothing compresses)");
+    sub->add_option("--aggregation", cmd->aggregation,
+                    "furrow (default: logits c/T + ln c, the neutral a candidate of score s) or paper (the paper's "
+                    "section 4.3 as written: softmax of c/T over every expression, no neutral; docs/maps.md#aggregation)")
+        ->check(CLI::IsMember({"furrow", "paper"}));
+    sub->add_option("--temperature", cmd->temperature, "Softmax temperature T in weight units (default 0.05; 1 with --aggregation paper)");
+    sub->add_option("--neutral-score", cmd->neutral_score, "The neutral's score s (default 0.02; 0 = only where nothing compresses; furrow's aggregation only)");
     sub->add_option("--gutter", cmd->gutter, "Gutter texels around the UV islands (default 4)");
     sub->add_option("--name", cmd->name, "Identity name (default: the folder name)");
     sub->add_flag("--no-weight-maps", cmd->no_weight_maps, "Do not write the per-expression weight and tension maps");

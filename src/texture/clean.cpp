@@ -77,19 +77,36 @@ int mog_channels(const ImageF& image, const std::string& what) {
   return image.channels <= 2 ? 1 : 3;
 }
 
-std::uint8_t to_byte(float v, ColorSpace space) {
-  if (space == ColorSpace::linear) return linear_to_srgb8(v);
-  const float c = std::clamp(v, 0.0f, 1.0f);
-  return static_cast<std::uint8_t>(c * 255.0f + 0.5f);
+// 8-bit levels: sRGB as v * 255, linear through the sRGB curve, data as 127.5 + 255 (v - mid) scale.
+struct ByteMapping {
+  double mid = 0.5, scale = 1.0;
+  std::uint8_t to_byte(float v, ColorSpace space) const {
+    if (space == ColorSpace::linear) return linear_to_srgb8(v);
+    // 255 s v + (127.5 - 255 s mid): exactly 255 v at the defaults, as colour
+    const float level = space == ColorSpace::data
+                            ? static_cast<float>(255.0 * scale) * v + static_cast<float>(127.5 - 255.0 * scale * mid)
+                            : 255.0f * v;
+    return static_cast<std::uint8_t>(std::clamp(level, 0.0f, 255.0f) + 0.5f);
+  }
+  float from_byte(std::uint8_t b, ColorSpace space) const {
+    if (space == ColorSpace::data) return static_cast<float>(mid + (b - 127.5) / (255.0 * scale));
+    return b / 255.0f;
+  }
+};
+
+ByteMapping byte_mapping(const CleanOptions& o) {
+  require(std::isfinite(o.mid_level), "mid_level must be finite; got " + std::to_string(o.mid_level));
+  require(std::isfinite(o.scale) && o.scale > 0, "scale must be > 0; got " + std::to_string(o.scale));
+  return {o.mid_level, o.scale};
 }
 
 /// The first 1 or 3 channels as an 8-bit cv::Mat (channel order as stored: MOG2 treats channels alike).
-cv::Mat to_mat8(const ImageF& image, int channels) {
+cv::Mat to_mat8(const ImageF& image, int channels, const ByteMapping& bytes) {
   cv::Mat m(static_cast<int>(image.height), static_cast<int>(image.width), CV_8UC(channels));
   for (Index y = 0; y < image.height; ++y) {
     std::uint8_t* row = m.ptr<std::uint8_t>(static_cast<int>(y));
     for (Index x = 0; x < image.width; ++x) {
-      for (int c = 0; c < channels; ++c) row[x * channels + c] = to_byte(image.at(y, x, c), image.color_space);
+      for (int c = 0; c < channels; ++c) row[x * channels + c] = bytes.to_byte(image.at(y, x, c), image.color_space);
     }
   }
   return m;
@@ -128,8 +145,9 @@ ImageF fine_mask(const ImageF& clean_neutral, const ImageF& raw_neutral, const C
   require_finite(clean_neutral, "clean neutral");
   require_finite(raw_neutral, "raw neutral");
 
-  const cv::Mat background = to_mat8(clean_neutral, channels);
-  const cv::Mat frame = to_mat8(raw_neutral, channels);
+  const ByteMapping bytes = byte_mapping(options);
+  const cv::Mat background = to_mat8(clean_neutral, channels, bytes);
+  const cv::Mat frame = to_mat8(raw_neutral, channels, bytes);
 
   // history 2, so the first frame is learned with weight 1 and variance var_init (OpenCV starts an
   // empty texel's model with a single Gaussian at the frame's value).
@@ -220,12 +238,13 @@ ImageF clean_texture(const ImageF& raw, const ImageF& clean_neutral, const Image
   return out;
 }
 
-ImageF median_background(const ImageF& raw, int radius) {
+ImageF median_background(const ImageF& raw, int radius, const CleanOptions& options) {
   require_consistent(raw, "raw texture");
   require(radius >= 1 && radius <= 127, "the median radius must be 1 to 127 texels; got " + std::to_string(radius));
   const int channels = mog_channels(raw, "raw texture");
   require_finite(raw, "raw texture");
-  const cv::Mat m = to_mat8(raw, channels);
+  const ByteMapping bytes = byte_mapping(options);
+  const cv::Mat m = to_mat8(raw, channels, bytes);
   cv::Mat med;
   cv::medianBlur(m, med, 2 * radius + 1);
   ImageF out = raw;  // alpha (a 2nd or 4th channel) stays as it is
@@ -235,7 +254,7 @@ ImageF median_background(const ImageF& raw, int radius) {
     for (Index x = 0; x < raw.width; ++x) {
       for (int c = 0; c < channels; ++c) {
         const std::uint8_t b = row[x * channels + c];
-        out.at(y, x, c) = raw.color_space == ColorSpace::linear ? to_linear[b] : b / 255.0f;
+        out.at(y, x, c) = raw.color_space == ColorSpace::linear ? to_linear[b] : bytes.from_byte(b, raw.color_space);
       }
     }
   }

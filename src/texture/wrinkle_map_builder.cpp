@@ -16,6 +16,8 @@ void validate(const WrinkleMapOptions& o) {
           "wrinkle-map temperature must be a positive number; got " + std::to_string(o.temperature));
   require(std::isfinite(o.neutral_score) && o.neutral_score >= 0,
           "wrinkle-map neutral score must be 0 or more; got " + std::to_string(o.neutral_score));
+  require(std::isfinite(o.paper_temperature) && o.paper_temperature > 0,
+          "wrinkle-map paper temperature must be a positive number; got " + std::to_string(o.paper_temperature));
 }
 
 namespace {
@@ -69,9 +71,8 @@ struct Layer {
     }
   }
 
-  // Folds texel i of an expression with weight w > 0 and texture x (blend_channels values).
-  static inline void fold(Accumulator& a, std::size_t i, std::size_t c, float w, float inv_t, const float* x) {
-    const float l = w * inv_t + std::log(w);
+  // Folds texel i of an expression with logit l and texture x (blend_channels values).
+  static inline void fold(Accumulator& a, std::size_t i, std::size_t c, float l, const float* x) {
     float* acc = &a.acc[i * c];
     a.hit[i] = 1;
     if (l > a.m[i]) {
@@ -86,8 +87,10 @@ struct Layer {
     }
   }
 
-  // Folds one expression: per-vertex weights wc, we; its texture (nullptr = the neutral's).
-  void add(const VectorXf& wc, const VectorXf& we, const ImageF* texture, float inv_t) {
+  // Folds one expression: per-vertex weights wc, we; its texture (nullptr = the neutral's). furrow's
+  // aggregation: the texels it compresses (expands), logit w / T + ln w; the paper's: every covered
+  // texel, logit w / T.
+  void add(const VectorXf& wc, const VectorXf& we, const ImageF* texture, float inv_t, bool paper) {
     const TexelMap& tm = *map;
     const std::size_t c = static_cast<std::size_t>(blend_channels);
     const Index tc = texture ? texture->channels : neutral.channels;
@@ -103,13 +106,18 @@ struct Layer {
         const float c0 = wc[tri[0]], c1 = wc[tri[1]], c2 = wc[tri[2]];
         const float e0 = we[tri[0]], e1 = we[tri[1]], e2 = we[tri[2]];
         const float* x = tex + i * static_cast<std::size_t>(tc);
+        if (paper) {
+          fold(compress, i, c, (b0 * c0 + t.b1 * c1 + t.b2 * c2) * inv_t, x);
+          fold(expand, i, c, (b0 * e0 + t.b1 * e1 + t.b2 * e2) * inv_t, x);
+          continue;
+        }
         if (c0 > 0 || c1 > 0 || c2 > 0) {
           const float w = b0 * c0 + t.b1 * c1 + t.b2 * c2;
-          if (w > 0) fold(compress, i, c, w, inv_t, x);
+          if (w > 0) fold(compress, i, c, w * inv_t + std::log(w), x);
         }
         if (e0 > 0 || e1 > 0 || e2 > 0) {
           const float w = b0 * e0 + t.b1 * e1 + t.b2 * e2;
-          if (w > 0) fold(expand, i, c, w, inv_t, x);
+          if (w > 0) fold(expand, i, c, w * inv_t + std::log(w), x);
         }
       }
     });
@@ -174,8 +182,10 @@ WrinkleMapBuilder::WrinkleMapBuilder(const Mesh& neutral, const ImageF& neutral_
   s.displacement.neutral_stored = neutral_displacement;
   s.displacement.neutral = neutral_displacement;
   s.displacement.blend_channels = 1;
-  s.albedo.init(options.neutral_score, 1.0 / options.temperature);
-  s.displacement.init(options.neutral_score, 1.0 / options.temperature);
+  // the paper's form has no neutral candidate
+  const double score = options.aggregation == WrinkleAggregation::paper ? 0.0 : options.neutral_score;
+  s.albedo.init(score, 1.0 / options.temperature);
+  s.displacement.init(score, 1.0 / options.temperature);
 }
 
 WrinkleMapBuilder::~WrinkleMapBuilder() = default;
@@ -218,9 +228,10 @@ ExpressionSummary WrinkleMapBuilder::add(const std::string& name, PositionsRef p
     sum.max_compress = std::max(sum.max_compress, t.w_compress[v]);
     sum.max_expand = std::max(sum.max_expand, t.w_stretch[v]);
   }
-  const float inv_t = static_cast<float>(1.0 / s.options.temperature);
-  s.albedo.add(t.w_compress, t.w_stretch, albedo.empty() ? nullptr : &albedo_linear, inv_t);
-  s.displacement.add(t.w_compress, t.w_stretch, displacement.empty() ? nullptr : &displacement, inv_t);
+  const bool paper = s.options.aggregation == WrinkleAggregation::paper;
+  const float inv_t = static_cast<float>(1.0 / (paper ? s.options.paper_temperature : s.options.temperature));
+  s.albedo.add(t.w_compress, t.w_stretch, albedo.empty() ? nullptr : &albedo_linear, inv_t, paper);
+  s.displacement.add(t.w_compress, t.w_stretch, displacement.empty() ? nullptr : &displacement, inv_t, paper);
   s.names.push_back(name);
   if (s.options.keep_weights) {
     s.wc.push_back(t.w_compress);
@@ -255,9 +266,12 @@ WrinkleMaps WrinkleMapBuilder::finish() {
 
 namespace {
 
-// Softmax weight of a candidate with weight w at texel i, given the final max and normaliser.
-inline float softmax_weight(float w, float inv_t, float m, float z) {
-  if (!(w > 0) || !(z > 0)) return 0.0f;
+// Softmax weight of a candidate with weight w at texel i, given the final max and normaliser:
+// furrow's logit w / T + ln w (w > 0 only), or the paper's w / T (every w).
+inline float softmax_weight(float w, float inv_t, float m, float z, bool paper) {
+  if (!(z > 0)) return 0.0f;
+  if (paper) return std::exp(w * inv_t - m) / z;
+  if (!(w > 0)) return 0.0f;
   return std::exp(w * inv_t + std::log(w) - m) / z;
 }
 
@@ -278,7 +292,8 @@ ExpressionWeightMaps WrinkleMapBuilder::weight_maps(Index j) const {
   out.tension = ImageF(tm.height(), tm.width(), 1, ColorSpace::data);
   const VectorXf& wc = s.wc[static_cast<std::size_t>(j)];
   const VectorXf& we = s.we[static_cast<std::size_t>(j)];
-  const float inv_t = static_cast<float>(1.0 / s.options.temperature);
+  const bool paper = s.options.aggregation == WrinkleAggregation::paper;
+  const float inv_t = static_cast<float>(1.0 / (paper ? s.options.paper_temperature : s.options.temperature));
   const TexelRef* refs = tm.texel_data();
   const std::size_t n = static_cast<std::size_t>(tm.width()) * tm.height();
   tbb::parallel_for(tbb::blocked_range<std::size_t>(0, n, 4096), [&](const tbb::blocked_range<std::size_t>& r) {
@@ -289,8 +304,8 @@ ExpressionWeightMaps WrinkleMapBuilder::weight_maps(Index j) const {
       const float b0 = 1.0f - t.b1 - t.b2;
       const float c = b0 * wc[tri[0]] + t.b1 * wc[tri[1]] + t.b2 * wc[tri[2]];
       const float e = b0 * we[tri[0]] + t.b1 * we[tri[1]] + t.b2 * we[tri[2]];
-      out.compress.pixels[i] = softmax_weight(c, inv_t, l.compress.m[i], l.compress.z[i]);
-      out.expand.pixels[i] = softmax_weight(e, inv_t, l.expand.m[i], l.expand.z[i]);
+      out.compress.pixels[i] = softmax_weight(c, inv_t, l.compress.m[i], l.compress.z[i], paper);
+      out.expand.pixels[i] = softmax_weight(e, inv_t, l.expand.m[i], l.expand.z[i], paper);
       out.tension.pixels[i] = c - e;
     }
   });
@@ -307,7 +322,7 @@ ExpressionWeightMaps WrinkleMapBuilder::neutral_weight_maps() const {
   out.compress = ImageF(tm.height(), tm.width(), 1, ColorSpace::data, 1.0f);
   out.expand = ImageF(tm.height(), tm.width(), 1, ColorSpace::data, 1.0f);
   out.tension = ImageF(tm.height(), tm.width(), 1, ColorSpace::data, 0.0f);
-  const double score = s.options.neutral_score;
+  const double score = s.options.aggregation == WrinkleAggregation::paper ? 0.0 : s.options.neutral_score;
   const float l0 = score > 0 ? static_cast<float>(score / s.options.temperature + std::log(score)) : kNoLogit;
   const std::size_t n = static_cast<std::size_t>(tm.width()) * tm.height();
   for (std::size_t i = 0; i < n; ++i) {

@@ -315,6 +315,31 @@ TEST(CleanTexture, DisplacementDataAndSoftMasks) {
   EXPECT_EQ(dm.at(1, 0, 0), 0.0f);
 }
 
+// Signed displacement (heights around 0 in mesh units): with the defaults every negative height
+// clamps to level 0, so a dent in the raw neutral cannot be told from the clean one's; with the
+// mid-level at 0 and a scale that spans the heights, it is found, and the median background keeps
+// the heights' sign and values to within a level.
+TEST(CleanFineMask, SignedDisplacementWithItsMidLevelAndScale) {
+  ImageF clean(8, 8, 1, ColorSpace::data, -0.02f), raw = clean;
+  raw.at(3, 3, 0) = -0.045f;  // a dent, deeper
+  raw.at(5, 6, 0) = 0.03f;    // a bump
+  CleanOptions o;
+  o.close_radius = 0;
+  const ImageF plain = fine_mask(clean, raw, o);
+  EXPECT_EQ(plain.at(3, 3, 0), 0.0f) << "with the defaults the dent clamps to level 0 with the clean heights";
+  o.mid_level = 0.0;
+  o.scale = 10.0;  // +-0.05 -> +-0.5
+  const ImageF signed_mask = fine_mask(clean, raw, o);
+  EXPECT_EQ(signed_mask.at(3, 3, 0), 1.0f) << "the dent";
+  EXPECT_EQ(signed_mask.at(5, 6, 0), 1.0f) << "the bump";
+  EXPECT_EQ(signed_mask.at(0, 0, 0), 0.0f);
+  const ImageF bg = median_background(raw, 1, o);
+  EXPECT_NEAR(bg.at(0, 0, 0), -0.02f, 1.0f / (255.0f * 10.0f)) << "values back in heights, sign kept";
+  EXPECT_NEAR(bg.at(3, 3, 0), -0.02f, 1.0f / (255.0f * 10.0f)) << "the dent removed";
+  o.scale = 0;
+  test::expect_invalid([&] { fine_mask(clean, raw, o); }, "scale must be > 0");
+}
+
 TEST(CleanTexture, CoarseMaskRemovesEverythingOutsideIt) {
   const ImageF clean = lee_albedo();
   const test::CleanScene scene = test::make_clean_scene(clean.width, clean.height);

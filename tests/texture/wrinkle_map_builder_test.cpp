@@ -239,6 +239,50 @@ TEST(WrinkleMapBuilder, SrgbAlbedoIsBlendedInLinearColour) {
   for (float d : m.displacement_compressed.pixels) ASSERT_EQ(d, 0.0f);
 }
 
+// The paper's section 4.3 as written (WrinkleAggregation::paper): per texel exp(c_j / T) over every
+// expression, no neutral; at T = 1 the weights are close to uniform, so the maps are nearly the
+// expressions' mean even where no expression compresses the skin.
+TEST(WrinkleMapBuilder, ThePapersSoftmaxIsTheLiteralFormula) {
+  const Scans s;
+  WrinkleMapOptions o;
+  o.aggregation = WrinkleAggregation::paper;
+  WrinkleMapBuilder b = s.builder(o);
+  for (int j = 0; j < 3; ++j) b.add(s.names[j], s.meshes[j], s.albedo(j), s.displacement(j));
+  const WrinkleMaps m = b.finish();
+  const TexelMap tm(s.grid, kSize, kSize, o.texels);
+  for (bool compress : {true, false}) {
+    const std::vector<ImageF> w = baked_weights(s, o, compress);
+    const ImageF& albedo = compress ? m.albedo_compressed : m.albedo_expanded;
+    const ImageF& disp = compress ? m.displacement_compressed : m.displacement_expanded;
+    for (Index y = 2; y < kSize; y += 5)
+      for (Index x = 1; x < kSize; x += 3) {
+        if (tm.coverage()[static_cast<std::size_t>(y * kSize + x)] == TexelMap::empty) continue;
+        double z = 0, acc = 0, d = 0;
+        for (std::size_t j = 0; j < 3; ++j) {
+          const double e = std::exp(w[j].at(y, x, 0) / o.paper_temperature);
+          z += e;
+          acc += e * s.colours[j][0];
+          d += e * static_cast<double>(j + 1);
+        }
+        EXPECT_NEAR(albedo.at(y, x, 0), acc / z, 2e-5) << (compress ? "compressed" : "expanded") << " (" << x << ", " << y << ")";
+        EXPECT_NEAR(disp.at(y, x, 0), d / z, 5e-5) << (compress ? "compressed" : "expanded") << " (" << x << ", " << y << ")";
+      }
+  }
+  // no neutral candidate: its weights are 0; the expressions' sum to 1 at every covered texel
+  const ExpressionWeightMaps n = b.neutral_weight_maps();
+  std::vector<ExpressionWeightMaps> wm;
+  for (Index j = 0; j < 3; ++j) wm.push_back(b.weight_maps(j));
+  for (std::size_t i = 0; i < n.compress.pixels.size(); ++i) {
+    if (tm.coverage()[i] == TexelMap::empty) continue;
+    EXPECT_EQ(n.compress.pixels[i], 0.0f);
+    float sc = 0;
+    for (const auto& e : wm) sc += e.compress.pixels[i];
+    ASSERT_NEAR(sc, 1.0f, 1e-5f) << i;
+  }
+  o.paper_temperature = 0;
+  test::expect_invalid([&] { validate(o); }, "paper temperature");
+}
+
 TEST(WrinkleMapBuilder, BadInputIsRefusedWithAClearMessage) {
   const Scans s;
   WrinkleMapOptions bad;

@@ -52,14 +52,22 @@ struct CleanOptions {
   /// soft artefact edges that fall under the threshold (at the cost of replacing that many clean
   /// texels around each artefact). Default 0.
   int dilate_radius = 0;
+  /// How data values (displacement) meet MOG2's 8 bits, as displacement maps read them elsewhere
+  /// (height = (value - mid_level) x scale): a value becomes the level 127.5 + 255 x height, clamped to
+  /// [0, 255], so heights in [-0.5, 0.5] span the range and a signed map keeps its sign. The
+  /// defaults (0.5, 1) give the level 255 x value, values in [0, 1]. For heights in mesh units around
+  /// 0 (furrow's displacement maps) use mid_level 0 and a scale of 0.5 / the largest |height| (e.g.
+  /// 10 for +-0.05 cm). Colour images ignore them.
+  double mid_level = 0.5;
+  double scale = 1.0;
 };
 
 /// The fine mask: `raw_neutral` as a frame against a MOG2 background learned from `clean_neutral`
 /// (learning rate 0 on the raw frame, so the raw neutral never enters the model), then opening,
 /// closing and dilation per `options`. Both images: H x W x C with C = 1 (data, e.g. displacement),
 /// 3 (colour) or 4 (colour + alpha, alpha ignored), the same size, channels and colour space. Values
-/// are converted to 8 bits for MOG2: sRGB and data values as v * 255 (data is taken to be in [0, 1]),
-/// linear values through the sRGB curve, so thresholds are in display levels.
+/// are converted to 8 bits for MOG2: sRGB values as v * 255, linear values through the sRGB curve (so
+/// thresholds are in display levels), data values through options.mid_level and options.scale.
 /// \returns H x W x 1 data image, 1 = foreground (raw differs from clean: remove), 0 = background.
 /// \throws InvalidInput for an empty image, different sizes / channels / colour spaces, unsupported
 /// channel counts, a non-finite value, or options out of range.
@@ -90,9 +98,10 @@ ImageF clean_texture(const ImageF& raw, const ImageF& clean_neutral, const Image
 
 /// A stand-in background for a raw texture that has no artist-cleaned version: a median filter of
 /// the given radius (window 2 * radius + 1, per channel, on the 8-bit values as fine_mask sees them,
-/// borders replicated), returned in the input's colour space and layout (an alpha channel is copied). Thin, dark or bright details narrower
+/// borders replicated; data through `options`' mid-level and scale, and back), returned in the input's
+/// colour space and layout (an alpha channel is copied). Thin, dark or bright details narrower
 /// than the window (hair, stubble, specular highlights) are replaced by their surroundings.
 /// \throws InvalidInput for an empty image, unsupported channels or a radius outside [1, 127].
-ImageF median_background(const ImageF& raw, int radius);
+ImageF median_background(const ImageF& raw, int radius, const CleanOptions& options = {});
 
 }  // namespace furrow

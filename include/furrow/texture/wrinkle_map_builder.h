@@ -32,11 +32,24 @@
 #include <furrow/texture/texel_map.h>
 #include <furrow/texture/wrinkle_synthesis.h>
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
 
 namespace furrow {
+
+/// How the expressions are weighed per texel (docs/maps.md#aggregation).
+enum class WrinkleAggregation : std::uint8_t {
+  /// furrow's (the default): logits c_j / T + ln c_j over the expressions that compress the texel,
+  /// and the neutral as a candidate of score s (the file comment).
+  furrow,
+  /// The paper's section 4.3 as written: per texel a softmax of the compression values over every
+  /// expression, w_j = exp(c_j / T) / sum_k exp(c_k / T) (an expression that does not compress the
+  /// texel takes part with c = 0), no neutral candidate, T = paper_temperature (1 unless set); the
+  /// same for expansion.
+  paper,
+};
 
 struct WrinkleMapOptions {
   TensionOptions tension;  ///< the same parameters synthesis will use
@@ -48,11 +61,14 @@ struct WrinkleMapOptions {
   /// Default 0.02 (2 % shorter edges): an expression compressing a texel by 0.005 gets 16 % there.
   /// 0 makes the neutral a candidate only where no expression compresses the texel at all.
   double neutral_score = 0.02;
+  WrinkleAggregation aggregation = WrinkleAggregation::furrow;
+  /// T of WrinkleAggregation::paper (temperature and neutral_score are furrow's). The paper's 1.
+  double paper_temperature = 1.0;
   /// Keep each expression's per-vertex weights so that weight_maps() can be baked after finish().
   bool keep_weights = true;
 };
 
-/// \throws InvalidInput for a temperature <= 0 or not finite, or a negative or non-finite score.
+/// \throws InvalidInput for a temperature (either) <= 0 or not finite, or a negative or non-finite score.
 void validate(const WrinkleMapOptions& options);
 
 /// One expression's softmax weights in texel space (albedo resolution), for checking by eye.
