@@ -73,6 +73,7 @@ set_source_files_properties(model/face_model.cpp model/sampling.cpp PROPERTIES C
 # io: the only layer that links file-format libraries
 add_library(furrow_io
   io/obj.cpp
+  io/mesh_io.cpp
   io/gltf.cpp
   io/ply.cpp
   io/image_io.cpp

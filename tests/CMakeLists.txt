@@ -42,7 +42,7 @@ furrow_add_test(core_tests core/mesh_test.cpp core/atomic_file_test.cpp core/col
 furrow_add_test(geometry_tests geometry/topology_test.cpp geometry/tension_test.cpp geometry/tension_calibration_test.cpp geometry/face_regions_test.cpp geometry/eyelid_collision_test.cpp geometry/weld_test.cpp
                 geometry/primitives_test.cpp geometry/strain_test.cpp
                 geometry/subdivision_test.cpp geometry/displacement_test.cpp geometry/thread_safety_test.cpp)
-furrow_add_test(io_tests io/obj_test.cpp io/gltf_test.cpp io/ply_test.cpp io/vertex_mask_test.cpp
+furrow_add_test(io_tests io/obj_test.cpp io/mesh_io_test.cpp io/gltf_test.cpp io/ply_test.cpp io/vertex_mask_test.cpp
                 io/tension_csv_test.cpp io/image_io_test.cpp io/identity_test.cpp io/output_dir_test.cpp
                 io/npy_test.cpp)
 furrow_add_test(render_tests render/preview_test.cpp render/camera_test.cpp render/environment_test.cpp

@@ -132,7 +132,7 @@ void run_clean(const CleanCommand& cmd) {
     const std::vector<Index> keep = read_vertex_mask(cmd.coarse_regions, cmd.regions_key);
     require(!keep.empty(), cmd.coarse_regions + ": the region list '" + cmd.regions_key + "' is empty");
     region_vertices = keep.size();
-    const Mesh mesh = read_mesh_file(cmd.uv_mesh);
+    const Mesh mesh = read_mesh(cmd.uv_mesh);
     require(mesh.has_uvs(), cmd.uv_mesh + " has no texture coordinates; baking regions needs a UV layout");
     TexelMapOptions to;
     to.gutter = cmd.gutter;

@@ -182,15 +182,6 @@ std::string extension_of(const std::filesystem::path& path) {
   return ext;
 }
 
-Mesh read_mesh_file(const std::filesystem::path& path, const std::string& gltf_mesh) {
-  const std::string ext = extension_of(path);
-  if (ext == ".obj") return read_obj(path);
-  if (ext == ".gltf" || ext == ".glb") return read_gltf(path, {gltf_mesh}).mesh;
-  std::error_code ec;
-  if (!std::filesystem::exists(path, ec)) throw IoError("cannot open " + path.string() + ": no such file");
-  throw InvalidInput(path.string() + ": unknown mesh format '" + ext + "'; expected .obj, .gltf or .glb");
-}
-
 FramePair load_frame_pair(const FrameFlags& flags) {
   FramePair pair;
   const bool morph = !flags.target.empty() || flags.frame >= 0;
@@ -218,8 +209,8 @@ FramePair load_frame_pair(const FrameFlags& flags) {
     if (flags.deformed.empty()) {
       throw InvalidInput("missing DEFORMED: give a deformed mesh, or --target NAME / --frame K with a glTF");
     }
-    pair.rest = read_mesh_file(flags.rest, flags.mesh_name);
-    Mesh deformed = read_mesh_file(flags.deformed, flags.mesh_name);
+    pair.rest = read_mesh(flags.rest, flags.mesh_name);
+    Mesh deformed = read_mesh(flags.deformed, flags.mesh_name);
     if (deformed.vertex_count() != pair.rest.vertex_count()) {
       throw InvalidInput(flags.deformed + " has " + std::to_string(deformed.vertex_count()) + " vertices; " +
                          flags.rest + " has " + std::to_string(pair.rest.vertex_count()));

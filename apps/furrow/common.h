@@ -5,6 +5,7 @@
 #include <furrow/core/mesh.h>
 #include <furrow/geometry/tension.h>
 #include <furrow/geometry/weld.h>
+#include <furrow/io/mesh_io.h>
 #include <furrow/io/output_dir.h>
 #include <furrow/model/face_model.h>
 #include <furrow/render/environment.h>
@@ -112,8 +113,6 @@ struct FramePair {
 /// Loads and checks the pair (same vertex count and faces). \throws InvalidInput / IoError.
 FramePair load_frame_pair(const FrameFlags& flags);
 
-/// Reads a mesh file by extension (.obj, .gltf, .glb).
-Mesh read_mesh_file(const std::filesystem::path& path, const std::string& gltf_mesh = "");
 
 /// Tension of the pair with `options`, welding and unwelding if the pair was welded.
 TensionResult evaluate_pair(const FramePair& pair, TensionOptions options, bool verbose);

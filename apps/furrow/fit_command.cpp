@@ -182,7 +182,7 @@ void run_fit(const FitCommand& cmd) {
   prepare_output_dir(cmd.output, cmd.force);
 
   // Inputs: the scan and landmarks first (cheap), then the model.
-  const Mesh scan = read_mesh_file(cmd.scan);
+  const Mesh scan = read_mesh(cmd.scan);
   require(scan.face_count() > 0, "scan " + cmd.scan + " has no faces (a scan to fit needs a surface)");
   validate(scan, "scan " + cmd.scan);
   MatrixX3dR scan_landmarks;

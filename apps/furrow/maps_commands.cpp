@@ -135,7 +135,7 @@ MatrixX3fR expression_positions(const ExpressionScan& e, const Mesh& neutral) {
     p = morph_positions(g, w);
     m = g.mesh;
   } else {
-    m = read_mesh_file(e.mesh);
+    m = read_mesh(e.mesh);
     p = m.positions;
   }
   if (m.vertex_count() != neutral.vertex_count()) {

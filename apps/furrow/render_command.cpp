@@ -258,7 +258,7 @@ void run_render(const RenderCommand& cmd) {
   MatrixX3fR positions;
   nlohmann::json frame_record;
   if (!cmd.expression.empty()) {
-    Mesh m = read_mesh_file(cmd.expression);
+    Mesh m = read_mesh(cmd.expression);
     if (m.vertex_count() != topology.vertex_count()) {
       throw InvalidInput(cmd.expression + " has " + std::to_string(m.vertex_count()) + " vertices; identity " + id.name +
                          " has " + std::to_string(topology.vertex_count()));

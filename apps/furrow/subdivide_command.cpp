@@ -123,14 +123,14 @@ void run(const SubdivideCommand& cmd) {
   std::vector<std::string> materials = split_materials(cmd.materials);
   if (!cmd.identity.empty()) {
     Identity id = load_identity(cmd.identity);
-    mesh = cmd.mesh.empty() ? std::move(id.neutral) : read_mesh_file(cmd.mesh);
+    mesh = cmd.mesh.empty() ? std::move(id.neutral) : read_mesh(cmd.mesh);
     if (!cmd.mesh.empty() && !mesh.has_uvs()) {
       throw InvalidInput(cmd.mesh + " has no UVs: the identity's displacement map cannot be placed on it");
     }
     map = std::move(id.maps.displacement_neutral);  // heights: mid-level 0, scale 1
     if (cmd.materials.empty()) materials = id.uv_materials;
   } else {
-    mesh = read_mesh_file(cmd.mesh);
+    mesh = read_mesh(cmd.mesh);
     if (!cmd.displacement.empty()) map = read_height_map(cmd.displacement);
   }
   validate(mesh, cmd.mesh.empty() ? "the identity's neutral mesh" : cmd.mesh);

@@ -153,7 +153,7 @@ void run_synth(const SynthCommand& cmd) {
   } else {
     require(cmd.target.empty() && cmd.frame < 0 && cmd.frames.empty(),
             "--target, --frame and --frames need a glTF expression (.glb or .gltf)");
-    Mesh m = read_mesh_file(cmd.expression);
+    Mesh m = read_mesh(cmd.expression);
     if (m.vertex_count() != id.neutral.vertex_count()) {
       throw InvalidInput(cmd.expression + " has " + std::to_string(m.vertex_count()) + " vertices; identity " + id.name +
                          " has " + std::to_string(id.neutral.vertex_count()));
@@ -217,7 +217,7 @@ void run_bake(const BakeCommand& cmd) {
   }
   require(cmd.gutter >= 0 && cmd.gutter <= 64, "--gutter must be 0 to 64; got " + std::to_string(cmd.gutter));
   check_output_path(cmd.output, overwrite_flag(cmd.force));
-  const Mesh mesh = read_mesh_file(cmd.mesh);
+  const Mesh mesh = read_mesh(cmd.mesh);
   require(mesh.has_uvs(), cmd.mesh + " has no texture coordinates; baking needs a UV layout");
   // The CSV: a header, one row per vertex (or a vertex_index column placing each row).
   std::error_code ec;
@@ -309,7 +309,7 @@ void run_fixture(const FixtureCommand& cmd) {
   Identity id;
   id.name = cmd.name.empty() ? fs::path(cmd.output).filename().string() : cmd.name;
   id.neutral_origin = id.wrinkle_origin = MapOrigin::fixture;
-  id.neutral = read_mesh_file(cmd.mesh);
+  id.neutral = read_mesh(cmd.mesh);
   id.uv_materials = split_materials(cmd.materials);
   id.maps = make_fixture_maps(cmd.size, cmd.size, cmd.seed);
   id.has_wrinkle_maps = !cmd.neutral_only;

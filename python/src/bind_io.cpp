@@ -5,6 +5,7 @@
 #include <furrow/io/gltf.h>
 #include <furrow/io/identity.h>
 #include <furrow/io/image_io.h>
+#include <furrow/io/mesh_io.h>
 #include <furrow/io/obj.h>
 #include <furrow/io/tension_csv.h>
 #include <furrow/io/vertex_mask.h>
@@ -35,6 +36,9 @@ void bind_io(py::module_& m) {
         "texture coordinates. Strict: a broken file is reported, not repaired.\n"
         "\\throws OSError (furrow.IoError) if it cannot be read; ValueError (furrow.InvalidInput) naming the file "
         "and line of the first malformed statement, or the first invalid element.");
+  m.def("read_mesh", &read_mesh, py::arg("path"), py::arg("gltf_mesh") = "", release(),
+        "Reads a mesh by its extension: .obj (read_obj) or .gltf/.glb (read_gltf's mesh named gltf_mesh, or the first "
+        "with morph targets). \\throws OSError for a missing file; ValueError for another extension or a broken file.");
   m.def("parse_obj", &parse_obj, py::arg("text"), py::arg("name") = "<obj>", release(),
         "Parses OBJ text; `name` is used in messages. \\throws ValueError as read_obj.");
   m.def("write_obj", py::overload_cast<const path&, const Mesh&, Overwrite>(&write_obj), py::arg("path"),

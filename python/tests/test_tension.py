@@ -166,3 +166,16 @@ def test_write_tension_csv_matches_cli_format(tmp_path):
     with pytest.raises(OSError, match="exists"):
         furrow.write_tension_csv(tmp_path / "a.csv", r)
     furrow.write_tension_csv(tmp_path / "a.csv", r, overwrite=furrow.Overwrite.allow)
+
+
+def test_read_mesh_picks_the_reader_by_extension(tmp_path):
+    """furrow.read_mesh (io/mesh_io.h): .obj and .glb by extension; other formats refused by name."""
+    obj = data_path("ict-facekit/FaceXModel/generic_neutral_mesh.obj")
+    a = furrow.read_mesh(str(obj))
+    assert a.vertex_count() == furrow.read_obj(str(obj)).vertex_count()
+    glb = furrow.read_mesh(str(data_path("facecap/derived/facecap_decoded.glb")))
+    assert glb.vertex_count() > 0
+    bad = tmp_path / "scan.stl"
+    bad.write_text("solid\n")
+    with pytest.raises(ValueError, match="unknown mesh format '.stl'"):
+        furrow.read_mesh(str(bad))

@@ -1,6 +1,7 @@
 #include <furrow/core/error.h>
 #include <furrow/io/gltf.h>
 #include <furrow/io/identity.h>
+#include <furrow/io/mesh_io.h>
 #include <furrow/io/obj.h>
 #include <furrow/io/vertex_mask.h>
 
@@ -18,16 +19,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
-
-Mesh read_any_mesh(const fs::path& path) {
-  std::string ext = path.extension().string();
-  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (ext == ".obj") return read_obj(path);
-  if (ext == ".glb" || ext == ".gltf") return read_gltf(path).mesh;
-  std::error_code ec;
-  if (!fs::exists(path, ec)) throw IoError("cannot open " + path.string() + ": no such file");
-  throw InvalidInput(path.string() + ": unknown mesh format '" + ext + "'; expected .obj, .gltf or .glb");
-}
 
 ImageF read_map(const fs::path& dir, const std::string& file, ColorSpace space, const std::string& where,
                 const std::string& which, PixelFormat* format) {
@@ -207,11 +198,11 @@ Identity load_identity(const fs::path& dir) {
   id.uv_materials = m.uv_materials;
 
   const fs::path neutral_path = detail::resolve_path(dir, m.neutral_mesh);
-  id.neutral = read_any_mesh(neutral_path);
+  id.neutral = read_mesh(neutral_path);
   if (!m.uv_mesh.empty()) {
     const fs::path uv_path = detail::resolve_path(dir, m.uv_mesh);
     if (fs::weakly_canonical(uv_path, ec) != fs::weakly_canonical(neutral_path, ec)) {
-      const Mesh uv = read_any_mesh(uv_path);
+      const Mesh uv = read_mesh(uv_path);
       if (uv.vertex_count() != id.neutral.vertex_count()) {
         throw InvalidInput(where + ": uv_mesh " + uv_path.string() + " has " + std::to_string(uv.vertex_count()) +
                            " vertices; the neutral mesh has " + std::to_string(id.neutral.vertex_count()));
