@@ -562,12 +562,11 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
   const std::shared_ptr<const IdentityRenderer> identity = sh.renderer(s);
   const FaceRenderer* renderer = &identity->renderer;
   // the identity's own neutral plus the model's offsets for the expression
-  const VectorXf beta = VectorXf::Zero(sh.model.identity_count());
-  MatrixX3fR positions = sh.model.evaluate(beta, s.expression) - sh.model.mean().positions;
-  require(positions.rows() == identity->neutral.rows(),
-          "model " + c.model + " has " + std::to_string(positions.rows()) + " vertices; identity " +
+  require(sh.model.vertex_count() == identity->neutral.rows(),
+          "model " + c.model + " has " + std::to_string(sh.model.vertex_count()) + " vertices; identity " +
               c.identities[s.library_entry] + " has " + std::to_string(identity->neutral.rows()));
-  positions += identity->neutral;
+  const MatrixX3fR positions =
+      sh.model.apply_to(identity->neutral, VectorXf::Zero(sh.model.identity_count()), s.expression);
 
   const Environment env = sh.environments[s.environment].with(static_cast<float>(s.env_strength), s.env_rotation_deg);
   RenderOptions ro;

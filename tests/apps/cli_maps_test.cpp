@@ -157,6 +157,36 @@ TEST_F(MapsChain, BuildMapsRecordsItsTensionSettingsAndGraftCarriesThem) {
   EXPECT_DOUBLE_EQ(gm["tension"]["calibration"]["calibrated_strength"].get<double>(), s.tension.strength);
 }
 
+// --aggregation paper (docs/maps.md#the-papers-form): recorded, with its temperature 1 and no neutral
+// score; its compressed map differs from furrow's and, having no neutral candidate, departs from the
+// neutral over more of the face.
+TEST_F(MapsChain, BuildMapsOffersThePapersLiteralSoftmax) {
+  const fs::path paper = tmp_->path() / "paper";
+  test::expect_ok(test::run_furrow({"build-maps", "--neutral", dir("source_neutral").string(), "--expressions",
+                                    (dir("expressions") / "expressions.json").string(), "--aggregation", "paper",
+                                    "--no-weight-maps", "--quiet", "-o", paper.string()}));
+  const Identity p = load_identity(paper), f = load_identity(dir("source"));
+  const json prov = json::parse(p.provenance);
+  EXPECT_EQ(prov["aggregation"], "paper");
+  EXPECT_EQ(prov["temperature"], 1.0);
+  EXPECT_TRUE(prov["neutral_score"].is_null());
+  EXPECT_EQ(json::parse(f.provenance)["aggregation"], "furrow");
+  std::size_t differ = 0, away_p = 0, away_f = 0;
+  const auto& n = f.maps.albedo_neutral.pixels;
+  for (std::size_t i = 0; i < n.size(); ++i) {
+    differ += p.maps.albedo_compressed.pixels[i] != f.maps.albedo_compressed.pixels[i];
+    away_p += std::abs(p.maps.albedo_compressed.pixels[i] - n[i]) > 0.01f;
+    away_f += std::abs(f.maps.albedo_compressed.pixels[i] - n[i]) > 0.01f;
+  }
+  EXPECT_GT(differ, n.size() / 4);
+  EXPECT_GT(away_p, away_f) << "without a neutral candidate every texel is a mixture of expressions";
+  const test::RunResult bad = test::run_furrow({"build-maps", "--neutral", dir("source_neutral").string(), "--expressions",
+                                                (dir("expressions") / "expressions.json").string(), "--aggregation",
+                                                "literal", "-o", (tmp_->path() / "bad").string()});
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_FALSE(fs::exists(tmp_->path() / "bad"));
+}
+
 TEST_F(MapsChain, GraftRecordsTheSourceAndTheGraftedIdentitySynthesisesIctExpressions) {
   const Identity g = load_identity(dir("grafted"));
   const Identity t = load_identity(dir("target"));
