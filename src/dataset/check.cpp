@@ -6,7 +6,9 @@
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cmath>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <set>
@@ -107,6 +109,23 @@ DatasetCheck check_dataset(const fs::path& dir) {
         if (n != 70) problem(pre + files[2] + ": " + std::to_string(n) + " landmarks; expected 70");
         const json m = json::parse(slurp(sub / files.back()));
         if (m.value("index", std::int64_t{-1}) != i) problem(pre + files.back() + ": does not name sample " + std::to_string(i));
+        // every label is one of the classes the sample's metadata lists
+        if (m.contains("segmentation_classes") && m["segmentation_classes"].is_object() && seg.channels == 1) {
+          std::array<bool, 256> listed{};
+          for (const auto& [k, v] : m["segmentation_classes"].items()) {
+            const int value = std::atoi(k.c_str());
+            if (value >= 0 && value < 256) listed[static_cast<std::size_t>(value)] = true;
+          }
+          std::int64_t bad = 0;
+          std::size_t first = 0;
+          for (std::size_t p = 0; p < seg.pixels.size(); ++p)
+            if (!listed[seg.pixels[p]] && bad++ == 0) first = p;
+          if (bad > 0)
+            problem(pre + files[1] + ": " + std::to_string(bad) + " pixels of classes its " + files.back() +
+                    " does not list (the first, class " + std::to_string(seg.pixels[first]) + ", at x " +
+                    std::to_string(first % static_cast<std::size_t>(seg.width)) + ", y " +
+                    std::to_string(first / static_cast<std::size_t>(seg.width)) + ")");
+        }
       } catch (const std::exception& e) {
         problem(pre + files[0].substr(0, 6) + ": unreadable (" + std::string(e.what()) + ")");
         complete = false;

@@ -306,12 +306,20 @@ TEST_F(CliDataset, CheckReportsDeletedFilesAndDamage) {
   fs::remove(d / "000002_seg.png");
   test::write_text(d / "000001_ldmks.txt", "1 2\n3 4\n");
   test::write_text(d / "000003.png.tmp-1-0.png", "x");
+  {  // a label no class has
+    Image8 seg = read_image8(d / "000004_seg.png");
+    seg.at(3, 5, 0) = 42;
+    write_image(d / "000004_seg.png", seg, Overwrite::allow);
+  }
   const test::RunResult r = test::run_furrow({"check", d.string()});
   EXPECT_EQ(r.exit_code, 1) << r.out << r.err;
   EXPECT_NE(r.out.find("000002_seg.png: missing"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("000001_ldmks.txt: 2 landmarks; expected 70"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("000001_ldmks.txt: size differs from manifest.json"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("000003.png.tmp-1-0.png: temporary file left"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("000004_seg.png: 1 pixels of classes its 000004_meta.json does not list (the first, class 42, at x 5, y 3)"),
+            std::string::npos)
+      << r.out;
   EXPECT_NE(r.err.find("5 of 6 samples complete"), std::string::npos) << r.err;
   EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << "one error line: " << r.err;
 }
