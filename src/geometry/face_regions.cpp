@@ -151,30 +151,54 @@ std::vector<float> FaceRegions::group_weight(const std::string& group) const {
 
 namespace {
 
-// The mesh and its 68 landmark vertices checked (`what` names the caller); returns D.
-double outer_canthal_distance(const Mesh& mesh, const std::vector<Index>& ibug68, const std::string& what) {
-  validate(mesh, "face mesh");
-  require(ibug68.size() == 68, what + ": " + std::to_string(ibug68.size()) +
-                                   " landmark vertices given; expected the 68 iBUG points");
-  const Index nv = mesh.vertex_count();
-  for (std::size_t k = 0; k < ibug68.size(); ++k)
-    require(ibug68[k] >= 0 && ibug68[k] < nv, what + ": landmark " + std::to_string(k) + " is vertex " +
-                                                  std::to_string(ibug68[k]) + "; the mesh has " + std::to_string(nv) +
-                                                  " vertices");
-  const double D = (mesh.positions.row(ibug68[36]) - mesh.positions.row(ibug68[45])).cast<double>().norm();
-  require(D > 0 && std::isfinite(D), what + ": the outer eye corners (landmarks 36 and 45) coincide");
-  return D;
+// A face mesh's 68 landmarks, checked (`what` names the caller), with what both region sets
+// measure from them: D, the midline between the brows' heads, the brow polyline B(x).
+struct FaceLandmarks {
+  const Mesh& mesh;
+  const std::vector<Index>& ibug68;
+  double D = 0;
+  double x_mid = 0;
+  Polyline brow;
+
+  FaceLandmarks(const Mesh& m, const std::vector<Index>& l, const std::string& what) : mesh(m), ibug68(l) {
+    validate(mesh, "face mesh");
+    require(ibug68.size() == 68, what + ": " + std::to_string(ibug68.size()) +
+                                     " landmark vertices given; expected the 68 iBUG points");
+    const Index nv = mesh.vertex_count();
+    for (std::size_t k = 0; k < ibug68.size(); ++k)
+      require(ibug68[k] >= 0 && ibug68[k] < nv, what + ": landmark " + std::to_string(k) + " is vertex " +
+                                                    std::to_string(ibug68[k]) + "; the mesh has " + std::to_string(nv) +
+                                                    " vertices");
+    D = (at(36) - at(45)).norm();
+    require(D > 0 && std::isfinite(D), what + ": the outer eye corners (landmarks 36 and 45) coincide");
+    x_mid = 0.5 * (at(21).x() + at(22).x());
+    std::vector<Vec2> points;
+    for (int k = 17; k <= 26; ++k) points.push_back(xy(k));
+    brow = polyline(points);
+  }
+  Eigen::Vector3d at(int k) const { return mesh.positions.row(ibug68[static_cast<std::size_t>(k)]).cast<double>().transpose(); }
+  Vec2 xy(int k) const { return at(k).head<2>(); }
+  /// +1 where landmark k lies on the +x side of the midline (the subject's left in ICT-FaceKit), else -1.
+  double out_dir(int k) const { return at(k).x() > x_mid ? 1.0 : -1.0; }
+};
+
+// The region `name` of `r` (one of the names it was made with).
+FaceRegion& named(FaceRegions& r, const std::string& name) {
+  for (FaceRegion& x : r.regions)
+    if (x.name == name) return x;
+  throw std::logic_error("face region " + name);
 }
 
 }  // namespace
 
 FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, const FaceRegionOptions& options) {
-  const double D = outer_canthal_distance(mesh, ibug68, "face regions");
+  const FaceLandmarks lm(mesh, ibug68, "face regions");
+  const double D = lm.D, x_mid = lm.x_mid;
+  const Polyline& brow = lm.brow;
   const Index nv = mesh.vertex_count();
-  const auto L = [&](int k) -> Eigen::Vector3d {
-    return mesh.positions.row(ibug68[static_cast<std::size_t>(k)]).cast<double>().transpose();
-  };
-  const auto L2 = [&](int k) -> Vec2 { return L(k).head<2>(); };
+  const auto L = [&](int k) { return lm.at(k); };
+  const auto L2 = [&](int k) { return lm.xy(k); };
+  const auto out_dir = [&](int k) { return lm.out_dir(k); };
   const double m = kMargin * D;
 
   // Candidate vertices and their normals.
@@ -182,10 +206,6 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
   for (Index v : material_vertices(mesh, options.materials)) candidate[static_cast<std::size_t>(v)] = 1;
   const MatrixX3fR normals = angle_weighted_normals(mesh, mesh.positions);
 
-  const double x_mid = 0.5 * (L(21).x() + L(22).x());
-  std::vector<Vec2> brow_points;
-  for (int k = 17; k <= 26; ++k) brow_points.push_back(L2(k));
-  const Polyline brow = polyline(brow_points);
   // The eyes (iBUG: the subject's right 36-41, left 42-47): outer and inner corner, upper and lower lid.
   struct Eye {
     const char* side;
@@ -201,7 +221,6 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
   };
   const Side sides[2] = {{"right", 31, 48}, {"left", 35, 54}};
   // +1 where a side's landmarks have larger x than the midline (the subject's left in ICT-FaceKit)
-  const auto out_dir = [&](int landmark) { return L(landmark).x() > x_mid ? 1.0 : -1.0; };
 
   FaceRegions out;
   out.unit = D;
@@ -214,11 +233,7 @@ FaceRegions face_regions(const Mesh& mesh, const std::vector<Index>& ibug68, con
       r.centerline_offset.assign(static_cast<std::size_t>(nv), 0.0f);
     out.regions.push_back(std::move(r));
   }
-  auto region = [&](const std::string& name) -> FaceRegion& {
-    for (FaceRegion& r : out.regions)
-      if (r.name == name) return r;
-    throw std::logic_error("face region " + name);
-  };
+  auto region = [&](const std::string& name) -> FaceRegion& { return named(out, name); };
 
   const double x17 = L(17).x(), x26 = L(26).x();
   const double forehead_x_lo = std::min(x17, x26) - 0.05 * D, forehead_x_hi = std::max(x17, x26) + 0.05 * D;
@@ -372,12 +387,13 @@ const std::vector<std::string>& face_part_names() {
 }
 
 FaceRegions face_parts(const Mesh& mesh, const std::vector<Index>& ibug68, const FacePartOptions& options) {
-  const double D = outer_canthal_distance(mesh, ibug68, "face parts");
+  const FaceLandmarks lm(mesh, ibug68, "face parts");
+  const double D = lm.D, x_mid = lm.x_mid;
+  const Polyline& brow = lm.brow;
   const Index nv = mesh.vertex_count();
-  const auto L = [&](int k) -> Eigen::Vector3d {
-    return mesh.positions.row(ibug68[static_cast<std::size_t>(k)]).cast<double>().transpose();
-  };
-  const auto L2 = [&](int k) -> Vec2 { return L(k).head<2>(); };
+  const auto L = [&](int k) { return lm.at(k); };
+  const auto L2 = [&](int k) { return lm.xy(k); };
+  const auto out_dir = [&](int k) { return lm.out_dir(k); };
   const double m = kPartMargin * D;
   // 1: the face's skin; 2: other skin (a vertex on both is the face's)
   std::vector<char> candidate(static_cast<std::size_t>(nv), 0);
@@ -385,10 +401,6 @@ FaceRegions face_parts(const Mesh& mesh, const std::vector<Index>& ibug68, const
     for (Index v : material_vertices(mesh, options.other_skin_materials)) candidate[static_cast<std::size_t>(v)] = 2;
   for (Index v : material_vertices(mesh, options.face_materials)) candidate[static_cast<std::size_t>(v)] = 1;
 
-  const double x_mid = 0.5 * (L(21).x() + L(22).x());
-  std::vector<Vec2> brow_points;
-  for (int k = 17; k <= 26; ++k) brow_points.push_back(L2(k));
-  const Polyline brow = polyline(brow_points);
   // The mouth socket's box.
   const double socket_half = 0.5 * std::abs(L(54).x() - L(48).x()) + 0.15 * D;
   double lips_front = -std::numeric_limits<double>::infinity();
@@ -414,7 +426,6 @@ FaceRegions face_parts(const Mesh& mesh, const std::vector<Index>& ibug68, const
   }
   const Polyline jaw = polyline(jaw_y), jaw_depth = polyline(jaw_z);
   const double jaw_angle_y = 0.5 * (L(4).y() + L(12).y());
-  const auto out_dir = [&](int landmark) { return L(landmark).x() > x_mid ? 1.0 : -1.0; };
   struct Side {
     const char* side;
     int head, tail, jaw_top;
@@ -424,11 +435,7 @@ FaceRegions face_parts(const Mesh& mesh, const std::vector<Index>& ibug68, const
   FaceRegions out;
   out.unit = D;
   for (const std::string& name : face_part_names()) out.regions.push_back({name, std::vector<float>(static_cast<std::size_t>(nv), 0.0f), {}});
-  auto part = [&](const std::string& name) -> FaceRegion& {
-    for (FaceRegion& r : out.regions)
-      if (r.name == name) return r;
-    throw std::logic_error("face part " + name);
-  };
+  auto part = [&](const std::string& name) -> FaceRegion& { return named(out, name); };
 
   for (Index v = 0; v < nv; ++v) {
     if (!candidate[static_cast<std::size_t>(v)]) continue;
