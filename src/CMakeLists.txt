@@ -121,7 +121,9 @@ add_library(furrow_fit
   fit/nonrigid_icp.cpp
   fit/texture_transfer.cpp
   fit/scan_landmarks.cpp
-  fit/fit_scan.cpp)
+  fit/fit_scan.cpp
+  fit/expression_fit.cpp
+  fit/synthetic_scan.cpp)
 target_link_libraries(furrow_fit PUBLIC furrow_core furrow_geometry furrow_texture furrow_model
   PRIVATE embree TBB::tbb furrow_detect nlohmann_json::nlohmann_json)
 furrow_target_defaults(furrow_fit)

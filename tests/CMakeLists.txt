@@ -89,7 +89,8 @@ add_dependencies(cli_subdivide_tests furrow)
 endif()
 # fit: scan fitting (similarity, non-rigid ICP, texture transfer, scan landmarks) and `furrow fit`
 furrow_add_test(fit_tests fit/rigid_alignment_test.cpp fit/surface_query_test.cpp fit/nonrigid_icp_test.cpp
-                fit/texture_transfer_test.cpp fit/scan_landmarks_test.cpp fit/fit_scan_test.cpp)
+                fit/texture_transfer_test.cpp fit/scan_landmarks_test.cpp fit/fit_scan_test.cpp
+                fit/expression_fit_test.cpp)
 target_link_libraries(fit_tests PRIVATE furrow_fit furrow_model furrow_texture)
 if(NOT FURROW_SANITIZE)
 furrow_add_test(cli_fit_tests apps/cli_fit_test.cpp)

@@ -38,7 +38,9 @@ double percentile(std::vector<double> v, double q) {
   return v[k];
 }
 
-DistanceStats stats_of(const std::vector<double>& d) {
+}  // namespace
+
+DistanceStats distance_stats(const std::vector<double>& d) {
   DistanceStats s;
   s.count = static_cast<Index>(d.size());
   if (d.empty()) return s;
@@ -51,8 +53,6 @@ DistanceStats stats_of(const std::vector<double>& d) {
   s.p95 = percentile(d, 0.95);
   return s;
 }
-
-}  // namespace
 
 namespace {
 
@@ -213,7 +213,7 @@ DistanceStats point_distance(const MatrixX3dR& a, const MatrixX3dR& b) {
   require(a.rows() == b.rows(), "point distance: the point sets differ in size");
   std::vector<double> d(static_cast<std::size_t>(a.rows()));
   for (Eigen::Index i = 0; i < a.rows(); ++i) d[static_cast<std::size_t>(i)] = (a.row(i) - b.row(i)).norm();
-  return stats_of(d);
+  return distance_stats(d);
 }
 
 DistanceStats surface_distance(PositionsRef points, const Mesh& surface, Index faces_first, Index faces_last,
@@ -236,7 +236,7 @@ DistanceStats surface_distance(PositionsRef points, const Mesh& surface, Index f
     d[static_cast<std::size_t>(i)] = s.distance;
   });
   d.erase(std::remove(d.begin(), d.end(), -1.0), d.end());
-  return stats_of(d);
+  return distance_stats(d);
 }
 
 ScanEyes::ScanEyes(const Mesh& mesh, PositionsRef positions, const MatrixX3dR& scan_landmarks)
@@ -284,8 +284,8 @@ bool ScanEyes::is_eye(const Eigen::Vector3f& point) const {
   return false;
 }
 
-FitResult fit_scan(const FaceModel& model, const std::vector<Index>& landmark_vertices, const Mesh& scan_in,
-                   const MatrixX3dR& scan_landmarks, const FitOptions& options) {
+void validate_scan_landmarks(const FaceModel& model, const std::vector<Index>& landmark_vertices, const Mesh& scan_in,
+                             const MatrixX3dR& scan_landmarks) {
   require(model.vertex_count() > 0, "model: the face model is empty");
   require(scan_in.face_count() > 0, "scan: the mesh has no faces (a scan to fit needs a surface)");
   validate(scan_in, "scan");
@@ -300,6 +300,12 @@ FitResult fit_scan(const FaceModel& model, const std::vector<Index>& landmark_ve
                 "; the model has " + std::to_string(model.vertex_count()) + " vertices");
     require(scan_landmarks.row(static_cast<Eigen::Index>(l)).allFinite(), "landmarks: point " + std::to_string(l) + " is not finite");
   }
+}
+
+FitResult fit_scan(const FaceModel& model, const std::vector<Index>& landmark_vertices, const Mesh& scan_in,
+                   const MatrixX3dR& scan_landmarks, const FitOptions& options) {
+  validate_scan_landmarks(model, landmark_vertices, scan_in, scan_landmarks);
+  const std::size_t nl = landmark_vertices.size();
   require(options.identity_iterations >= 0 && options.identity_iterations <= 100, "fit: identity iterations must be 0 to 100");
   require(std::isfinite(options.identity_regularization) && options.identity_regularization >= 0,
           "fit: identity regularization must be finite and >= 0");

@@ -57,6 +57,9 @@ struct DistanceStats {
   Index count = 0;
 };
 
+/// Mean, 95th percentile (nearest rank) and maximum of non-negative values; all 0 for none.
+DistanceStats distance_stats(const std::vector<double>& values);
+
 struct FitResult {
   MatrixX3fR positions;          ///< #V x 3, the fitted template, model frame and units
   MatrixX3fR aligned_mean;       ///< #V x 3, the model's mean before any fitting (the "before")
@@ -80,6 +83,13 @@ struct FitResult {
 /// vertex is outside the model, a material is not in the model, or an option is out of range.
 FitResult fit_scan(const FaceModel& model, const std::vector<Index>& landmark_vertices, const Mesh& scan,
                    const MatrixX3dR& scan_landmarks, const FitOptions& options = {});
+
+/// The checks fit_scan and fit_expression_scan make of their scan and its landmarks.
+/// \throws InvalidInput if the model is empty, the scan is invalid or has no faces, there are fewer
+/// than 3 landmark vertices, the landmark count differs from theirs, a landmark vertex is outside the
+/// model or a landmark is not finite.
+void validate_scan_landmarks(const FaceModel& model, const std::vector<Index>& landmark_vertices, const Mesh& scan,
+                             const MatrixX3dR& scan_landmarks);
 
 /// Distances from each of `points` (#N x 3) to the surface of `surface` restricted to its faces
 /// [faces_first, faces_last) (both 0 = all), ignoring points whose closest point lies on that
