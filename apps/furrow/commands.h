@@ -14,6 +14,7 @@ void add_maps_commands(CLI::App& app);
 void add_procedural_command(CLI::App& app);
 void add_subdivide_command(CLI::App& app);
 void add_fit_command(CLI::App& app);
+void add_fit_expressions_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 /// `furrow dataset` and `furrow check`.
 void add_dataset_commands(CLI::App& app);

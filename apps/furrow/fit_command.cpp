@@ -6,10 +6,13 @@
 
 #include <furrow/core/color.h>
 #include <furrow/core/error.h>
+#include <furrow/fit/expression_fit.h>
 #include <furrow/fit/fit_scan.h>
 #include <furrow/fit/scan_landmarks.h>
 #include <furrow/fit/texture_transfer.h>
 #include <furrow/geometry/tension.h>
+#include <furrow/geometry/weld.h>
+#include <furrow/io/expression_set.h>
 #include <furrow/io/face_model_io.h>
 #include <furrow/io/identity.h>
 #include <furrow/io/image_io.h>
@@ -25,6 +28,7 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <set>
 #include <sstream>
 
 namespace furrow::cli {
@@ -149,6 +153,83 @@ ColorsF albedo_colors(const Mesh& mesh, const ImageF& albedo) {
   return c;
 }
 
+// A scan's maps as read for fitting: albedo (sRGB) and displacement heights in the scan's units
+// ((value - mid level) x scale), flipped in V when asked. Either may be empty.
+struct ScanMaps {
+  ImageF texture, displacement;
+};
+
+ScanMaps read_scan_maps(const Mesh& scan, const std::string& scan_path, const std::string& texture_path,
+                        const std::string& displacement_path, double mid_level, double scale, bool flip_v) {
+  ScanMaps m;
+  if (!texture_path.empty()) {
+    require(scan.has_uvs(), "scan " + scan_path + " has no UVs, so --texture cannot be transferred");
+    m.texture = read_image(texture_path, ColorSpace::srgb);
+  }
+  if (!displacement_path.empty()) {
+    require(scan.has_uvs(), "scan " + scan_path + " has no UVs, so --displacement cannot be transferred");
+    const ImageF raw = read_image(displacement_path, ColorSpace::data);
+    m.displacement = ImageF(raw.height, raw.width, 1, ColorSpace::data);
+    for (std::size_t p = 0; p < m.displacement.pixels.size(); ++p) {
+      m.displacement.pixels[p] = static_cast<float>((raw.pixels[p * raw.channels] - mid_level) * scale);
+    }
+  }
+  if (flip_v) {
+    for (ImageF* img : {&m.texture, &m.displacement}) {
+      const std::size_t row = static_cast<std::size_t>(img->width) * img->channels;
+      for (Index y = 0; y < img->height / 2; ++y) {
+        std::swap_ranges(img->pixels.begin() + static_cast<std::ptrdiff_t>(y * row),
+                         img->pixels.begin() + static_cast<std::ptrdiff_t>((y + 1) * row),
+                         img->pixels.begin() + static_cast<std::ptrdiff_t>((img->height - 1 - y) * row));
+      }
+    }
+  }
+  return m;
+}
+
+// A scan's maps moved into the layout of `fitted` (the model's topology at its fitted positions):
+// the faces that own the UV tile (ICT-FaceKit's M_Face when present), texels that show an eye
+// (ScanEyes) filled from the skin around them. Albedo loses a 4th (alpha) channel.
+struct TransferredMaps {
+  TexelMapOptions texels;
+  TextureTransferOptions transfer;
+  TexelProjection projection;
+  ImageF albedo, displacement;  // empty where the scan had none
+};
+
+TransferredMaps transfer_scan_maps(const Mesh& fitted, const Mesh& scan_model_frame, const MatrixX3dR& scan_landmarks_model,
+                                   const ScanMaps& maps, Index size, Index gutter, double max_distance, double boundary_margin) {
+  TransferredMaps t;
+  t.texels.gutter = gutter;
+  t.texels.materials = {"M_Face"};
+  if (std::find(fitted.material_names.begin(), fitted.material_names.end(), "M_Face") == fitted.material_names.end()) {
+    t.texels.materials.clear();
+  }
+  const SurfaceQuery scan_query(scan_model_frame);
+  t.transfer.max_distance = max_distance;
+  t.transfer.boundary_margin = boundary_margin;
+  // Where the scan shows an eye (ScanEyes), the skin around gives the texels: the lids close over them.
+  const auto eyes = std::make_shared<const ScanEyes>(fitted, fitted.positions, scan_landmarks_model);
+  if (eyes->eye_count() > 0) t.transfer.reject_point = [eyes](const Eigen::Vector3f& p) { return eyes->is_eye(p); };
+  const TexelMap map(fitted, size, size, t.texels);
+  t.projection = project_texels(map, fitted, scan_query, t.transfer);
+  if (!maps.texture.empty()) {
+    const ImageF a = transfer_texture(t.projection, scan_query, scan_model_frame, maps.texture, t.transfer).image;
+    if (a.channels == 4) {  // alpha is not albedo
+      t.albedo = ImageF(a.height, a.width, 3, a.color_space);
+      for (std::size_t p = 0; p < t.albedo.pixels.size() / 3; ++p) {
+        for (int c = 0; c < 3; ++c) t.albedo.pixels[p * 3 + c] = a.pixels[p * 4 + c];
+      }
+    } else {
+      t.albedo = a;
+    }
+  }
+  if (!maps.displacement.empty()) {
+    t.displacement = transfer_texture(t.projection, scan_query, scan_model_frame, maps.displacement, t.transfer).image;
+  }
+  return t;
+}
+
 void run_fit(const FitCommand& cmd) {
   const auto start = std::chrono::steady_clock::now();
   auto say = [&](const std::string& what) {
@@ -191,29 +272,10 @@ void run_fit(const FitCommand& cmd) {
     require(scan_landmarks.rows() == 68,
             "landmarks: expected 68 points (iBUG order), found " + std::to_string(scan_landmarks.rows()) + " in " + cmd.landmarks);
   }
-  ImageF texture, displacement;
-  if (!cmd.texture.empty()) {
-    require(scan.has_uvs(), "scan " + cmd.scan + " has no UVs, so --texture cannot be transferred");
-    texture = read_image(cmd.texture, ColorSpace::srgb);
-  }
-  if (!cmd.displacement.empty()) {
-    require(scan.has_uvs(), "scan " + cmd.scan + " has no UVs, so --displacement cannot be transferred");
-    const ImageF raw = read_image(cmd.displacement, ColorSpace::data);
-    displacement = ImageF(raw.height, raw.width, 1, ColorSpace::data);
-    for (std::size_t p = 0; p < displacement.pixels.size(); ++p) {
-      displacement.pixels[p] = static_cast<float>((raw.pixels[p * raw.channels] - cmd.displacement_mid_level) * cmd.displacement_scale);
-    }
-  }
-  if (cmd.flip_texture_v) {
-    for (ImageF* img : {&texture, &displacement}) {
-      const std::size_t row = static_cast<std::size_t>(img->width) * img->channels;
-      for (Index y = 0; y < img->height / 2; ++y) {
-        std::swap_ranges(img->pixels.begin() + static_cast<std::ptrdiff_t>(y * row),
-                         img->pixels.begin() + static_cast<std::ptrdiff_t>((y + 1) * row),
-                         img->pixels.begin() + static_cast<std::ptrdiff_t>((img->height - 1 - y) * row));
-      }
-    }
-  }
+  const ScanMaps scan_maps = read_scan_maps(scan, cmd.scan, cmd.texture, cmd.displacement, cmd.displacement_mid_level,
+                                            cmd.displacement_scale, cmd.flip_texture_v);
+  const ImageF& texture = scan_maps.texture;
+  const ImageF& displacement = scan_maps.displacement;
   const FaceModel model = read_model(cmd.model, cmd.identity_modes);
   const std::vector<Index> lm_vertices = landmark_vertices(cmd.model, model.vertex_count());
   require(lm_vertices.size() == 68, "the model names " + std::to_string(lm_vertices.size()) +
@@ -258,52 +320,30 @@ void run_fit(const FitCommand& cmd) {
     conversion = "neither the scan nor the model states a unit: distances are in model units, not mm";
   }
 
-  // Texture transfer into the model's layout (the faces that own the UV tile).
+  // Texture transfer into the model's layout.
   Mesh fitted = model.mean();
   fitted.positions = r.positions;
-  TexelMapOptions tmo;
-  tmo.gutter = cmd.gutter;
-  tmo.materials = {"M_Face"};
-  if (std::find(fitted.material_names.begin(), fitted.material_names.end(), "M_Face") == fitted.material_names.end()) {
-    tmo.materials.clear();
-  }
   const SurfaceQuery scan_query(r.scan);
-  TextureTransferOptions tto;
-  tto.max_distance = cmd.max_distance;
-  tto.boundary_margin = cmd.boundary_margin;
-  // Where the scan shows an eye (ScanEyes), the skin around gives the texels: the lids close over them.
-  const ScanEyes eyes(fitted, fitted.positions, r.scan_landmarks);
-  if (eyes.eye_count() > 0) tto.reject_point = [&eyes](const Eigen::Vector3f& p) { return eyes.is_eye(p); };
-  const TexelMap map(fitted, cmd.texture_size, cmd.texture_size, tmo);
-  const TexelProjection proj = project_texels(map, fitted, scan_query, tto);
+  const TransferredMaps moved = transfer_scan_maps(fitted, r.scan, r.scan_landmarks, scan_maps, cmd.texture_size, cmd.gutter,
+                                                   cmd.max_distance, cmd.boundary_margin);
+  const TexelProjection& proj = moved.projection;
+  const TextureTransferOptions& tto = moved.transfer;
   Identity id;
   id.name = cmd.name.empty() ? fs::path(cmd.output).filename().string() : cmd.name;
   id.neutral = fitted;
-  id.uv_materials = tmo.materials;
+  id.uv_materials = moved.texels.materials;
   id.has_wrinkle_maps = false;
-  TransferredTexture albedo, disp;
-  if (!texture.empty()) {
-    albedo = transfer_texture(proj, scan_query, r.scan, texture, tto);
-    id.maps.albedo_neutral = albedo.image;
-    if (id.maps.albedo_neutral.channels == 4) {  // alpha is not albedo
-      ImageF rgb(albedo.image.height, albedo.image.width, 3, albedo.image.color_space);
-      for (std::size_t p = 0; p < rgb.pixels.size() / 3; ++p) {
-        for (int c = 0; c < 3; ++c) rgb.pixels[p * 3 + c] = albedo.image.pixels[p * 4 + c];
-      }
-      id.maps.albedo_neutral = rgb;
-    }
-  } else {
-    id.maps.albedo_neutral = ImageF(cmd.texture_size, cmd.texture_size, 3, ColorSpace::srgb, 0.5f);
-  }
+  id.maps.albedo_neutral =
+      moved.albedo.empty() ? ImageF(cmd.texture_size, cmd.texture_size, 3, ColorSpace::srgb, 0.5f) : moved.albedo;
   double disp_to_model = 1;
   if (!displacement.empty()) {
-    disp = transfer_texture(proj, scan_query, r.scan, displacement, tto);
+    ImageF disp = moved.displacement;
     disp_to_model = cmd.displacement_units == "scan" ? r.scan_to_model.scale
                                                       : unit_mm(cmd.displacement_units) / std::max(unit_mm(model.unit), 1e-300);
     require(cmd.displacement_units == "scan" || unit_mm(model.unit) > 0,
             "--displacement-units " + cmd.displacement_units + " needs a model that states its unit; use --displacement-units scan");
-    for (float& v : disp.image.pixels) v = static_cast<float>(v * disp_to_model);
-    id.maps.displacement_neutral = disp.image;
+    for (float& v : disp.pixels) v = static_cast<float>(v * disp_to_model);
+    id.maps.displacement_neutral = disp;
   } else {
     id.maps.displacement_neutral = ImageF(cmd.texture_size, cmd.texture_size, 1, ColorSpace::data, 0.0f);
   }
@@ -473,6 +513,212 @@ void run_fit(const FitCommand& cmd) {
   }
 }
 
+// furrow fit-expressions: expression scans of an identity made by furrow fit, fitted with the
+// identity held (fit/expression_fit.h) and their textures moved into its layout: an expression list
+// that build-maps takes (docs/fitting.md#expressions).
+struct FitExpressionsCommand {
+  std::string identity, model, neutral_scan, output;
+  std::vector<std::string> scans, landmarks, textures, displacements, names;
+  std::string displacement_units = "scan", scan_units = "unknown";
+  double displacement_mid_level = 0.5, displacement_scale = 1.0, max_distance = 1.5, boundary_margin = 2.0;
+  bool flip_texture_v = false, no_residual = false, no_neutral_offsets = false, force = false, quiet = false;
+  int iterations = 10;
+  Index gutter = 4;
+};
+
+Similarity similarity_from_json(const json& j, const std::string& where) {
+  require(j.is_object() && j.contains("scale") && j.contains("rotation") && j.contains("translation"),
+          where + ": scan_to_model needs scale, rotation and translation");
+  Similarity s;
+  try {
+    s.scale = j["scale"].get<double>();
+    for (int i = 0; i < 3; ++i) {
+      for (int k = 0; k < 3; ++k) s.rotation(i, k) = j["rotation"].at(i).at(k).get<double>();
+      s.translation[i] = j["translation"].at(i).get<double>();
+    }
+  } catch (const json::exception& e) {
+    throw InvalidInput(where + ": scan_to_model is malformed (" + e.what() + ")");
+  }
+  require(std::isfinite(s.scale) && s.scale > 0 && s.rotation.allFinite() && s.translation.allFinite(),
+          where + ": scan_to_model holds a non-finite or non-positive value");
+  return s;
+}
+
+json weights_json(const FaceModel& model, const VectorXf& w) {
+  json out = json::object();
+  for (Index j = 0; j < model.expression_count(); ++j) {
+    if (w[j] > 1e-4f) out[model.expression_names()[static_cast<std::size_t>(j)]] = w[j];
+  }
+  return out;
+}
+
+void run_fit_expressions(const FitExpressionsCommand& cmd) {
+  const auto start = std::chrono::steady_clock::now();
+  auto say = [&](const std::string& what) {
+    if (cmd.quiet) return;
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::cerr << "fit-expressions: " << what << " (" << std::fixed << std::setprecision(1) << s << " s)\n";
+  };
+  const std::size_t n = cmd.scans.size();
+  require(n > 0, "--scans names no scan");
+  require(cmd.landmarks.size() == n, "--landmarks names " + std::to_string(cmd.landmarks.size()) + " files for " +
+                                         std::to_string(n) + " scans (one per scan, in the same order)");
+  require(cmd.textures.empty() || cmd.textures.size() == n,
+          "--textures names " + std::to_string(cmd.textures.size()) + " files for " + std::to_string(n) + " scans");
+  require(cmd.displacements.empty() || cmd.displacements.size() == n,
+          "--displacements names " + std::to_string(cmd.displacements.size()) + " files for " + std::to_string(n) + " scans");
+  require(cmd.names.empty() || cmd.names.size() == n,
+          "--names gives " + std::to_string(cmd.names.size()) + " names for " + std::to_string(n) + " scans");
+  require(cmd.iterations >= 1 && cmd.iterations <= 100, "--iterations must be 1 to 100");
+  require(cmd.gutter >= 0 && cmd.gutter <= 64, "--gutter must be 0 to 64");
+  require(std::isfinite(cmd.displacement_scale) && cmd.displacement_scale != 0, "--displacement-scale must be finite and not 0");
+  require(std::isfinite(cmd.displacement_mid_level), "--displacement-mid-level must be finite");
+  require(cmd.max_distance > 0 && std::isfinite(cmd.max_distance), "--max-distance must be > 0");
+  require(cmd.boundary_margin >= 0 && std::isfinite(cmd.boundary_margin), "--boundary-margin must be >= 0");
+  require(cmd.displacement_units == "scan" || unit_mm(cmd.displacement_units) > 0, "--displacement-units must be scan, mm, cm or m");
+  require(cmd.scan_units == "unknown" || unit_mm(cmd.scan_units) > 0, "--scan-units must be mm, cm, m or unknown");
+  std::vector<std::string> names = cmd.names;
+  if (names.empty()) {
+    for (const std::string& p : cmd.scans) names.push_back(fs::path(p).stem().string());
+  }
+  std::set<std::string> seen;
+  for (const std::string& name : names) {
+    require(!name.empty() && name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-.") ==
+                                 std::string::npos && name[0] != '.',
+            "expression name '" + name + "' must be letters, digits, '_', '-' or '.' (it names its files)");
+    require(seen.insert(name).second, "two scans are named " + name + " (pass --names)");
+  }
+  prepare_output_dir(cmd.output, cmd.force);
+
+  // The identity, and the neutral scan its fit was made from (provenance of furrow fit).
+  const Identity id = load_identity(cmd.identity);
+  const FaceModel model = read_model(cmd.model, "");
+  require(id.neutral.vertex_count() == model.vertex_count(),
+          "identity " + cmd.identity + " has " + std::to_string(id.neutral.vertex_count()) + " vertices; the model " + cmd.model +
+              " has " + std::to_string(model.vertex_count()));
+  const std::vector<Index> lm_vertices = landmark_vertices(cmd.model, model.vertex_count());
+  require(lm_vertices.size() == 68, "the model names " + std::to_string(lm_vertices.size()) +
+                                        " landmark vertices in vertex_indices.json; furrow fit-expressions needs the 68 iBUG points");
+  json prov = id.provenance.empty() ? json::object() : json::parse(id.provenance);
+  const std::string where = "identity " + cmd.identity;
+  require(prov.is_object() && prov.value("made_by", "") == "furrow fit" && prov.contains("scan_to_model"),
+          where + " was not made by furrow fit (its provenance has no scan_to_model): the expression fit needs the "
+                  "neutral fit's pose and scale");
+  const Similarity neutral_pose = similarity_from_json(prov["scan_to_model"], where);
+  ExpressionFitOptions options;
+  options.scale = neutral_pose.scale;
+  options.iterations = cmd.iterations;
+  options.landmark_iterations = std::min(options.landmark_iterations, cmd.iterations);
+  options.residual = !cmd.no_residual;
+  options.max_distance = cmd.max_distance;
+  json neutral_json = {{"offsets", "none (--no-neutral-offsets)"}};
+  if (!cmd.no_neutral_offsets) {
+    std::string scan_path = cmd.neutral_scan;
+    if (scan_path.empty()) {
+      scan_path = prov.contains("scan") && prov["scan"].contains("mesh") ? prov["scan"]["mesh"].get<std::string>() : "";
+    }
+    std::error_code ec;
+    require(!scan_path.empty() && fs::exists(scan_path, ec),
+            where + " names its neutral scan " + (scan_path.empty() ? "nowhere" : scan_path + ", which does not exist") +
+                ": pass --neutral-scan FILE (the scan it was fitted to) or --no-neutral-offsets");
+    require(prov.contains("landmarks") && prov["landmarks"].contains("points_model_frame") &&
+                prov["landmarks"]["points_model_frame"].is_array() && prov["landmarks"]["points_model_frame"].size() == 68,
+            where + ": provenance has no 68 landmarks.points_model_frame");
+    MatrixX3dR neutral_lm(68, 3);
+    for (int l = 0; l < 68; ++l) {
+      for (int a = 0; a < 3; ++a) neutral_lm(l, a) = prov["landmarks"]["points_model_frame"][static_cast<std::size_t>(l)][static_cast<std::size_t>(a)].get<double>();
+    }
+    Mesh neutral_scan = weld_by_position(read_mesh(scan_path)).mesh;
+    neutral_scan.positions = neutral_pose.apply_float(neutral_scan.positions);
+    options.neutral_offsets = neutral_scan_offsets(model, id.neutral.positions, neutral_scan, neutral_lm, options);
+    std::vector<double> mag;
+    for (Eigen::Index v = 0; v < options.neutral_offsets.size(); ++v) {
+      if (options.neutral_offsets[v] != 0) mag.push_back(std::abs(options.neutral_offsets[v]));
+    }
+    const DistanceStats st = distance_stats(mag);
+    neutral_json = {{"scan", fs::absolute(scan_path).lexically_normal().string()},
+                    {"offsets", "the neutral fit's residual against its scan, kept out of every expression "
+                                "(ExpressionFitOptions::neutral_offsets)"},
+                    {"mean_model_units", st.mean}, {"p95_model_units", st.p95}, {"max_model_units", st.max}};
+    say("measured the neutral fit's own residual on " + scan_path);
+  }
+  const double to_mm = unit_mm(cmd.scan_units) > 0 ? unit_mm(cmd.scan_units) / neutral_pose.scale
+                                                   : (unit_mm(model.unit) > 0 ? unit_mm(model.unit) : 1.0);
+  const Index size = id.maps.albedo_neutral.width;
+
+  StagedDir staged(cmd.output, cmd.force);
+  const fs::path tmp = staged.path();
+  ExpressionSet set;
+  set.displacement_mid_level = 0.0;
+  set.displacement_scale = 1.0;
+  json report = json::array();
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::string& name = names[i];
+    const Mesh scan = read_mesh(cmd.scans[i]);
+    require(scan.face_count() > 0, "scan " + cmd.scans[i] + " has no faces (a scan to fit needs a surface)");
+    validate(scan, "scan " + cmd.scans[i]);
+    const MatrixX3dR lm = parse_scan_landmarks(read_text_file(cmd.landmarks[i], "landmarks"), "landmarks " + cmd.landmarks[i]);
+    require(lm.rows() == 68, "landmarks: expected 68 points (iBUG order), found " + std::to_string(lm.rows()) + " in " + cmd.landmarks[i]);
+    const ScanMaps maps = read_scan_maps(scan, cmd.scans[i], cmd.textures.empty() ? "" : cmd.textures[i],
+                                         cmd.displacements.empty() ? "" : cmd.displacements[i], cmd.displacement_mid_level,
+                                         cmd.displacement_scale, cmd.flip_texture_v);
+    const ExpressionFitResult r = fit_expression_scan(model, id.neutral.positions, lm_vertices, scan, lm, options);
+    Mesh fitted = id.neutral;
+    fitted.positions = r.positions;
+    ExpressionScan e;
+    e.name = name;
+    e.mesh = name + ".obj";
+    write_file_atomically(tmp / e.mesh, Overwrite::forbid, [&](std::ostream& o) { write_obj(o, fitted); });
+    const TransferredMaps moved =
+        transfer_scan_maps(fitted, r.scan, r.scan_landmarks, maps, size, cmd.gutter, cmd.max_distance, cmd.boundary_margin);
+    if (!moved.albedo.empty()) {
+      e.albedo = name + ".albedo.png";
+      write_image(tmp / e.albedo, moved.albedo, PixelFormat::uint8, Overwrite::forbid);
+    }
+    if (!moved.displacement.empty()) {
+      require(cmd.displacement_units == "scan" || unit_mm(model.unit) > 0,
+              "--displacement-units " + cmd.displacement_units + " needs a model that states its unit; use --displacement-units scan");
+      const double k = cmd.displacement_units == "scan" ? r.scan_to_model.scale : unit_mm(cmd.displacement_units) / unit_mm(model.unit);
+      ImageF d = moved.displacement;
+      for (float& v : d.pixels) v = static_cast<float>(v * k);
+      e.displacement = name + ".displacement.exr";
+      write_image(tmp / e.displacement, d, PixelFormat::float32, Overwrite::forbid);
+    }
+    set.expressions.push_back(e);
+    report.push_back({{"name", name},
+                      {"scan", fs::absolute(cmd.scans[i]).lexically_normal().string()},
+                      {"weights", weights_json(model, r.expression)},
+                      {"scan_to_neutral", stats_json(r.distance_neutral, to_mm)},
+                      {"scan_to_coefficients", stats_json(r.distance_coefficients, to_mm)},
+                      {"scan_to_fit", stats_json(r.distance_after, to_mm)},
+                      {"landmark_error", stats_json(r.landmarks_after, to_mm)},
+                      {"residual", stats_json(r.residual, to_mm)},
+                      {"tension_sensitivity", {{"mean", r.tension_sensitivity.mean}, {"p95", r.tension_sensitivity.p95},
+                                               {"max", r.tension_sensitivity.max}, {"vertices", r.tension_sensitivity.count}}},
+                      {"correspondences", r.correspondences},
+                      {"texels_from_scan", moved.projection.projected_texels}});
+    say("fitted " + name + ": scan to fit " + std::to_string(r.distance_after.mean * to_mm) + " mm mean, tension sensitivity " +
+        std::to_string(r.tension_sensitivity.mean));
+  }
+  write_expression_set(tmp / "expressions.json", set);
+  json full = {{"made_by", "furrow fit-expressions"},
+               {"identity", fs::absolute(cmd.identity).lexically_normal().string()},
+               {"model", model.source},
+               {"units", {{"mm_per_model_unit", to_mm}, {"scan_units", cmd.scan_units}}},
+               {"neutral", neutral_json},
+               {"settings", {{"iterations", options.iterations}, {"landmark_iterations", options.landmark_iterations},
+                             {"residual", options.residual}, {"residual_smoothness", options.residual_smoothness},
+                             {"robust_scale", options.robust_scale}, {"max_distance_model_units", options.max_distance},
+                             {"gaze", "eyeLook* shapes held at 0 (a scan looks ahead)"}}},
+               {"expressions", report}};
+  write_file_atomically(tmp / "fit_report.json", Overwrite::forbid, [&](std::ostream& o) { o << full.dump(2) << "\n"; });
+  staged.commit();
+  if (!cmd.quiet) {
+    std::cout << "fitted " << n << " expression scan" << (n == 1 ? "" : "s") << " of " << cmd.identity << "; wrote "
+              << (fs::path(cmd.output) / "expressions.json").string() << " and fit_report.json\n";
+  }
+}
+
 }  // namespace
 
 void add_fit_command(CLI::App& app) {
@@ -515,6 +761,42 @@ void add_fit_command(CLI::App& app) {
   sub->add_flag("--force", cmd->force, "overwrite an existing output");
   sub->add_flag("--quiet", cmd->quiet, "no progress lines");
   sub->callback([cmd] { run_fit(*cmd); });
+}
+
+void add_fit_expressions_command(CLI::App& app) {
+  auto cmd = std::make_shared<FitExpressionsCommand>();
+  CLI::App* sub = app.add_subcommand(
+      "fit-expressions",
+      "Fit expression scans of an identity made by furrow fit (the identity held) and move their textures into its layout: "
+      "an expression list for build-maps");
+  sub->add_option("--identity", cmd->identity, "identity directory written by furrow fit")->required();
+  sub->add_option("--model", cmd->model, "ICT-FaceKit model folder (with vertex_indices.json) the identity was fitted to")->required();
+  sub->add_option("--scans", cmd->scans, "expression scan meshes (.obj, .gltf, .glb)")->required();
+  sub->add_option("--landmarks", cmd->landmarks, "68 3D landmarks per scan, in the scans' order (menpo LJSON or a JSON list)")->required();
+  sub->add_option("--textures", cmd->textures, "each scan's albedo (in its UVs), in the scans' order");
+  sub->add_option("--displacements", cmd->displacements, "each scan's displacement map (in its UVs), first channel");
+  sub->add_option("--displacement-mid-level", cmd->displacement_mid_level, "file value of zero height (default 0.5)");
+  sub->add_option("--displacement-scale", cmd->displacement_scale, "height = (value - mid level) * scale (default 1)");
+  sub->add_option("--displacement-units", cmd->displacement_units, "unit of the heights: scan (default), mm, cm or m");
+  sub->add_flag("--flip-texture-v", cmd->flip_texture_v, "the scans' texture images are stored upside down relative to their UVs");
+  sub->add_option("--names", cmd->names, "expression names, in the scans' order (default: the scan files' stems)");
+  sub->add_option("--neutral-scan", cmd->neutral_scan,
+                  "the neutral scan the identity was fitted to (default: the one its provenance names)");
+  sub->add_flag("--no-neutral-offsets", cmd->no_neutral_offsets,
+                "do not keep the neutral fit's own residual out of the expressions (no neutral scan needed)");
+  sub->add_option("--scan-units", cmd->scan_units, "the scans' length unit for the reported distances: mm, cm, m or unknown");
+  sub->add_option("--iterations", cmd->iterations, "pose and coefficient steps (default 10)");
+  sub->add_flag("--no-residual", cmd->no_residual, "stop after the expression coefficients");
+  sub->add_option("--max-distance", cmd->max_distance, "closest points farther than this are rejected, model units (default 1.5)");
+  sub->add_option("--boundary-margin", cmd->boundary_margin,
+                  "texels whose scan point lies nearer than this to the scan's open boundary are filled from the skin around, "
+                  "model units")
+      ->capture_default_str();
+  sub->add_option("--gutter", cmd->gutter, "texels of gutter around the UV islands (default 4)");
+  sub->add_option("-o,--output", cmd->output, "folder to write: meshes, maps, expressions.json, fit_report.json")->required();
+  sub->add_flag("--force", cmd->force, "overwrite an existing output");
+  sub->add_flag("--quiet", cmd->quiet, "no progress lines");
+  sub->callback([cmd] { run_fit_expressions(*cmd); });
 }
 
 }  // namespace furrow::cli

@@ -470,20 +470,27 @@ ExpressionFitResult fit_expression_scan(const FaceModel& model, PositionsRef neu
   return r;
 }
 
-VectorXf neutral_scan_offsets(const FaceModel& model, const FitResult& neutral_fit, const ExpressionFitOptions& options) {
+VectorXf neutral_scan_offsets(const FaceModel& model, PositionsRef neutral, const Mesh& scan, const MatrixX3dR& scan_landmarks,
+                              const ExpressionFitOptions& options) {
   validate(options);
   require(model.vertex_count() > 0, "model: the face model is empty");
-  require(neutral_fit.positions.rows() == model.vertex_count(),
-          "neutral fit: it has " + std::to_string(neutral_fit.positions.rows()) + " vertices; the model has " +
-              std::to_string(model.vertex_count()));
-  require(neutral_fit.scan.face_count() > 0, "neutral fit: it holds no scan (FitResult::scan is empty)");
-  const ExpressionFitSkin skin(model.mean(), neutral_fit.positions, options);
-  const MatrixX3fR normals = skin.normals(neutral_fit.positions);
-  const Eigen::VectorXd h = skin.residual(neutral_fit.scan, neutral_fit.scan_landmarks, neutral_fit.positions, normals,
-                                          Eigen::VectorXd::Zero(skin.count), options.neutral_smoothness);
+  require(neutral.rows() == model.vertex_count(), "neutral: it has " + std::to_string(neutral.rows()) +
+                                                      " vertices; the model has " + std::to_string(model.vertex_count()));
+  require(neutral.allFinite(), "neutral: a coordinate is not finite");
+  require(scan.face_count() > 0, "neutral scan: the mesh has no faces");
+  validate(scan, "neutral scan");
+  require(scan_landmarks.allFinite(), "neutral scan: a landmark is not finite");
+  const ExpressionFitSkin skin(model.mean(), neutral, options);
+  const MatrixX3fR normals = skin.normals(neutral);
+  const Eigen::VectorXd h =
+      skin.residual(scan, scan_landmarks, neutral, normals, Eigen::VectorXd::Zero(skin.count), options.neutral_smoothness);
   VectorXf out = VectorXf::Zero(model.vertex_count());
   for (Eigen::Index k = 0; k < skin.count; ++k) out[skin.vertices[static_cast<std::size_t>(k)]] = static_cast<float>(h[k]);
   return out;
+}
+
+VectorXf neutral_scan_offsets(const FaceModel& model, const FitResult& neutral_fit, const ExpressionFitOptions& options) {
+  return neutral_scan_offsets(model, neutral_fit.positions, neutral_fit.scan, neutral_fit.scan_landmarks, options);
 }
 
 }  // namespace furrow

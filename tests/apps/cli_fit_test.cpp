@@ -1,15 +1,21 @@
 // furrow fit through the CLI: the James scan (file landmarks) and Lee Perry-Smith (detected
 // landmarks, displacement) become identity directories that load and drive `furrow synth`; bad
-// input gives one error line and writes nothing. Both fits render with their eyes inside their lids,
+// input gives one error line and writes nothing. furrow fit-expressions turns synthetic expression
+// scans of the fitted James into an expression list that build-maps takes. Both fits render with their eyes inside their lids,
 // and blinking with no eye showing.
 #include "support/eye_pixels.h"
 #include "support/test_data.h"
 
+#include <furrow/fit/rigid_alignment.h>
+#include <furrow/fit/synthetic_scan.h>
 #include <furrow/geometry/primitives.h>
+#include <furrow/geometry/weld.h>
+#include <furrow/io/expression_set.h>
 #include <furrow/io/face_model_io.h>
 #include <furrow/io/identity.h>
 #include <furrow/io/image_io.h>
 #include <furrow/io/obj.h>
+#include <furrow/io/vertex_mask.h>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -190,6 +196,87 @@ TEST(CliFit, DocumentedAccuracyAtTheDocumentedSettings) {
     EXPECT_NEAR(mean, d.mean_mm, 0.1 * d.mean_mm) << d.name << ": scan-to-fit mean, mm";
     EXPECT_NEAR(p95, d.p95_mm, 0.1 * d.p95_mm) << d.name << ": scan-to-fit 95th percentile, mm";
   }
+}
+
+// Synthetic expression scans of the fitted James (generated data: his own scan mesh carried by the
+// ICT-FaceKit expressions added to his fit, fit/synthetic_scan.h) through fit-expressions, then
+// build-maps.
+TEST(CliFit, ExpressionScansBecomeAnExpressionListThatBuildMapsTakes) {
+  test::TempDir tmp;
+  const fs::path james = tmp / "james";
+  const std::string ict = test::data_path("ict-facekit/FaceXModel").string();
+  const std::string jpg = test::data_path("james-menpo3d/james.jpg").string();
+  test::expect_ok(test::run_furrow(args_with({"fit", "--model", ict, "--scan", test::data_path("james-menpo3d/james.obj").string(),
+                                              "--landmarks", test::data_path("james-menpo3d/james.ljson").string(), "--texture",
+                                              jpg, "--scan-units", "mm", "-o", james.string()},
+                                             kQuick)));
+  const Identity id = load_identity(james);
+  const auto prov = nlohmann::json::parse(test::read_text(james / "identity.json"))["provenance"];
+  Similarity to_model;
+  to_model.scale = prov["scan_to_model"]["scale"].get<double>();
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) to_model.rotation(i, k) = prov["scan_to_model"]["rotation"][i][k].get<double>();
+    to_model.translation[i] = prov["scan_to_model"]["translation"][i].get<double>();
+  }
+  Mesh raw = weld_by_position(read_obj(test::data_path("james-menpo3d/james.obj"))).mesh;
+  const SurfaceAttachment attach(id.neutral, to_model.apply_float(raw.positions));
+  IctModelOptions o;
+  o.identity_modes = 0;
+  o.expressions = {"browDown_L", "browDown_R", "mouthSmile_L", "mouthSmile_R"};
+  const FaceModel m = read_ict_face_model(ict, o);
+  const std::vector<Index> lm_vertices = read_vertex_mask(test::ict_path("vertex_indices.json"), "idx_to_landmark_verts");
+  const std::vector<std::pair<std::string, VectorXf>> poses = {{"frown", (VectorXf(4) << 1, 1, 0, 0).finished()},
+                                                               {"smile", (VectorXf(4) << 0, 0, 0.8f, 0.8f).finished()}};
+  const Similarity to_scan = to_model.inverse();
+  std::vector<std::string> args = {"fit-expressions", "--identity", james.string(), "--model", ict, "--scan-units", "mm",
+                                   "--quiet", "-o", (tmp / "expressions").string(), "--scans"};
+  std::vector<std::string> landmarks = {"--landmarks"}, textures = {"--textures"};
+  for (const auto& [name, w] : poses) {
+    const MatrixX3fR truth = m.apply_to(id.neutral.positions, VectorXf::Zero(0), w);
+    Mesh scan = raw;
+    scan.positions = to_scan.apply_float(attach.carry(truth));
+    write_obj(tmp / (name + ".obj"), scan);
+    std::string lm = "[";
+    for (int l = 0; l < 68; ++l) {
+      const Eigen::Vector3d p = to_scan.apply(truth.row(lm_vertices[static_cast<std::size_t>(l)]).cast<double>().transpose());
+      lm += (l ? ",[" : "[") + std::to_string(p.x()) + "," + std::to_string(p.y()) + "," + std::to_string(p.z()) + "]";
+    }
+    test::write_text(tmp / (name + ".json"), lm + "]");
+    args.push_back((tmp / (name + ".obj")).string());
+    landmarks.push_back((tmp / (name + ".json")).string());
+    textures.push_back(jpg);
+  }
+  args.insert(args.end(), landmarks.begin(), landmarks.end());
+  args.insert(args.end(), textures.begin(), textures.end());
+  test::expect_ok(test::run_furrow(args));
+  const fs::path out = tmp / "expressions";
+  const auto report = nlohmann::json::parse(test::read_text(out / "fit_report.json"));
+  EXPECT_EQ(report["made_by"], "furrow fit-expressions");
+  ASSERT_EQ(report["expressions"].size(), 2u);
+  const auto& frown = report["expressions"][0];
+  const auto& smile = report["expressions"][1];
+  EXPECT_EQ(frown["name"], "frown");
+  EXPECT_NEAR(frown["weights"].value("browDown_L", 0.0), 1.0, 0.15) << frown["weights"].dump();
+  EXPECT_NEAR(frown["weights"].value("browDown_R", 0.0), 1.0, 0.15) << frown["weights"].dump();
+  EXPECT_NEAR(smile["weights"].value("mouthSmile_L", 0.0), 0.8, 0.15) << smile["weights"].dump();
+  EXPECT_LT(smile["scan_to_fit"]["mean_mm"].get<double>(), smile["scan_to_neutral"]["mean_mm"].get<double>());
+  EXPECT_LT(smile["tension_sensitivity"]["mean"].get<double>(), 0.02);
+  const ExpressionSet set = load_expression_set(out / "expressions.json");
+  ASSERT_EQ(set.expressions.size(), 2u);
+  EXPECT_EQ(read_obj(set.expressions[1].mesh).vertex_count(), 26719);
+  EXPECT_EQ(read_image(set.expressions[1].albedo, ColorSpace::srgb).width, id.maps.albedo_neutral.width);
+  test::expect_ok(test::run_furrow({"build-maps", "--neutral", james.string(), "--expressions", (out / "expressions.json").string(),
+                                    "--quiet", "-o", (tmp / "james_maps").string()}));
+  EXPECT_TRUE(load_identity(tmp / "james_maps").has_wrinkle_maps);
+  // Bad input: one line, nothing written.
+  test::expect_rejected("fit-expressions",
+                        {"--identity", james.string(), "--model", ict, "--scans", (tmp / "frown.obj").string(), (tmp / "smile.obj").string(),
+                         "--landmarks", (tmp / "frown.json").string()},
+                        tmp / "bad", 1, "--landmarks names 1 files for 2 scans");
+  test::expect_rejected("fit-expressions",
+                        {"--identity", (tmp / "james_maps").string(), "--model", ict, "--scans", (tmp / "frown.obj").string(),
+                         "--landmarks", (tmp / "frown.json").string()},
+                        tmp / "bad", 1, "was not made by furrow fit");
 }
 
 TEST(CliFit, BadInputWritesNothing) {

@@ -121,10 +121,15 @@ ExpressionFitResult fit_expression_scan(const FaceModel& model, PositionsRef neu
                                         const std::vector<Index>& landmark_vertices, const Mesh& scan,
                                         const MatrixX3dR& scan_landmarks, const ExpressionFitOptions& options = {});
 
-/// The neutral fit's own residual against its scan (FitResult::scan and scan_landmarks, model frame):
-/// per template vertex, the offset along the fit's normals that the residual solve of
-/// fit_expression_scan finds there (0 off the skin), for ExpressionFitOptions::neutral_offsets.
-/// \throws InvalidInput if the fit is of another model, holds no scan, or an option is out of range.
+/// The neutral fit's own residual against its scan: per template vertex, the offset along the fit's
+/// normals (`neutral`, #V x 3) that the residual solve of fit_expression_scan finds on `scan` (the
+/// neutral scan welded and mapped into the model's frame, with its landmarks there, #L x 3), 0 off
+/// the skin; for ExpressionFitOptions::neutral_offsets (uses neutral_smoothness).
+/// \throws InvalidInput if the neutral has another vertex count, the scan is invalid or empty, or an
+/// option is out of range.
+VectorXf neutral_scan_offsets(const FaceModel& model, PositionsRef neutral, const Mesh& scan, const MatrixX3dR& scan_landmarks,
+                              const ExpressionFitOptions& options = {});
+/// The same from a FitResult (its positions, scan and scan_landmarks).
 VectorXf neutral_scan_offsets(const FaceModel& model, const FitResult& neutral_fit, const ExpressionFitOptions& options = {});
 
 /// Minimises 1/2 w^T H w - g^T w over lower <= w <= upper, per entry (#n each; infinite bounds for
