@@ -44,6 +44,7 @@ struct FitCommand {
   bool detect_landmarks = false, previews = false, flip_texture_v = false, no_nonrigid = false, force = false, quiet = false;
   double displacement_mid_level = 0.5, displacement_scale = 1.0, max_distance = 1.5, identity_regularization = 2.0;
   double boundary_margin = 2.0;  // model units: 2 cm for ICT-FaceKit (the rim of a scan: collar, backdrop)
+  double hole_perimeter = 10.0;  // model units: boundary loops shorter than 10 cm are holes, not the rim
   int iterations = 3, identity_iterations = 4, detect_size = 640;
   Index texture_size = 1024, gutter = 4;
 };
@@ -198,7 +199,8 @@ struct TransferredMaps {
 };
 
 TransferredMaps transfer_scan_maps(const Mesh& fitted, const Mesh& scan_model_frame, const MatrixX3dR& scan_landmarks_model,
-                                   const ScanMaps& maps, Index size, Index gutter, double max_distance, double boundary_margin) {
+                                   const ScanMaps& maps, Index size, Index gutter, double max_distance, double boundary_margin,
+                                   double hole_perimeter) {
   TransferredMaps t;
   t.texels.gutter = gutter;
   t.texels.materials = {"M_Face"};
@@ -208,6 +210,7 @@ TransferredMaps transfer_scan_maps(const Mesh& fitted, const Mesh& scan_model_fr
   const SurfaceQuery scan_query(scan_model_frame);
   t.transfer.max_distance = max_distance;
   t.transfer.boundary_margin = boundary_margin;
+  t.transfer.hole_perimeter = hole_perimeter;
   // Where the scan shows an eye (ScanEyes), the skin around gives the texels: the lids close over them.
   const auto eyes = std::make_shared<const ScanEyes>(fitted, fitted.positions, scan_landmarks_model);
   if (eyes->eye_count() > 0) t.transfer.reject_point = [eyes](const Eigen::Vector3f& p) { return eyes->is_eye(p); };
@@ -249,6 +252,7 @@ void run_fit(const FitCommand& cmd) {
   require(std::isfinite(cmd.displacement_mid_level), "--displacement-mid-level must be finite");
   require(cmd.max_distance > 0 && std::isfinite(cmd.max_distance), "--max-distance must be > 0");
   require(cmd.boundary_margin >= 0 && std::isfinite(cmd.boundary_margin), "--boundary-margin must be >= 0");
+  require(cmd.hole_perimeter >= 0 && std::isfinite(cmd.hole_perimeter), "--hole-perimeter must be >= 0");
   require(cmd.displacement_units == "scan" || unit_mm(cmd.displacement_units) > 0,
           "--displacement-units must be scan, mm, cm or m");
   require(cmd.scan_units == "unknown" || unit_mm(cmd.scan_units) > 0, "--scan-units must be mm, cm, m or unknown");
@@ -325,7 +329,7 @@ void run_fit(const FitCommand& cmd) {
   fitted.positions = r.positions;
   const SurfaceQuery scan_query(r.scan);
   const TransferredMaps moved = transfer_scan_maps(fitted, r.scan, r.scan_landmarks, scan_maps, cmd.texture_size, cmd.gutter,
-                                                   cmd.max_distance, cmd.boundary_margin);
+                                                   cmd.max_distance, cmd.boundary_margin, cmd.hole_perimeter);
   const TexelProjection& proj = moved.projection;
   const TextureTransferOptions& tto = moved.transfer;
   Identity id;
@@ -417,7 +421,8 @@ void run_fit(const FitCommand& cmd) {
   prov["icp"] = {{"steps", steps}, {"fitted_vertices", r.fitted_vertices}, {"max_distance_model_units", cmd.max_distance}};
   prov["texture_transfer"] = {{"size", cmd.texture_size}, {"gutter", cmd.gutter}, {"projected_texels", proj.projected_texels},
                               {"layout_texels", proj.layout_texels}, {"fill_radius", tto.fill_radius},
-                              {"boundary_margin_model_units", tto.boundary_margin}, {"margin_texels", proj.margin_texels}};
+                              {"boundary_margin_model_units", tto.boundary_margin}, {"margin_texels", proj.margin_texels},
+                              {"hole_perimeter_model_units", tto.hole_perimeter}};
   if (!displacement.empty()) {
     prov["displacement"] = {{"mid_level", cmd.displacement_mid_level}, {"scale", cmd.displacement_scale},
                             {"units", cmd.displacement_units}, {"to_model_units", disp_to_model}, {"written_units", model.unit}};
@@ -521,6 +526,7 @@ struct FitExpressionsCommand {
   std::vector<std::string> scans, landmarks, textures, displacements, names;
   std::string displacement_units = "scan", scan_units = "unknown";
   double displacement_mid_level = 0.5, displacement_scale = 1.0, max_distance = 1.5, boundary_margin = 2.0;
+  double hole_perimeter = 10.0;
   bool flip_texture_v = false, no_residual = false, no_neutral_offsets = false, force = false, quiet = false;
   int iterations = 10;
   Index gutter = 4;
@@ -575,6 +581,7 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
   require(std::isfinite(cmd.displacement_mid_level), "--displacement-mid-level must be finite");
   require(cmd.max_distance > 0 && std::isfinite(cmd.max_distance), "--max-distance must be > 0");
   require(cmd.boundary_margin >= 0 && std::isfinite(cmd.boundary_margin), "--boundary-margin must be >= 0");
+  require(cmd.hole_perimeter >= 0 && std::isfinite(cmd.hole_perimeter), "--hole-perimeter must be >= 0");
   require(cmd.displacement_units == "scan" || unit_mm(cmd.displacement_units) > 0, "--displacement-units must be scan, mm, cm or m");
   require(cmd.scan_units == "unknown" || unit_mm(cmd.scan_units) > 0, "--scan-units must be mm, cm, m or unknown");
   std::vector<std::string> names = cmd.names;
@@ -670,7 +677,8 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
     e.mesh = name + ".obj";
     write_file_atomically(tmp / e.mesh, Overwrite::forbid, [&](std::ostream& o) { write_obj(o, fitted); });
     const TransferredMaps moved =
-        transfer_scan_maps(fitted, r.scan, r.scan_landmarks, maps, size, cmd.gutter, cmd.max_distance, cmd.boundary_margin);
+        transfer_scan_maps(fitted, r.scan, r.scan_landmarks, maps, size, cmd.gutter, cmd.max_distance, cmd.boundary_margin,
+                           cmd.hole_perimeter);
     if (!moved.albedo.empty()) {
       e.albedo = name + ".albedo.png";
       write_image(tmp / e.albedo, moved.albedo, PixelFormat::uint8, Overwrite::forbid);
@@ -752,6 +760,9 @@ void add_fit_command(CLI::App& app) {
                   "texels whose scan point lies nearer than this to the scan's open boundary, along its surface, are filled "
                   "from the skin around them (a capture's rim: collar, backdrop), model units")
       ->capture_default_str();
+  sub->add_option("--hole-perimeter", cmd->hole_perimeter,
+                  "boundary loops of the scan shorter than this are holes, not its rim: no margin around them, model units")
+      ->capture_default_str();
   sub->add_flag("--no-nonrigid", cmd->no_nonrigid, "stop after the identity fit");
   sub->add_option("--detect-size", cmd->detect_size, "render size for --detect-landmarks (default 640)");
   sub->add_flag("--previews", cmd->previews, "also write pictures of the fit to IDENTITY_DIR/previews");
@@ -791,6 +802,9 @@ void add_fit_expressions_command(CLI::App& app) {
   sub->add_option("--boundary-margin", cmd->boundary_margin,
                   "texels whose scan point lies nearer than this to the scan's open boundary are filled from the skin around, "
                   "model units")
+      ->capture_default_str();
+  sub->add_option("--hole-perimeter", cmd->hole_perimeter,
+                  "boundary loops of a scan shorter than this are holes, not its rim: no margin around them, model units")
       ->capture_default_str();
   sub->add_option("--gutter", cmd->gutter, "texels of gutter around the UV islands (default 4)");
   sub->add_option("-o,--output", cmd->output, "folder to write: meshes, maps, expressions.json, fit_report.json")->required();

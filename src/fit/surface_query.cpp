@@ -69,6 +69,7 @@ struct SurfaceQuery::Impl {
   std::vector<Index> faces;
   std::vector<std::array<bool, 3>> boundary_edge;  // sides 01, 12, 20 are mesh boundary sides
   std::vector<bool> boundary_vertex;
+  std::vector<std::pair<Index, Index>> boundary_sides;  // sides of one triangle only
   MatrixX3fR normals;
 
   ~Impl() {
@@ -128,7 +129,10 @@ SurfaceQuery::SurfaceQuery(const Mesh& mesh) : impl_(std::make_unique<Impl>()) {
   };
   m.boundary_vertex.assign(mesh.vertex_count(), false);
   for (const auto& [side, uses] : side_uses) {
-    if (uses == 1) m.boundary_vertex[side.first] = m.boundary_vertex[side.second] = true;
+    if (uses == 1) {
+      m.boundary_vertex[side.first] = m.boundary_vertex[side.second] = true;
+      m.boundary_sides.push_back(side);
+    }
   }
   for (Index f = 0; f < mesh.face_count(); ++f) {
     // a fan triangle's first and third sides are the polygon's own only on its first and last triangle
@@ -231,9 +235,20 @@ const std::array<Index, 3>& SurfaceQuery::triangle_corners(Index t) const { retu
 Index SurfaceQuery::triangle_face(Index t) const { return impl_->faces[t]; }
 const MatrixX3fR& SurfaceQuery::vertex_normals() const { return impl_->normals; }
 
-std::vector<float> SurfaceQuery::boundary_distances() const {
+std::vector<float> SurfaceQuery::boundary_distances(float min_loop_length) const {
   const Impl& m = *impl_;
   const std::size_t nv = m.boundary_vertex.size();
+  // The boundary's loops (connected by boundary sides) and their lengths: a loop shorter than
+  // min_loop_length is a hole, not a source.
+  std::vector<Index> parent(nv);
+  for (std::size_t v = 0; v < nv; ++v) parent[v] = static_cast<Index>(v);
+  const auto find = [&](Index v) {
+    while (parent[static_cast<std::size_t>(v)] != v) v = parent[static_cast<std::size_t>(v)] = parent[static_cast<std::size_t>(parent[static_cast<std::size_t>(v)])];
+    return v;
+  };
+  for (const auto& [a, b] : m.boundary_sides) parent[static_cast<std::size_t>(find(a))] = find(b);
+  std::vector<float> loop_length(nv, 0.0f);
+  for (const auto& [a, b] : m.boundary_sides) loop_length[static_cast<std::size_t>(find(a))] += (m.vertices[a] - m.vertices[b]).norm();
   std::vector<std::vector<std::pair<Index, float>>> adjacent(nv);
   for (const auto& t : m.triangles)
     for (int k = 0; k < 3; ++k) {
@@ -246,7 +261,7 @@ std::vector<float> SurfaceQuery::boundary_distances() const {
   using Item = std::pair<float, Index>;
   std::priority_queue<Item, std::vector<Item>, std::greater<>> queue;
   for (std::size_t v = 0; v < nv; ++v)
-    if (m.boundary_vertex[v]) {
+    if (m.boundary_vertex[v] && loop_length[static_cast<std::size_t>(find(static_cast<Index>(v)))] >= min_loop_length) {
       d[v] = 0;
       queue.push({0.0f, static_cast<Index>(v)});
     }

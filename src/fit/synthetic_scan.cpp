@@ -74,6 +74,19 @@ MatrixX3fR SurfaceAttachment::carry(PositionsRef deformed) const {
   return out;
 }
 
+MatrixXfR SurfaceAttachment::interpolate(const Eigen::Ref<const MatrixXfR>& values) const {
+  require(values.rows() == surface_.vertex_count(), "attachment: " + std::to_string(values.rows()) +
+                                                         " rows of values for a surface of " +
+                                                         std::to_string(surface_.vertex_count()) + " vertices");
+  MatrixXfR out(static_cast<Eigen::Index>(attachments_.size()), values.cols());
+  for (std::size_t i = 0; i < attachments_.size(); ++i) {
+    const Attachment& a = attachments_[i];
+    out.row(static_cast<Eigen::Index>(i)) =
+        (1 - a.b1 - a.b2) * values.row(a.vertices[0]) + a.b1 * values.row(a.vertices[1]) + a.b2 * values.row(a.vertices[2]);
+  }
+  return out;
+}
+
 std::vector<std::uint8_t> SurfaceAttachment::covered(PositionsRef deformed, const std::vector<std::string>& covering,
                                                      double max_distance) const {
   require(max_distance > 0, "attachment: the covering distance must be > 0");

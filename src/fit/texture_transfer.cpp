@@ -22,7 +22,10 @@ TexelProjection project_texels(const TexelMap& map, const Mesh& fitted, const Su
   require(std::isfinite(options.boundary_margin) && options.boundary_margin >= 0,
           "texture transfer: boundary margin must be finite and >= 0");
   const MatrixX3fR normals = area_weighted_normals(fitted, fitted.positions);
-  const std::vector<float> to_boundary = options.boundary_margin > 0 ? scan.boundary_distances() : std::vector<float>();
+  require(std::isfinite(options.hole_perimeter) && options.hole_perimeter >= 0,
+          "texture transfer: hole perimeter must be finite and >= 0");
+  const std::vector<float> to_boundary =
+      options.boundary_margin > 0 ? scan.boundary_distances(static_cast<float>(options.hole_perimeter)) : std::vector<float>();
   TexelProjection p;
   p.width = map.width();
   p.height = map.height();

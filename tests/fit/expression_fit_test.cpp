@@ -7,11 +7,15 @@
 #include <furrow/fit/scan_landmarks.h>
 #include <furrow/fit/surface_query.h>
 #include <furrow/fit/synthetic_scan.h>
+#include <furrow/fit/texture_transfer.h>
 #include <furrow/geometry/tension.h>
 #include <furrow/io/face_model_io.h>
+#include <furrow/io/image_io.h>
 #include <furrow/io/obj.h>
 #include <furrow/io/vertex_mask.h>
 #include <furrow/model/sampling.h>
+#include <furrow/texture/texel_map.h>
+#include <furrow/texture/wrinkle_map_builder.h>
 
 #include "support/expect.h"
 #include "support/test_data.h"
@@ -157,8 +161,24 @@ TEST(ExpressionFit, RecoversAnExpressionOfTheModel) {
   EXPECT_LT(err / double(n), 0.005);
 }
 
-// Issue 24's known answers, on James's own scan topology.
-TEST(ExpressionFitRealData, SyntheticScansOfJamesGiveBackTheirTension) {
+// PSNR (dB) of two images of values in [0, 1] over the texels `use` marks.
+double masked_psnr(const ImageF& a, const ImageF& b, const std::vector<char>& use) {
+  double se = 0;
+  std::size_t n = 0;
+  for (std::size_t p = 0; p < use.size(); ++p) {
+    if (!use[p]) continue;
+    for (Index c = 0; c < a.channels; ++c) {
+      const double d = a.pixels[p * a.channels + c] - b.pixels[p * b.channels + c];
+      se += d * d;
+      ++n;
+    }
+  }
+  return n > 0 && se > 0 ? 10 * std::log10(double(n) / se) : 99.0;
+}
+
+// Issue 24's known answers, on James's own scan topology: per-vertex tension, and the wrinkle maps
+// built from the fitted scans against the maps built from the true meshes.
+TEST(ExpressionFitRealData, SyntheticScansOfJamesGiveBackTheirTensionAndMaps) {
   const IctFull& m = ict_full();
   const Mesh raw = read_obj(test::data_path("james-menpo3d/james.obj"));
   const MatrixX3dR raw_lm = parse_scan_landmarks(test::read_text(test::data_path("james-menpo3d/james.ljson")));
@@ -182,6 +202,36 @@ TEST(ExpressionFitRealData, SyntheticScansOfJamesGiveBackTheirTension) {
   const std::vector<Index> skin = material_vertices(rest, {"M_Face", "M_BackHead"});
   std::vector<Index> region;
   std::set_intersection(face_verts.begin(), face_verts.end(), skin.begin(), skin.end(), std::back_inserter(region));
+
+  // Textures: James's photo in his scan's UVs; each expression paints known wrinkles into it where
+  // the truth compresses (dark furrows) or stretches (lighter bands), and the maps are built in the
+  // identity's layout (512 px) twice: from the true meshes and textures moved through them, and from
+  // the fits and textures moved through them from the perturbed scans.
+  const ImageF photo = read_image(test::data_path("james-menpo3d/james.jpg"), ColorSpace::srgb);
+  const TexelMap scan_texels(fit.scan, photo.width, photo.height);
+  const TexelMap layout(rest, 512, 512, {4, {"M_Face"}});
+  const auto move_texture = [&](const Mesh& fitted_topology, PositionsRef fitted, const Mesh& scan_model, const MatrixX3dR& lm_model,
+                                const ImageF& texture) {
+    Mesh f = fitted_topology;
+    f.positions = fitted;
+    const SurfaceQuery q(scan_model);
+    TextureTransferOptions tto;
+    tto.max_distance = 1.5;
+    tto.boundary_margin = 2.0;
+    tto.hole_perimeter = 10.0;
+    const auto eyes = std::make_shared<const ScanEyes>(f, f.positions, lm_model);
+    tto.reject_point = [eyes](const Eigen::Vector3f& p) { return eyes->is_eye(p); };
+    return transfer_texture(project_texels(layout, f, q, tto), q, scan_model, texture, tto);
+  };
+  const TransferredTexture neutral_transfer = move_texture(rest, fit.positions, fit.scan, fit.scan_landmarks, photo);
+  const ImageF& neutral_albedo = neutral_transfer.image;
+  const ImageF no_displacement(512, 512, 1, ColorSpace::data, 0.0f);
+  WrinkleMapBuilder from_truth(rest, neutral_albedo, no_displacement), from_fits(rest, neutral_albedo, no_displacement);
+  // Texels every transfer sampled from its scan (the neutral's, and each expression's through the
+  // truth and through the fit): where a transfer fills a texel (a hole, an eye, the inside of the
+  // lips, a scan's rim) it measures nothing.
+  std::vector<char> sampled(static_cast<std::size_t>(512 * 512), 0);
+  for (std::size_t p = 0; p < sampled.size(); ++p) sampled[p] = neutral_transfer.source[p] == 1;
 
   const WeightAnimation capture = read_weight_animation(test::data_path("facecap/derived/facecap_animation.json"));
   const ExpressionMapping to_ict = map_expressions(capture.names, m.model.expression_names());
@@ -223,6 +273,24 @@ TEST(ExpressionFitRealData, SyntheticScansOfJamesGiveBackTheirTension) {
     }
     Mesh scan = fit.scan;
     scan.positions = attach.carry(truth);
+    ImageF painted = photo;
+    {
+      const TensionResult t = tension.evaluate(truth);
+      MatrixXfR w(rest.vertex_count(), 2);
+      w.col(0) = t.w_compress;
+      w.col(1) = t.w_stretch;
+      const ImageF cw = scan_texels.bake(attach.interpolate(w));
+      for (Index y = 0; y < photo.height; ++y) {
+        const float g = 0.5f + 0.5f * std::sin(2.0f * float(M_PI) * float(y) / 12.0f);
+        for (Index x = 0; x < photo.width; ++x) {
+          const std::size_t p = static_cast<std::size_t>(y * photo.width + x);
+          // Full strength from 15 % compression (stretch) on: the wrinkles show where the tension does.
+          const float c = std::min(1.0f, cw.pixels[2 * p] / 0.15f), e = std::min(1.0f, cw.pixels[2 * p + 1] / 0.15f);
+          const float k = (1 - 0.6f * c * g) * (1 + 0.4f * e * (1 - g));
+          for (int ch = 0; ch < 3; ++ch) painted.pixels[3 * p + ch] = std::min(1.0f, painted.pixels[3 * p + ch] * k);
+        }
+      }
+    }
     const SurfaceQuery clean(scan);
     SensorNoiseOptions no;
     no.seed = static_cast<std::uint64_t>(seed);
@@ -241,6 +309,19 @@ TEST(ExpressionFitRealData, SyntheticScansOfJamesGiveBackTheirTension) {
       lm.row(l) = to_scanner.apply(truth.row(m.landmarks[static_cast<std::size_t>(l)]).cast<double>().transpose() + 0.05 * jitter).transpose();
     }
     const ExpressionFitResult r = fit_expression_scan(m.model, fit.positions, m.landmarks, noisy, lm, o);
+    MatrixX3dR lm_true(68, 3);
+    for (int l = 0; l < 68; ++l) lm_true.row(l) = truth.row(m.landmarks[static_cast<std::size_t>(l)]).cast<double>();
+    // The true maps see what the scanner sees (no eyeball behind a closed lid), without its noise and holes.
+    SensorNoiseOptions seen_only;
+    seen_only.normal_sigma = 0;
+    seen_only.hole_fraction = 0;
+    const Mesh visible = perturb_like_a_sensor(scan, seen_only, hidden).mesh;
+    const TransferredTexture true_texture = move_texture(rest, truth, visible, lm_true, painted);
+    // The perturbed scan's texture is the same image: a scanner photographs the painted skin.
+    const TransferredTexture fit_texture = move_texture(rest, r.positions, r.scan, r.scan_landmarks, painted);
+    for (std::size_t p = 0; p < sampled.size(); ++p) sampled[p] &= true_texture.source[p] == 1 && fit_texture.source[p] == 1;
+    from_truth.add(c.name, truth, true_texture.image, {});
+    from_fits.add(c.name, r.positions, fit_texture.image, {});
 
     const VectorXd tt = tension.evaluate(truth).tension, tc = tension.evaluate(r.coefficient_positions).tension,
                    tf = tension.evaluate(r.positions).tension;
@@ -266,6 +347,33 @@ TEST(ExpressionFitRealData, SyntheticScansOfJamesGiveBackTheirTension) {
     // The scan floats over the neutral fit by its own fit error, and the sensor adds 0.16 mm mean.
     EXPECT_LT(r.distance_after.mean * mm, fit.distance_after.mean * mm + 0.2) << c.name;
   }
+  const WrinkleMaps truth_maps = from_truth.finish(), fit_maps = from_fits.finish();
+  // The face region: layout texels inside the islands of faces 0:6560 that every transfer sampled.
+  std::vector<char> face(static_cast<std::size_t>(512 * 512), 0);
+  std::size_t face_texels = 0, wrinkled = 0;
+  for (std::size_t p = 0; p < face.size(); ++p) {
+    const Index t = layout.triangle(p);
+    face[p] = layout.coverage()[p] == TexelMap::inside && t >= 0 && layout.triangle_face(t) < 6560 && sampled[p];
+    if (!face[p]) continue;
+    ++face_texels;
+    for (int ch = 0; ch < 3; ++ch) {
+      if (std::abs(truth_maps.albedo_compressed.pixels[3 * p + ch] - truth_maps.albedo_neutral.pixels[3 * p + ch]) > 0.05f) {
+        ++wrinkled;
+        break;
+      }
+    }
+  }
+  const double compressed = masked_psnr(fit_maps.albedo_compressed, truth_maps.albedo_compressed, face);
+  const double expanded = masked_psnr(fit_maps.albedo_expanded, truth_maps.albedo_expanded, face);
+  const double painted_c = masked_psnr(truth_maps.albedo_compressed, truth_maps.albedo_neutral, face);
+  const double painted_e = masked_psnr(truth_maps.albedo_expanded, truth_maps.albedo_neutral, face);
+  std::printf("maps from the fits vs from the truth: compressed %.1f dB, expanded %.1f dB over %zu texels (the truth's own "
+              "wrinkles: %.1f / %.1f dB from the neutral; %.1f %% of the texels differ from it by over 0.05)\n",
+              compressed, expanded, face_texels, painted_c, painted_e, 100.0 * double(wrinkled) / double(face_texels));
+  EXPECT_GE(compressed, 35.0);
+  EXPECT_GE(expanded, 35.0);
+  // The comparison is not between two neutrals: the true maps carry the painted wrinkles.
+  EXPECT_GT(double(wrinkled), 0.03 * double(face_texels));
 }
 
 TEST(ExpressionFit, BadInputThrows) {

@@ -132,6 +132,50 @@ TEST(FitTextureTransfer, ScanPointsNearTheScansBoundaryAreFilledFromTheSkinAroun
   EXPECT_THROW(project_texels(map, grid, q, o), InvalidInput);
 }
 
+TEST(FitTextureTransfer, SmallHolesAreNotTheScansRim) {
+  // The grid of the test above with the four faces round its centre removed: a hole of perimeter 2
+  // inside a rim of perimeter 8.
+  const Mesh full = make_grid(8, 8, 2, 2);
+  Mesh holed = full;
+  holed.face_offsets = {0};
+  holed.face_vertices.clear();
+  holed.face_uvs.clear();
+  for (Index f = 0; f < full.face_count(); ++f) {
+    Eigen::Vector3f c = Eigen::Vector3f::Zero();
+    for (Index k = full.face_offsets[f]; k < full.face_offsets[f + 1]; ++k) c += full.positions.row(full.face_vertices[k]).transpose();
+    if ((c / float(full.face_size(f))).head<2>().norm() < 0.3f) continue;
+    for (Index k = full.face_offsets[f]; k < full.face_offsets[f + 1]; ++k) {
+      holed.face_vertices.push_back(full.face_vertices[k]);
+      if (full.has_uvs()) holed.face_uvs.push_back(full.face_uvs[k]);
+    }
+    holed.face_offsets.push_back(static_cast<Index>(holed.face_vertices.size()));
+  }
+  ASSERT_EQ(holed.face_count(), full.face_count() - 4);
+  const SurfaceQuery q(holed);
+  const std::vector<float> every = q.boundary_distances(), rim = q.boundary_distances(3.0f);
+  const std::vector<float> plain = SurfaceQuery(full).boundary_distances();
+  Index near_hole = 0;
+  for (Index v = 0; v < full.vertex_count(); ++v) {
+    const float r = full.positions.row(v).head<2>().norm();
+    if (r > 0.2f && r < 0.4f) {  // on the hole's loop
+      EXPECT_EQ(every[v], 0.0f) << "vertex " << v;
+      ++near_hole;
+    }
+    if (r > 0.01f) EXPECT_NEAR(rim[v], plain[v], 1e-5f) << "vertex " << v << ": a hole does not count as the rim";
+  }
+  EXPECT_EQ(near_hole, 8);
+  const TexelMap map(holed, 64, 64, {0, {}});
+  TextureTransferOptions o;
+  o.boundary_margin = 0.25;
+  const Index with_hole = project_texels(map, holed, q, o).margin_texels;
+  o.hole_perimeter = 3.0;
+  const Index without = project_texels(map, holed, q, o).margin_texels;
+  EXPECT_GT(with_hole, without + 64 * 64 / 64) << "the hole's margin";
+  EXPECT_NEAR(static_cast<double>(without), 64.0 * 64.0 * (1 - 0.75 * 0.75), 64 * 4);
+  o.hole_perimeter = -1;
+  EXPECT_THROW(project_texels(map, holed, q, o), InvalidInput);
+}
+
 TEST(FitTextureTransfer, BadInputThrows) {
   const Mesh grid = make_grid(2, 2, 1, 1);
   const TexelMap map(grid, 8, 8);

@@ -61,7 +61,9 @@ public:
   /// Per vertex, the length of the shortest path along the triangles' edges to a vertex of the
   /// mesh's open boundary (#V; 0 on the boundary, infinite where the vertex's part has none).
   /// Computed on each call (Dijkstra from every boundary vertex).
-  std::vector<float> boundary_distances() const;
+  /// Boundary loops (open boundary components) shorter than `min_loop_length` (mesh units) are holes
+  /// and are not sources: a scan's small holes do not count as its rim.
+  std::vector<float> boundary_distances(float min_loop_length = 0.0f) const;
 
   struct Impl;  ///< opaque (Embree scene and the triangle tables)
 

@@ -30,6 +30,10 @@ public:
   /// \throws InvalidInput on a vertex-count mismatch or a non-finite coordinate.
   MatrixX3fR carry(PositionsRef deformed) const;
 
+  /// Per-vertex values of the surface (#V x C) at the points (#N x C): barycentric in each point's
+  /// triangle. \throws InvalidInput on a row-count mismatch.
+  MatrixXfR interpolate(const Eigen::Ref<const MatrixXfR>& values) const;
+
   /// Per point, 1 where the deformed surface hides it from a scanner: it is attached to a face whose
   /// material is not one of `covering` and, carried, a ray from it along the surface's normal meets a
   /// face of `covering` within `max_distance` (an eyeball behind a closed lid). A scanner sees only

@@ -29,6 +29,10 @@ struct TextureTransferOptions {
   /// is not a correspondence either: a capture's rim holds what lies beyond the skin (a shirt collar,
   /// the backdrop, the ragged edge). Its texels are filled from the skin around them. 0 = off.
   double boundary_margin = 0;
+  /// Boundary loops shorter than this (fitted-mesh units) are holes in the capture, not its rim: the
+  /// margin is measured from the longer loops only, so a hole does not blank the skin around it
+  /// (James's scan has seven holes of 0.6 to 6.2 cm perimeter besides its 166 cm rim). 0 = every loop.
+  double hole_perimeter = 0;
   Index fill_radius = 16;              ///< texels (8-neighbour steps) filled from the nearest transferred texel
   /// Jacobi iterations that then relax the filled texels towards the mean of their 4 neighbours (the
   /// sampled ones fixed), so a hole's fill is a smooth membrane, not streaks of copied texels (images of
