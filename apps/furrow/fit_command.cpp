@@ -10,6 +10,7 @@
 #include <furrow/fit/fit_scan.h>
 #include <furrow/fit/scan_landmarks.h>
 #include <furrow/fit/texture_transfer.h>
+#include <furrow/geometry/face_regions.h>
 #include <furrow/geometry/tension.h>
 #include <furrow/geometry/weld.h>
 #include <furrow/io/expression_set.h>
@@ -18,6 +19,7 @@
 #include <furrow/io/image_io.h>
 #include <furrow/io/obj.h>
 #include <furrow/render/preview.h>
+#include <furrow/texture/clean.h>
 #include <furrow/texture/texel_map.h>
 
 #include <nlohmann/json.hpp>
@@ -527,7 +529,7 @@ struct FitExpressionsCommand {
   std::string displacement_units = "scan", scan_units = "unknown";
   double displacement_mid_level = 0.5, displacement_scale = 1.0, max_distance = 1.5, boundary_margin = 2.0;
   double hole_perimeter = 10.0;
-  bool flip_texture_v = false, no_residual = false, no_neutral_offsets = false, force = false, quiet = false;
+  bool flip_texture_v = false, no_residual = false, no_neutral_offsets = false, no_clean = false, force = false, quiet = false;
   int iterations = 10;
   Index gutter = 4;
 };
@@ -635,6 +637,7 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
     for (int l = 0; l < 68; ++l) {
       for (int a = 0; a < 3; ++a) neutral_lm(l, a) = prov["landmarks"]["points_model_frame"][static_cast<std::size_t>(l)][static_cast<std::size_t>(a)].get<double>();
     }
+    options.neutral_scan_landmarks = neutral_lm;
     Mesh neutral_scan = weld_by_position(read_mesh(scan_path)).mesh;
     neutral_scan.positions = neutral_pose.apply_float(neutral_scan.positions);
     options.neutral_offsets = neutral_scan_offsets(model, id.neutral.positions, neutral_scan, neutral_lm, options);
@@ -653,8 +656,46 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
                                                    : (unit_mm(model.unit) > 0 ? unit_mm(model.unit) : 1.0);
   const Index size = id.maps.albedo_neutral.width;
 
+  // The coarse mask (geometry/face_regions.h expression_area): outside it an expression texture takes
+  // the neutral's, so hair, ears and the backdrop do not enter the wrinkle maps.
+  std::vector<std::string> face_materials, other_skin;
+  for (const std::string& name : {std::string("M_Face"), std::string("M_BackHead")}) {
+    if (std::find(id.neutral.material_names.begin(), id.neutral.material_names.end(), name) == id.neutral.material_names.end()) continue;
+    (name == "M_Face" ? face_materials : other_skin).push_back(name);
+  }
+  std::vector<Index> keep;
+  if (!cmd.no_clean) {
+    const std::vector<float> area = expression_area(id.neutral, lm_vertices, {face_materials, other_skin});
+    for (std::size_t v = 0; v < area.size(); ++v)
+      if (area[v] >= 0.5f) keep.push_back(static_cast<Index>(v));
+  }
+  const auto coarse_for = [&](Index w, Index h) {
+    TexelMapOptions o;
+    o.gutter = cmd.gutter;
+    o.materials = id.uv_materials;
+    return coarse_mask_from_vertices(TexelMap(id.neutral, w, h, o), keep);
+  };
+
   StagedDir staged(cmd.output, cmd.force);
   const fs::path tmp = staged.path();
+  ImageF coarse_albedo, coarse_displacement;
+  if (!cmd.no_clean) {
+    coarse_albedo = coarse_for(size, size);
+    write_image(tmp / "coarse_mask.png", coarse_albedo, PixelFormat::uint8, Overwrite::forbid);
+  }
+  // A texture cleaned against the neutral's by the coarse mask alone (no fine mask: the identity's
+  // neutral is both the raw and the clean one here). Sizes follow the neutral map's.
+  const auto clean = [&](const ImageF& raw, const ImageF& neutral_map, ImageF& coarse) {
+    if (cmd.no_clean) return raw;
+    require(raw.width == neutral_map.width && raw.height == neutral_map.height,
+            "identity " + cmd.identity + ": its neutral maps are " + std::to_string(neutral_map.width) + " x " +
+                std::to_string(neutral_map.height) + " and the transferred ones " + std::to_string(raw.width) + " x " +
+                std::to_string(raw.height) + "; pass --no-clean or give the identity square maps of one size");
+    if (coarse.empty()) coarse = coarse_for(raw.width, raw.height);
+    ImageF neutral_same = neutral_map;
+    neutral_same.color_space = raw.color_space;
+    return clean_texture(raw, neutral_same, coarse, ImageF(raw.height, raw.width, 1, ColorSpace::data, 0.0f));
+  };
   ExpressionSet set;
   set.displacement_mid_level = 0.0;
   set.displacement_scale = 1.0;
@@ -681,7 +722,7 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
                            cmd.hole_perimeter);
     if (!moved.albedo.empty()) {
       e.albedo = name + ".albedo.png";
-      write_image(tmp / e.albedo, moved.albedo, PixelFormat::uint8, Overwrite::forbid);
+      write_image(tmp / e.albedo, clean(moved.albedo, id.maps.albedo_neutral, coarse_albedo), PixelFormat::uint8, Overwrite::forbid);
     }
     if (!moved.displacement.empty()) {
       require(cmd.displacement_units == "scan" || unit_mm(model.unit) > 0,
@@ -690,7 +731,8 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
       ImageF d = moved.displacement;
       for (float& v : d.pixels) v = static_cast<float>(v * k);
       e.displacement = name + ".displacement.exr";
-      write_image(tmp / e.displacement, d, PixelFormat::float32, Overwrite::forbid);
+      write_image(tmp / e.displacement, clean(d, id.maps.displacement_neutral, coarse_displacement), PixelFormat::float32,
+                  Overwrite::forbid);
     }
     set.expressions.push_back(e);
     report.push_back({{"name", name},
@@ -718,6 +760,11 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
                              {"residual", options.residual}, {"residual_smoothness", options.residual_smoothness},
                              {"robust_scale", options.robust_scale}, {"max_distance_model_units", options.max_distance},
                              {"gaze", "eyeLook* shapes held at 0 (a scan looks ahead)"}}},
+               {"clean", cmd.no_clean ? json{{"coarse_mask", "none (--no-clean)"}}
+                                      : json{{"coarse_mask", "coarse_mask.png: furrow's expression area (the face's hockey mask and "
+                                                             "the neck, geometry/face_regions.h expression_area); outside it "
+                                                             "the textures are the neutral's"},
+                                             {"kept_vertices", keep.size()}}},
                {"expressions", report}};
   write_file_atomically(tmp / "fit_report.json", Overwrite::forbid, [&](std::ostream& o) { o << full.dump(2) << "\n"; });
   staged.commit();
@@ -798,6 +845,9 @@ void add_fit_expressions_command(CLI::App& app) {
   sub->add_option("--scan-units", cmd->scan_units, "the scans' length unit for the reported distances: mm, cm, m or unknown");
   sub->add_option("--iterations", cmd->iterations, "pose and coefficient steps (default 10)");
   sub->add_flag("--no-residual", cmd->no_residual, "stop after the expression coefficients");
+  sub->add_flag("--no-clean", cmd->no_clean,
+                "keep each transferred texture whole (default: outside furrow's expression area, the face and the neck, "
+                "it takes the neutral's)");
   sub->add_option("--max-distance", cmd->max_distance, "closest points farther than this are rejected, model units (default 1.5)");
   sub->add_option("--boundary-margin", cmd->boundary_margin,
                   "texels whose scan point lies nearer than this to the scan's open boundary are filled from the skin around, "

@@ -164,6 +164,9 @@ void validate(const ExpressionFitOptions& o) {
   require(std::isfinite(o.residual_smoothness) && o.residual_smoothness > 0, "expression fit: residual smoothness must be finite and > 0");
   require(std::isfinite(o.neutral_smoothness) && o.neutral_smoothness > 0, "expression fit: neutral smoothness must be finite and > 0");
   require(std::isfinite(o.robust_scale) && o.robust_scale >= 0, "expression fit: robust scale must be finite and >= 0");
+  require(std::isfinite(o.contour_landmark_weight) && o.contour_landmark_weight >= 0,
+          "expression fit: contour landmark weight must be finite and >= 0");
+  require(o.neutral_scan_landmarks.allFinite(), "expression fit: a neutral scan landmark is not finite");
   require(o.max_residual > 0 && !std::isnan(o.max_residual), "expression fit: max residual must be > 0");
 }
 
@@ -236,6 +239,15 @@ ExpressionFitResult fit_expression_scan(const FaceModel& model, PositionsRef neu
   require(neutral.allFinite(), "neutral: a coordinate is not finite");
   validate_scan_landmarks(model, landmark_vertices, scan_in, scan_landmarks);
   const std::size_t nl = landmark_vertices.size();
+  require(options.neutral_scan_landmarks.rows() == 0 || options.neutral_scan_landmarks.rows() == static_cast<Eigen::Index>(nl),
+          "expression fit: " + std::to_string(options.neutral_scan_landmarks.rows()) + " neutral scan landmarks for " +
+              std::to_string(nl) + " landmark vertices");
+  // Per landmark, the neutral fit's misfit (model frame): the landmarks' convention, held out.
+  MatrixX3dR convention = MatrixX3dR::Zero(static_cast<Eigen::Index>(nl), 3);
+  if (options.neutral_scan_landmarks.rows() > 0)
+    for (std::size_t l = 0; l < nl; ++l)
+      convention.row(static_cast<Eigen::Index>(l)) =
+          options.neutral_scan_landmarks.row(static_cast<Eigen::Index>(l)) - neutral.row(landmark_vertices[l]).cast<double>();
   std::vector<Index> rigid = options.rigid_landmarks;
   if (rigid.empty()) {
     if (nl == 68) {
@@ -307,7 +319,7 @@ ExpressionFitResult fit_expression_scan(const FaceModel& model, PositionsRef neu
 
   // The starting pose: the rigid landmarks on the neutral.
   {
-    const MatrixX3dR target = expression_fit_rows(neutral, landmark_vertices);
+    const MatrixX3dR target = expression_fit_rows(neutral, landmark_vertices) + convention;
     MatrixX3dR t(static_cast<Eigen::Index>(rigid.size()), 3);
     for (std::size_t k = 0; k < rigid.size(); ++k) t.row(static_cast<Eigen::Index>(k)) = target.row(rigid[k]);
     MatrixX3dR s(static_cast<Eigen::Index>(rigid.size()), 3);
@@ -352,11 +364,12 @@ ExpressionFitResult fit_expression_scan(const FaceModel& model, PositionsRef neu
       H.noalias() += weight * a.transpose() * a;
       g += weight * a.transpose() * n.dot(c - neutral.row(v).cast<double>().transpose() - f);
     };
-    const double wl = dense ? options.landmark_weight : 1.0;
     for (std::size_t l = 0; l < nl; ++l) {
       const Index v = landmark_vertices[l];
+      const double wl = (dense ? options.landmark_weight : 1.0) * (nl == 68 && l < 17 ? options.contour_landmark_weight : 1.0);
       const Eigen::Vector3d c = r.scan_landmarks.row(static_cast<Eigen::Index>(l)).transpose();
-      const Eigen::Vector3d f = (seen.row(v) - p.row(v)).cast<double>().transpose();
+      // The scan's landmark moves with the scan (omega, tau); its convention offset is the model's.
+      const Eigen::Vector3d f = (seen.row(v) - p.row(v)).cast<double>().transpose() + convention.row(static_cast<Eigen::Index>(l)).transpose();
       for (int axis = 0; axis < 3; ++axis) add_row(v, Eigen::Vector3d::Unit(axis), c, f, wl);
       rows += wl;
     }
@@ -454,8 +467,8 @@ ExpressionFitResult fit_expression_scan(const FaceModel& model, PositionsRef neu
   r.distance_neutral = distance_to(seen_of(neutral_copy, skin.normals(neutral_copy), no_residual));
   r.distance_coefficients = distance_to(seen_of(r.coefficient_positions, normals, no_residual));
   r.distance_after = distance_to(seen_of(r.coefficient_positions, normals, h));
-  r.landmarks_coefficients = point_distance(expression_fit_rows(r.coefficient_positions, landmark_vertices), r.scan_landmarks);
-  r.landmarks_after = point_distance(expression_fit_rows(r.positions, landmark_vertices), r.scan_landmarks);
+  r.landmarks_coefficients = point_distance(expression_fit_rows(r.coefficient_positions, landmark_vertices) + convention, r.scan_landmarks);
+  r.landmarks_after = point_distance(expression_fit_rows(r.positions, landmark_vertices) + convention, r.scan_landmarks);
   {
     Mesh rest = mean;
     rest.positions = neutral;

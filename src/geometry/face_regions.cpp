@@ -182,6 +182,12 @@ struct FaceLandmarks {
   double out_dir(int k) const { return at(k).x() > x_mid ? 1.0 : -1.0; }
 };
 
+const FaceRegion& named_part(const FaceRegions& r, const std::string& name) {
+  const FaceRegion* x = r.find(name);
+  if (!x) throw std::logic_error("face part " + name);
+  return *x;
+}
+
 // The region `name` of `r` (one of the names it was made with).
 FaceRegion& named(FaceRegions& r, const std::string& name) {
   for (FaceRegion& x : r.regions)
@@ -476,6 +482,27 @@ FaceRegions face_parts(const Mesh& mesh, const std::vector<Index>& ibug68, const
     }
   }
   return out;
+}
+
+std::vector<float> expression_area(const Mesh& mesh, const std::vector<Index>& ibug68, const FacePartOptions& options) {
+  const FaceRegions parts = face_parts(mesh, ibug68, options);
+  const FaceLandmarks lm(mesh, ibug68, "expression area");
+  const double D = lm.D, x_mid = lm.x_mid, m = kPartMargin * D;
+  const double half_width = std::max(std::abs(lm.at(0).x() - x_mid), std::abs(lm.at(16).x() - x_mid)) + 0.02 * D;
+  const double back = 0.5 * (lm.at(0).z() + lm.at(16).z()) - 0.15 * D;
+  const std::vector<float>& ear_r = named_part(parts, "ear_right").weight;
+  const std::vector<float>& ear_l = named_part(parts, "ear_left").weight;
+  const std::vector<float>& socket = named_part(parts, "mouth_interior").weight;
+  std::vector<float> w = named_part(parts, "neck").weight;
+  for (Index v : material_vertices(mesh, options.face_materials)) {
+    const Eigen::Vector3d p = mesh.positions.row(v).cast<double>().transpose();
+    const std::size_t i = static_cast<std::size_t>(v);
+    const double face = below(p.y(), lm.brow.at(p.x()) + 0.6 * D, m) * below(std::abs(p.x() - x_mid), half_width, m) *
+                        above(p.z(), back, m);
+    w[i] = std::max(w[i], static_cast<float>(face));
+  }
+  for (std::size_t i = 0; i < w.size(); ++i) w[i] *= 1.0f - std::max({ear_r[i], ear_l[i], socket[i]});
+  return w;
 }
 
 std::vector<int> face_part_labels(const FaceRegions& parts) {

@@ -246,13 +246,23 @@ TEST(CliFit, ExpressionScansBecomeAnExpressionListThatBuildMapsTakes) {
     landmarks.push_back((tmp / (name + ".json")).string());
     textures.push_back(jpg);
   }
+  // And the neutral scan itself, with its own (menpo) landmarks: no expression at all.
+  args.push_back(test::data_path("james-menpo3d/james.obj").string());
+  landmarks.push_back(test::data_path("james-menpo3d/james.ljson").string());
+  textures.push_back(jpg);
   args.insert(args.end(), landmarks.begin(), landmarks.end());
   args.insert(args.end(), textures.begin(), textures.end());
   test::expect_ok(test::run_furrow(args));
   const fs::path out = tmp / "expressions";
   const auto report = nlohmann::json::parse(test::read_text(out / "fit_report.json"));
   EXPECT_EQ(report["made_by"], "furrow fit-expressions");
-  ASSERT_EQ(report["expressions"].size(), 2u);
+  ASSERT_EQ(report["expressions"].size(), 3u);
+  // The neutral scan as an expression: its landmarks' convention (menpo's jaw sits lower than
+  // ICT-FaceKit's) and the neutral fit's own misfit are held out, so nothing moves.
+  const auto& itself = report["expressions"][2];
+  EXPECT_EQ(itself["name"], "james");
+  for (const auto& [shape, w] : itself["weights"].items()) EXPECT_LT(w.get<double>(), 0.05) << shape;
+  EXPECT_LT(itself["tension_sensitivity"]["mean"].get<double>(), 0.005);
   const auto& frown = report["expressions"][0];
   const auto& smile = report["expressions"][1];
   EXPECT_EQ(frown["name"], "frown");
@@ -261,8 +271,29 @@ TEST(CliFit, ExpressionScansBecomeAnExpressionListThatBuildMapsTakes) {
   EXPECT_NEAR(smile["weights"].value("mouthSmile_L", 0.0), 0.8, 0.15) << smile["weights"].dump();
   EXPECT_LT(smile["scan_to_fit"]["mean_mm"].get<double>(), smile["scan_to_neutral"]["mean_mm"].get<double>());
   EXPECT_LT(smile["tension_sensitivity"]["mean"].get<double>(), 0.02);
+  // Outside the coarse mask (furrow's expression area: the face and the neck) the textures are the
+  // neutral's, inside they are the scan's.
+  const ImageF coarse = read_image(out / "coarse_mask.png", ColorSpace::data);
+  const ImageF neutral_albedo = read_image(james / "albedo_neutral.png", ColorSpace::srgb);
+  const ImageF smile_albedo = read_image(out / "smile.albedo.png", ColorSpace::srgb);
+  ASSERT_EQ(coarse.width, neutral_albedo.width);
+  std::size_t kept = 0, outside_differs = 0, inside_differs = 0;
+  for (std::size_t p = 0; p < coarse.pixels.size(); ++p) {
+    bool differs = false;
+    for (int c = 0; c < 3; ++c) differs |= smile_albedo.pixels[3 * p + c] != neutral_albedo.pixels[3 * p + c];
+    if (coarse.pixels[p] > 0.5f) {
+      ++kept;
+      inside_differs += differs;
+    } else {
+      outside_differs += differs;
+    }
+  }
+  EXPECT_GT(kept, coarse.pixels.size() / 5);
+  EXPECT_LT(kept, coarse.pixels.size() * 9 / 10);  // the ears, the sides behind them, the mouth socket are out
+  EXPECT_EQ(outside_differs, 0u);
+  EXPECT_GT(inside_differs, kept / 4) << "the smile's own texture inside";
   const ExpressionSet set = load_expression_set(out / "expressions.json");
-  ASSERT_EQ(set.expressions.size(), 2u);
+  ASSERT_EQ(set.expressions.size(), 3u);
   EXPECT_EQ(read_obj(set.expressions[1].mesh).vertex_count(), 26719);
   EXPECT_EQ(read_image(set.expressions[1].albedo, ColorSpace::srgb).width, id.maps.albedo_neutral.width);
   test::expect_ok(test::run_furrow({"build-maps", "--neutral", james.string(), "--expressions", (out / "expressions.json").string(),

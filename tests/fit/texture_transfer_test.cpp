@@ -161,7 +161,9 @@ TEST(FitTextureTransfer, SmallHolesAreNotTheScansRim) {
       EXPECT_EQ(every[v], 0.0f) << "vertex " << v;
       ++near_hole;
     }
-    if (r > 0.01f) EXPECT_NEAR(rim[v], plain[v], 1e-5f) << "vertex " << v << ": a hole does not count as the rim";
+    if (r > 0.01f) {
+      EXPECT_NEAR(rim[v], plain[v], 1e-5f) << "vertex " << v << ": a hole does not count as the rim";
+    }
   }
   EXPECT_EQ(near_hole, 8);
   const TexelMap map(holed, 64, 64, {0, {}});

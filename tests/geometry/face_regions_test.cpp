@@ -289,6 +289,39 @@ TEST(FaceParts, EarsMouthSocketAndNeckAreWhereTheyBelong) {
   for (const std::string& n : face_part_names()) EXPECT_GT(count[n], 0) << n;
 }
 
+// The expression area (the coarse mask of cleaning): the face's landmarks and the neck in, the
+// scalp's top, the ears, the mouth socket and the back of the head out.
+TEST(FaceParts, ExpressionAreaIsTheHockeyMaskAndTheNeck) {
+  const IctParts& p = ict_parts();
+  const Mesh& m = p.f.neutral;
+  const std::vector<float> area = expression_area(m, p.f.landmarks, {{"M_Face"}, {"M_BackHead"}});
+  ASSERT_EQ(area.size(), static_cast<std::size_t>(m.vertex_count()));
+  for (int k = 17; k < 68; ++k) EXPECT_GE(area[static_cast<std::size_t>(p.f.landmarks[static_cast<std::size_t>(k)])], 0.99f) << "landmark " << k;
+  // The forehead up to 0.5 D above the brows is in; the crown is out.
+  const double D = p.parts.unit;
+  EXPECT_GE(area[static_cast<std::size_t>(p.nearest(p.f.landmark(24) + Eigen::Vector3d(0, 0.5 * D, 0)))], 0.99f);
+  Index top = 0;
+  for (Index v = 0; v < m.vertex_count(); ++v)
+    if (m.positions(v, 1) > m.positions(top, 1)) top = v;
+  EXPECT_EQ(area[static_cast<std::size_t>(top)], 0.0f) << "the crown";
+  std::map<std::string, double> kept, all;
+  Index behind = 0, behind_kept = 0;
+  for (Index v = 0; v < m.vertex_count(); ++v) {
+    const std::string n = p.of(v);
+    all[n] += 1;
+    kept[n] += area[static_cast<std::size_t>(v)] >= 0.5f ? 1 : 0;
+    if (n == "none" && m.positions(v, 2) < p.f.landmark(0).z() - 0.6 * D && m.positions(v, 1) > p.f.landmark(27).y()) {
+      ++behind;
+      behind_kept += area[static_cast<std::size_t>(v)] >= 0.5f ? 1 : 0;
+    }
+  }
+  for (const char* n : {"nose", "top_lip", "bottom_lip", "brow_right", "brow_left", "neck"}) EXPECT_EQ(kept[n], all[n]) << n;
+  for (const char* n : {"ear_right", "ear_left", "mouth_interior"}) EXPECT_LT(kept[n], 0.05 * all[n]) << n;
+  ASSERT_GT(behind, 200);
+  EXPECT_EQ(behind_kept, 0) << "the back of the head above the eyes";
+  test::expect_invalid([&] { expression_area(m, {1, 2, 3}); }, "face parts: 3 landmark vertices given");
+}
+
 TEST(FaceParts, ScaleAndBadInput) {
   const IctParts& p = ict_parts();
   Mesh scaled = p.f.neutral;

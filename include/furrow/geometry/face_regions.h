@@ -113,6 +113,22 @@ struct FacePartOptions {
 /// \throws InvalidInput as face_regions().
 FaceRegions face_parts(const Mesh& neutral, const std::vector<Index>& ibug68, const FacePartOptions& options = {});
 
+/// The area where expression wrinkles occur (docs/regions.md#expression-area): the face's "hockey
+/// mask" and the neck, furrow's own definition, the coarse mask of cleaning (texture/clean.h) and of
+/// `furrow fit-expressions`. A weight per vertex in [0, 1] (soft over 0.02 D), the largest of
+///
+/// - the face: on the face's skin, from the jaw up to 0.6 D above the brow line B(x); across, within
+///   0.02 D outside the jaw contour's ends (landmarks 0, 16) from the midline; in depth, in front of
+///   0.15 D behind those ends;
+/// - the neck part of face_parts();
+///
+/// times one minus the ears' and the mouth socket's weights (face_parts()).
+///
+/// So the scalp, the ears, the back of the head and the inside of the mouth are out: there an
+/// expression scan's texture (hair, the backdrop, the teeth) is not expression.
+/// \throws InvalidInput as face_parts().
+std::vector<float> expression_area(const Mesh& neutral, const std::vector<Index>& ibug68, const FacePartOptions& options = {});
+
 /// Per vertex, the index into `parts.regions` of the part with the largest weight when that weight
 /// is at least 0.5 (the earlier part on a tie), else -1.
 std::vector<int> face_part_labels(const FaceRegions& parts);
