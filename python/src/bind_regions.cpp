@@ -50,6 +50,22 @@ void bind_regions(py::module_& m) {
       "The face's parts for segmentation (docs/regions.md#parts): ({name: float32 (V,) weight}, int32 (V,) label), "
       "the label an index into the names in order (face_part_names()) or -1. ICT-FaceKit: face_materials=['M_Face'], "
       "other_skin_materials=['M_BackHead'].");
+  m.def(
+      "expression_area",
+      [](const Mesh& neutral, py::handle ibug68, std::vector<std::string> face_materials,
+         std::vector<std::string> other_skin_materials) {
+        FacePartOptions o;
+        o.face_materials = std::move(face_materials);
+        o.other_skin_materials = std::move(other_skin_materials);
+        const std::vector<float> w = expression_area(neutral, index_vector(ibug68, "ibug68"), o);
+        py::array_t<float> a(static_cast<py::ssize_t>(w.size()));
+        std::copy(w.begin(), w.end(), a.mutable_data());
+        return a;
+      },
+      py::arg("neutral"), py::arg("ibug68"), py::arg("face_materials") = std::vector<std::string>{},
+      py::arg("other_skin_materials") = std::vector<std::string>{},
+      "furrow's coarse mask (docs/regions.md#expression-area): float32 (V,) weight of the face's hockey mask and the "
+      "neck, where expression wrinkles occur. ICT-FaceKit: face_materials=['M_Face'], other_skin_materials=['M_BackHead'].");
   m.def("face_part_names", &face_part_names, "The face parts' names, in order.");
 }
 
