@@ -7,10 +7,12 @@
 /// corresponding points.
 ///
 /// 1. Pose: a rigid motion (the neutral fit's scale kept when given) from the landmarks that
-///    expressions move least (the nose and the eye corners), later refined by the dense fit.
-/// 2. Expression coefficients: box-constrained least squares (0 <= w_j <= 1, a small ridge) on the
-///    landmarks alone for the first `landmark_iterations`, then on landmarks and point-to-plane closest
-///    points of the skin, alternating with the pose.
+///    expressions move least (the nose and the eye corners) to start.
+/// 2. Expression coefficients and pose together: per iteration one box-constrained least-squares
+///    step (0 <= w_j <= 1, a small ridge) in the weights and a small rotation and translation of the
+///    scan, on the landmarks alone for the first `landmark_iterations`, then on landmarks and robustly
+///    weighted point-to-plane closest points of the skin. The neutral fit's own misfit of its scan
+///    (`neutral_offsets`) and of its landmarks (`neutral_scan_landmarks`) is held out.
 /// 3. Residual: one offset per skin vertex along its normal, found by least squares on point-to-plane
 ///    distances with a membrane term over the mesh's edges. An offset along the normal cannot move a
 ///    vertex across the skin, so the residual changes no correspondence: tangential sliding is ruled
