@@ -329,7 +329,6 @@ void run_fit(const FitCommand& cmd) {
   // Texture transfer into the model's layout.
   Mesh fitted = model.mean();
   fitted.positions = r.positions;
-  const SurfaceQuery scan_query(r.scan);
   const TransferredMaps moved = transfer_scan_maps(fitted, r.scan, r.scan_landmarks, scan_maps, cmd.texture_size, cmd.gutter,
                                                    cmd.max_distance, cmd.boundary_margin, cmd.hole_perimeter);
   const TexelProjection& proj = moved.projection;
@@ -444,6 +443,7 @@ void run_fit(const FitCommand& cmd) {
   }
   if (cmd.previews) {
     fs::create_directories(tmp / "previews");
+    const SurfaceQuery scan_query(r.scan);
     PreviewOptions po;
     po.width = po.height = 512;
     po.faces_last = model.mean().face_count();

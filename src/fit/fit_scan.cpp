@@ -57,29 +57,40 @@ DistanceStats distance_stats(const std::vector<double>& d) {
 namespace {
 
 Mesh submesh_of(const Mesh& mesh, const std::vector<bool>& use, std::vector<Index>& vertices) {
-  std::vector<Index> map(mesh.vertex_count(), -1);
+  std::vector<std::uint8_t> faces(use.begin(), use.end());
+  require(std::find(faces.begin(), faces.end(), 1) != faces.end(), "no face of the model's mesh has the materials asked for");
+  return submesh(mesh, faces, vertices);
+}
+
+}  // namespace
+
+Mesh submesh(const Mesh& mesh, const std::vector<std::uint8_t>& faces, std::vector<Index>& vertices) {
+  require(faces.size() == static_cast<std::size_t>(mesh.face_count()),
+          "submesh: " + std::to_string(faces.size()) + " face flags for a mesh of " + std::to_string(mesh.face_count()) + " faces");
+  std::vector<Index> map(static_cast<std::size_t>(mesh.vertex_count()), -1);
   vertices.clear();
   Mesh out;
   out.face_offsets = {0};
+  out.uvs = mesh.uvs;
+  out.material_names = mesh.material_names;
   for (Index f = 0; f < mesh.face_count(); ++f) {
-    if (!use[f]) continue;
+    if (!faces[static_cast<std::size_t>(f)]) continue;
     for (Index c = mesh.face_offsets[f]; c < mesh.face_offsets[f + 1]; ++c) {
       const Index v = mesh.face_vertices[c];
-      if (map[v] < 0) {
-        map[v] = static_cast<Index>(vertices.size());
+      if (map[static_cast<std::size_t>(v)] < 0) {
+        map[static_cast<std::size_t>(v)] = static_cast<Index>(vertices.size());
         vertices.push_back(v);
       }
-      out.face_vertices.push_back(map[v]);
+      out.face_vertices.push_back(map[static_cast<std::size_t>(v)]);
+      if (mesh.has_uvs()) out.face_uvs.push_back(mesh.face_uvs[c]);
     }
     out.face_offsets.push_back(static_cast<Index>(out.face_vertices.size()));
+    if (!mesh.face_materials.empty()) out.face_materials.push_back(mesh.face_materials[f]);
   }
-  require(!vertices.empty(), "no face of the model's mesh has the materials asked for");
   out.positions.resize(static_cast<Eigen::Index>(vertices.size()), 3);
   for (std::size_t k = 0; k < vertices.size(); ++k) out.positions.row(static_cast<Eigen::Index>(k)) = mesh.positions.row(vertices[k]);
   return out;
 }
-
-}  // namespace
 
 // The rigid parts (connected components of the faces of `materials`, their unfitted vertices) each move
 // by one translation: the mean ICP displacement of the fitted landmark vertices within 10 % of the

@@ -1,4 +1,5 @@
 #include <furrow/core/error.h>
+#include <furrow/fit/fit_scan.h>
 #include <furrow/fit/surface_query.h>
 #include <furrow/fit/synthetic_scan.h>
 #include <furrow/geometry/normals.h>
@@ -181,27 +182,11 @@ SensorNoiseResult perturb_like_a_sensor(const Mesh& mesh, const SensorNoiseOptio
   }
   r.removed_area_fraction = total > 0 ? removed_area / total : 0.0;
 
-  std::vector<Index> new_index(static_cast<std::size_t>(mesh.vertex_count()), -1);
-  Mesh& out = r.mesh;
-  out.uvs = mesh.uvs;
-  out.material_names = mesh.material_names;
-  for (Index f = 0; f < nf; ++f) {
-    if (removed[static_cast<std::size_t>(f)]) continue;
-    for (Index k = mesh.face_offsets[f]; k < mesh.face_offsets[f + 1]; ++k) {
-      const Index v = mesh.face_vertices[k];
-      if (new_index[static_cast<std::size_t>(v)] < 0) {
-        new_index[static_cast<std::size_t>(v)] = static_cast<Index>(r.kept_vertices.size());
-        r.kept_vertices.push_back(v);
-      }
-      out.face_vertices.push_back(new_index[static_cast<std::size_t>(v)]);
-      if (mesh.has_uvs()) out.face_uvs.push_back(mesh.face_uvs[k]);
-    }
-    out.face_offsets.push_back(static_cast<Index>(out.face_vertices.size()));
-    if (!mesh.face_materials.empty()) out.face_materials.push_back(mesh.face_materials[f]);
-  }
-  require(out.face_count() > 0, "sensor noise: the holes removed every face");
-  out.positions.resize(static_cast<Eigen::Index>(r.kept_vertices.size()), 3);
-  for (std::size_t k = 0; k < r.kept_vertices.size(); ++k) out.positions.row(static_cast<Eigen::Index>(k)) = p.row(r.kept_vertices[k]);
+  std::vector<std::uint8_t> kept(static_cast<std::size_t>(nf));
+  for (std::size_t f = 0; f < kept.size(); ++f) kept[f] = removed[f] ? 0 : 1;
+  require(std::find(kept.begin(), kept.end(), 1) != kept.end(), "sensor noise: the holes removed every face");
+  r.mesh = submesh(mesh, kept, r.kept_vertices);
+  for (std::size_t k = 0; k < r.kept_vertices.size(); ++k) r.mesh.positions.row(static_cast<Eigen::Index>(k)) = p.row(r.kept_vertices[k]);
   return r;
 }
 

@@ -128,6 +128,11 @@ private:
 /// Distances between corresponding rows of `a` and `b` (#L x 3).
 DistanceStats point_distance(const MatrixX3dR& a, const MatrixX3dR& b);
 
+/// The faces flagged in `faces` (#F, 1 = keep) as a mesh over the vertices they use, in order of first
+/// use; their UVs and materials come along. `vertices` receives each new vertex's index in `mesh`.
+/// \throws InvalidInput if `faces` has another length than the mesh's faces.
+Mesh submesh(const Mesh& mesh, const std::vector<std::uint8_t>& faces, std::vector<Index>& vertices);
+
 /// Faces [first, last) of `mesh` (both 0 = all) as a mesh over the vertices they use.
 /// \throws InvalidInput on a range outside the mesh.
 Mesh submesh_by_faces(const Mesh& mesh, Index first, Index last, std::vector<Index>& vertices);
