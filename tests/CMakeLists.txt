@@ -96,6 +96,11 @@ if(NOT FURROW_SANITIZE)
 furrow_add_test(cli_fit_tests apps/cli_fit_test.cpp)
 target_link_libraries(cli_fit_tests PRIVATE furrow_fit furrow_model furrow_texture)
 add_dependencies(cli_fit_tests furrow)
+# `furrow build-identity` and `make-synthetic-scans`: the chain, killed and resumed
+furrow_add_test(cli_build_identity_tests apps/cli_build_identity_test.cpp)
+target_link_libraries(cli_build_identity_tests PRIVATE furrow_io)
+target_compile_definitions(cli_build_identity_tests PRIVATE FURROW_CLI="$<TARGET_FILE:furrow>")
+add_dependencies(cli_build_identity_tests furrow)
 furrow_add_test(cli_render_tests apps/cli_render_test.cpp)
 add_dependencies(cli_render_tests furrow)
 target_compile_definitions(cli_render_tests PRIVATE

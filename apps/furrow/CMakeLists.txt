@@ -14,6 +14,7 @@ add_executable(furrow
   subdivide_command.cpp
   render_command.cpp
   fit_command.cpp
+  build_identity_command.cpp
   dataset_command.cpp
   visibility_command.cpp)
 target_link_libraries(furrow PRIVATE furrow_core furrow_geometry furrow_io furrow_render furrow_texture furrow_eval furrow_detect furrow_model furrow_fit furrow_dataset CLI11::CLI11 nlohmann_json::nlohmann_json)

@@ -15,6 +15,10 @@ void add_procedural_command(CLI::App& app);
 void add_subdivide_command(CLI::App& app);
 void add_fit_command(CLI::App& app);
 void add_fit_expressions_command(CLI::App& app);
+/// `furrow make-synthetic-scans`: labelled synthetic expression scans of a fitted identity.
+void add_synthetic_scans_command(CLI::App& app);
+/// `furrow build-identity`: fit, fit-expressions and build-maps as one resumable run.
+void add_build_identity_command(CLI::App& app);
 void add_render_command(CLI::App& app);
 /// `furrow dataset` and `furrow check`.
 void add_dataset_commands(CLI::App& app);

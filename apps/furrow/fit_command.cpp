@@ -9,6 +9,7 @@
 #include <furrow/fit/expression_fit.h>
 #include <furrow/fit/fit_scan.h>
 #include <furrow/fit/scan_landmarks.h>
+#include <furrow/fit/synthetic_scan.h>
 #include <furrow/fit/texture_transfer.h>
 #include <furrow/geometry/face_regions.h>
 #include <furrow/geometry/tension.h>
@@ -18,6 +19,7 @@
 #include <furrow/io/identity.h>
 #include <furrow/io/image_io.h>
 #include <furrow/io/obj.h>
+#include <furrow/model/sampling.h>
 #include <furrow/render/preview.h>
 #include <furrow/texture/clean.h>
 #include <furrow/texture/texel_map.h>
@@ -156,6 +158,56 @@ ColorsF albedo_colors(const Mesh& mesh, const ImageF& albedo) {
   return c;
 }
 
+// Preview settings for a fit of the model's topology: the skin and eyes (faces before the teeth)
+// drawn, framed on the narrow face (ICT-FaceKit's faces 0:6560) when the skin is there.
+PreviewOptions skin_preview_options(const Mesh& fitted) {
+  PreviewOptions po;
+  po.width = po.height = 512;
+  Index skin_last = 0;
+  for (Index f = 0; f < fitted.face_count(); ++f) {
+    const std::string& m = fitted.face_materials.empty() ? std::string() : fitted.material_names[fitted.face_materials[f]];
+    if (m == "M_Face" || m == "M_BackHead") skin_last = f + 1;
+  }
+  po.faces_last = skin_last > 0 ? skin_last : fitted.face_count();
+  po.fit_first = 0;
+  po.fit_last = skin_last > 0 ? std::min<Index>(6560, skin_last) : 0;
+  return po;
+}
+
+// The frontal render dlib saw, with its 68 detections as green squares.
+Image8 detections_picture(const ScanLandmarks& detected) {
+  Image8 img = detected.render.image;
+  for (Eigen::Index l = 0; l < detected.pixels.rows(); ++l) {
+    const int cx = static_cast<int>(std::lround(detected.pixels(l, 0))), cy = static_cast<int>(std::lround(detected.pixels(l, 1)));
+    for (int dy = -2; dy <= 2; ++dy) {
+      for (int dx = -2; dx <= 2; ++dx) {
+        const int x = cx + dx, y = cy + dy;
+        if (x < 0 || y < 0 || x >= img.width || y >= img.height) continue;
+        img.at(y, x, 0) = 0;
+        img.at(y, x, 1) = 255;
+        img.at(y, x, 2) = 0;
+      }
+    }
+  }
+  return img;
+}
+
+// Landmarks detected on a textured scan: dlib on a frontal orthographic render, lifted by ray casts.
+ScanLandmarks detect_landmarks_on(const Mesh& scan, const ImageF& texture, int size) {
+  const Mesh welded = weld_by_position(scan).mesh;
+  const SurfaceQuery q(welded);
+  ScanLandmarkOptions lo;
+  lo.render.size = size;
+  return detect_scan_landmarks(welded, q, texture, lo);
+}
+
+json detection_json(const ScanLandmarks& detected, int size) {
+  return {{"kind", "detected"},
+          {"detector", "dlib HOG face detector + 68-point shape predictor"},
+          {"render", {{"view", "orthographic along -Z, +Y up"}, {"size", size}}},
+          {"detector_score", detected.detector_score}};
+}
+
 // A scan's maps as read for fitting: albedo (sRGB) and displacement heights in the scan's units
 // ((value - mid level) x scale), flipped in V when asked. Either may be empty.
 struct ScanMaps {
@@ -291,15 +343,9 @@ void run_fit(const FitCommand& cmd) {
   json landmark_source;
   ScanLandmarks detected;
   if (cmd.detect_landmarks) {
-    const SurfaceQuery q(weld_by_position(scan).mesh);
-    ScanLandmarkOptions lo;
-    lo.render.size = cmd.detect_size;
-    detected = detect_scan_landmarks(weld_by_position(scan).mesh, q, texture, lo);
+    detected = detect_landmarks_on(scan, texture, cmd.detect_size);
     scan_landmarks = detected.points;
-    landmark_source = {{"kind", "detected"},
-                       {"detector", "dlib HOG face detector + 68-point shape predictor"},
-                       {"render", {{"view", "orthographic along -Z, +Y up"}, {"size", cmd.detect_size}}},
-                       {"detector_score", detected.detector_score}};
+    landmark_source = detection_json(detected, cmd.detect_size);
     say("detected 68 landmarks on a frontal render (score " + std::to_string(detected.detector_score) + ")");
   } else {
     landmark_source = {{"kind", "file"}, {"file", fs::absolute(cmd.landmarks).lexically_normal().string()}};
@@ -433,32 +479,16 @@ void run_fit(const FitCommand& cmd) {
   StagedDir staged(cmd.output, cmd.force);
   const fs::path tmp = staged.path();
   write_file_atomically(tmp / "neutral.obj", Overwrite::forbid, [&](std::ostream& o) { write_obj(o, fitted); });
+  // The manifest names the mesh relative to the directory (write_identity), so the directory can move.
   write_identity(tmp, id, tmp / "neutral.obj", tmp / "neutral.obj", Overwrite::allow);
-  {
-    // The manifest names the mesh relative to the directory, so the directory can move.
-    json m = json::parse(read_text_file(tmp / "identity.json", "identity.json"));
-    m["neutral_mesh"] = "neutral.obj";
-    m["uv_mesh"] = "neutral.obj";
-    write_file_atomically(tmp / "identity.json", Overwrite::allow, [&](std::ostream& o) { o << m.dump(2) << "\n"; });
-  }
   if (cmd.previews) {
     fs::create_directories(tmp / "previews");
     const SurfaceQuery scan_query(r.scan);
-    PreviewOptions po;
-    po.width = po.height = 512;
-    po.faces_last = model.mean().face_count();
     Mesh scan_view = r.scan;
     const ColorsF grey = ColorsF::Constant(scan_view.vertex_count(), 3, 0.7f);
     write_image(tmp / "previews" / "scan.png", render_preview(scan_view, scan_view.positions, grey, {512, 512}), Overwrite::forbid);
     // The skin and eyes (faces before the teeth), coloured by distance to the scan (0 .. 5 mm).
-    Index skin_last = 0;
-    for (Index f = 0; f < fitted.face_count(); ++f) {
-      const std::string& m = fitted.face_materials.empty() ? std::string() : fitted.material_names[fitted.face_materials[f]];
-      if (m == "M_Face" || m == "M_BackHead") skin_last = f + 1;
-    }
-    po.faces_last = skin_last > 0 ? skin_last : fitted.face_count();
-    po.fit_first = 0;
-    po.fit_last = skin_last > 0 ? std::min<Index>(6560, skin_last) : 0;
+    PreviewOptions po = skin_preview_options(fitted);
     write_image(tmp / "previews" / "before.png",
                 render_preview(fitted, r.aligned_mean, distance_colors(r.aligned_mean, scan_query, to_mm, 5.0), po), Overwrite::forbid);
     write_image(tmp / "previews" / "identity.png",
@@ -493,20 +523,7 @@ void run_fit(const FitCommand& cmd) {
                   render_preview(fitted, posed, tension_colors(t.w_stretch, t.w_compress), po), Overwrite::forbid);
     }
     if (cmd.detect_landmarks) {
-      Image8 img = detected.render.image;
-      for (Eigen::Index l = 0; l < detected.pixels.rows(); ++l) {
-        const int cx = static_cast<int>(std::lround(detected.pixels(l, 0))), cy = static_cast<int>(std::lround(detected.pixels(l, 1)));
-        for (int dy = -2; dy <= 2; ++dy) {
-          for (int dx = -2; dx <= 2; ++dx) {
-            const int x = cx + dx, y = cy + dy;
-            if (x < 0 || y < 0 || x >= img.width || y >= img.height) continue;
-            img.at(y, x, 0) = 0;
-            img.at(y, x, 1) = 255;
-            img.at(y, x, 2) = 0;
-          }
-        }
-      }
-      write_image(tmp / "previews" / "detected_landmarks.png", img, Overwrite::forbid);
+      write_image(tmp / "previews" / "detected_landmarks.png", detections_picture(detected), Overwrite::forbid);
     }
     say("wrote previews");
   }
@@ -529,10 +546,14 @@ struct FitExpressionsCommand {
   std::string displacement_units = "scan", scan_units = "unknown";
   double displacement_mid_level = 0.5, displacement_scale = 1.0, max_distance = 1.5, boundary_margin = 2.0;
   double hole_perimeter = 10.0;
-  bool flip_texture_v = false, no_residual = false, no_neutral_offsets = false, no_clean = false, force = false, quiet = false;
-  int iterations = 10;
+  bool flip_texture_v = false, no_residual = false, no_neutral_offsets = false, no_clean = false, previews = false, force = false,
+       quiet = false;
+  int iterations = 10, detect_size = 640;
   Index gutter = 4;
 };
+
+// The word that stands for a landmark file in fit-expressions' --landmarks: detect them on that scan.
+constexpr const char* kDetect = "detect";
 
 Similarity similarity_from_json(const json& j, const std::string& where) {
   require(j.is_object() && j.contains("scale") && j.contains("rotation") && j.contains("translation"),
@@ -560,6 +581,47 @@ json weights_json(const FaceModel& model, const VectorXf& w) {
   return out;
 }
 
+// Pictures of one expression fit (512 px, frontal): the scan in the model's frame, the fit coloured by
+// its distance to the scan (0 .. 5 mm), its tension against the neutral (add-on defaults: red
+// compression, green expansion) and, when the scan had one, its cleaned albedo on the fit.
+void write_expression_previews(const fs::path& dir, const std::string& name, const Mesh& fitted, PositionsRef neutral,
+                               const ExpressionFitResult& r, const ImageF& albedo, double to_mm) {
+  const ColorsF grey = ColorsF::Constant(r.scan.vertex_count(), 3, 0.7f);
+  PreviewOptions so;
+  so.width = so.height = 512;
+  write_image(dir / (name + ".scan.png"), render_preview(r.scan, r.scan.positions, grey, so), Overwrite::forbid);
+  PreviewOptions po = skin_preview_options(fitted);
+  const SurfaceQuery scan_query(r.scan);
+  write_image(dir / (name + ".fit.png"), render_preview(fitted, r.positions, distance_colors(r.positions, scan_query, to_mm, 5.0), po),
+              Overwrite::forbid);
+  Mesh rest = fitted;
+  rest.positions = neutral;
+  // Full colour at the 99th percentile of the weights over the drawn faces' vertices (add-on defaults
+  // give weights of a few hundredths: build-maps' calibration scales them).
+  const TensionResult t = TensionEvaluator(rest).evaluate(r.positions);
+  std::vector<float> w;
+  std::vector<char> drawn(static_cast<std::size_t>(fitted.vertex_count()), 0);
+  for (Index f = po.fit_first; f < (po.fit_last > 0 ? po.fit_last : fitted.face_count()); ++f) {
+    for (Index k = fitted.face_offsets[f]; k < fitted.face_offsets[f + 1]; ++k) drawn[static_cast<std::size_t>(fitted.face_vertices[k])] = 1;
+  }
+  for (Index v = 0; v < fitted.vertex_count(); ++v) {
+    if (drawn[static_cast<std::size_t>(v)]) w.push_back(std::max(t.w_stretch[v], t.w_compress[v]));
+  }
+  float scale = 1;
+  if (!w.empty()) {
+    std::nth_element(w.begin(), w.begin() + static_cast<std::ptrdiff_t>(0.99 * double(w.size() - 1)), w.end());
+    const float p99 = w[static_cast<std::size_t>(0.99 * double(w.size() - 1))];
+    if (p99 > 0) scale = 1.0f / p99;
+  }
+  po.specular = 0.15f;
+  const VectorXf ws = (t.w_stretch * scale).cwiseMin(1.0f), wc = (t.w_compress * scale).cwiseMin(1.0f);
+  write_image(dir / (name + ".tension.png"), render_preview(fitted, r.positions, tension_colors(ws, wc), po), Overwrite::forbid);
+  if (!albedo.empty()) {
+    po.specular = 0.05f;
+    write_image(dir / (name + ".albedo.png"), render_preview(fitted, r.positions, albedo_colors(fitted, albedo), po), Overwrite::forbid);
+  }
+}
+
 void run_fit_expressions(const FitExpressionsCommand& cmd) {
   const auto start = std::chrono::steady_clock::now();
   auto say = [&](const std::string& what) {
@@ -579,12 +641,35 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
           "--names gives " + std::to_string(cmd.names.size()) + " names for " + std::to_string(n) + " scans");
   require(cmd.iterations >= 1 && cmd.iterations <= 100, "--iterations must be 1 to 100");
   require(cmd.gutter >= 0 && cmd.gutter <= 64, "--gutter must be 0 to 64");
+  require(cmd.detect_size >= 128 && cmd.detect_size <= 4096, "--detect-size must be 128 to 4096");
   require(std::isfinite(cmd.displacement_scale) && cmd.displacement_scale != 0, "--displacement-scale must be finite and not 0");
   require(std::isfinite(cmd.displacement_mid_level), "--displacement-mid-level must be finite");
   require(cmd.max_distance > 0 && std::isfinite(cmd.max_distance), "--max-distance must be > 0");
   require(cmd.boundary_margin >= 0 && std::isfinite(cmd.boundary_margin), "--boundary-margin must be >= 0");
   require(cmd.hole_perimeter >= 0 && std::isfinite(cmd.hole_perimeter), "--hole-perimeter must be >= 0");
   require(cmd.displacement_units == "scan" || unit_mm(cmd.displacement_units) > 0, "--displacement-units must be scan, mm, cm or m");
+  // Every input file before any work: a missing fifth landmark file costs nothing.
+  std::vector<MatrixX3dR> file_landmarks(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::error_code ec;
+    require(fs::is_regular_file(cmd.scans[i], ec), "scan " + cmd.scans[i] + " does not exist or is not a file");
+    if (!cmd.textures.empty()) {
+      require(fs::is_regular_file(cmd.textures[i], ec), "texture " + cmd.textures[i] + " (of scan " + cmd.scans[i] +
+                                                            ") does not exist or is not a file");
+    }
+    if (!cmd.displacements.empty()) {
+      require(fs::is_regular_file(cmd.displacements[i], ec), "displacement " + cmd.displacements[i] + " (of scan " + cmd.scans[i] +
+                                                                 ") does not exist or is not a file");
+    }
+    if (cmd.landmarks[i] == kDetect) {
+      require(!cmd.textures.empty(), std::string("--landmarks ") + kDetect + " (scan " + cmd.scans[i] +
+                                         ") renders the scan with its texture: pass --textures");
+      continue;
+    }
+    file_landmarks[i] = parse_scan_landmarks(read_text_file(cmd.landmarks[i], "landmarks"), "landmarks " + cmd.landmarks[i]);
+    require(file_landmarks[i].rows() == 68, "landmarks: expected 68 points (iBUG order), found " +
+                                                std::to_string(file_landmarks[i].rows()) + " in " + cmd.landmarks[i]);
+  }
   require(cmd.scan_units == "unknown" || unit_mm(cmd.scan_units) > 0, "--scan-units must be mm, cm, m or unknown");
   std::vector<std::string> names = cmd.names;
   if (names.empty()) {
@@ -683,6 +768,20 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
     coarse_albedo = coarse_for(size, size);
     write_image(tmp / "coarse_mask.png", coarse_albedo, PixelFormat::uint8, Overwrite::forbid);
   }
+  if (cmd.previews) {
+    fs::create_directories(tmp / "previews");
+    // The coarse mask on the neutral: its albedo where the expressions' textures are kept, grey where
+    // they take the neutral's.
+    ColorsF c = albedo_colors(id.neutral, id.maps.albedo_neutral);
+    std::vector<char> kept(static_cast<std::size_t>(id.neutral.vertex_count()), cmd.no_clean ? 1 : 0);
+    for (Index v : keep) kept[static_cast<std::size_t>(v)] = 1;
+    for (Index v = 0; v < id.neutral.vertex_count(); ++v) {
+      if (!kept[static_cast<std::size_t>(v)]) c.row(v) << 0.25f, 0.25f, 0.3f;
+    }
+    PreviewOptions po = skin_preview_options(id.neutral);
+    po.specular = 0.05f;
+    write_image(tmp / "previews" / "coarse_mask.png", render_preview(id.neutral, id.neutral.positions, c, po), Overwrite::forbid);
+  }
   // A texture cleaned against the neutral's by the coarse mask alone (no fine mask: the identity's
   // neutral is both the raw and the clean one here). Sizes follow the neutral map's.
   const auto clean = [&](const ImageF& raw, const ImageF& neutral_map, ImageF& coarse) {
@@ -705,11 +804,18 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
     const Mesh scan = read_mesh(cmd.scans[i]);
     require(scan.face_count() > 0, "scan " + cmd.scans[i] + " has no faces (a scan to fit needs a surface)");
     validate(scan, "scan " + cmd.scans[i]);
-    const MatrixX3dR lm = parse_scan_landmarks(read_text_file(cmd.landmarks[i], "landmarks"), "landmarks " + cmd.landmarks[i]);
-    require(lm.rows() == 68, "landmarks: expected 68 points (iBUG order), found " + std::to_string(lm.rows()) + " in " + cmd.landmarks[i]);
     const ScanMaps maps = read_scan_maps(scan, cmd.scans[i], cmd.textures.empty() ? "" : cmd.textures[i],
                                          cmd.displacements.empty() ? "" : cmd.displacements[i], cmd.displacement_mid_level,
                                          cmd.displacement_scale, cmd.flip_texture_v);
+    MatrixX3dR lm = file_landmarks[i];
+    json landmark_source = {{"kind", "file"}, {"file", fs::absolute(cmd.landmarks[i]).lexically_normal().string()}};
+    ScanLandmarks detected;
+    if (cmd.landmarks[i] == kDetect) {
+      detected = detect_landmarks_on(scan, maps.texture, cmd.detect_size);
+      lm = detected.points;
+      landmark_source = detection_json(detected, cmd.detect_size);
+      say("detected 68 landmarks on " + name + " (score " + std::to_string(detected.detector_score) + ")");
+    }
     const ExpressionFitResult r = fit_expression_scan(model, id.neutral.positions, lm_vertices, scan, lm, options);
     Mesh fitted = id.neutral;
     fitted.positions = r.positions;
@@ -720,9 +826,11 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
     const TransferredMaps moved =
         transfer_scan_maps(fitted, r.scan, r.scan_landmarks, maps, size, cmd.gutter, cmd.max_distance, cmd.boundary_margin,
                            cmd.hole_perimeter);
+    ImageF albedo;
     if (!moved.albedo.empty()) {
+      albedo = clean(moved.albedo, id.maps.albedo_neutral, coarse_albedo);
       e.albedo = name + ".albedo.png";
-      write_image(tmp / e.albedo, clean(moved.albedo, id.maps.albedo_neutral, coarse_albedo), PixelFormat::uint8, Overwrite::forbid);
+      write_image(tmp / e.albedo, albedo, PixelFormat::uint8, Overwrite::forbid);
     }
     if (!moved.displacement.empty()) {
       require(cmd.displacement_units == "scan" || unit_mm(model.unit) > 0,
@@ -734,9 +842,16 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
       write_image(tmp / e.displacement, clean(d, id.maps.displacement_neutral, coarse_displacement), PixelFormat::float32,
                   Overwrite::forbid);
     }
+    if (cmd.previews) {
+      write_expression_previews(tmp / "previews", name, fitted, id.neutral.positions, r, albedo, to_mm);
+      if (cmd.landmarks[i] == kDetect) {
+        write_image(tmp / "previews" / (name + ".detected_landmarks.png"), detections_picture(detected), Overwrite::forbid);
+      }
+    }
     set.expressions.push_back(e);
     report.push_back({{"name", name},
                       {"scan", fs::absolute(cmd.scans[i]).lexically_normal().string()},
+                      {"landmarks", landmark_source},
                       {"weights", weights_json(model, r.expression)},
                       {"scan_to_neutral", stats_json(r.distance_neutral, to_mm)},
                       {"scan_to_coefficients", stats_json(r.distance_coefficients, to_mm)},
@@ -766,11 +881,213 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
                                                              "the textures are the neutral's"},
                                              {"kept_vertices", keep.size()}}},
                {"expressions", report}};
+  if (cmd.previews) {
+    full["previews"] = {{"folder", "previews"},
+                        {"per_expression", {"NAME.scan.png", "NAME.fit.png (distance to the scan, 0 blue .. 5 mm red)",
+                                            "NAME.tension.png (against the neutral, add-on defaults: red compression, green expansion; full colour at the "
+                                            "99th percentile of the weights over the face)",
+                                            "NAME.albedo.png (the cleaned albedo on the fit)", "NAME.detected_landmarks.png (detected only)"}},
+                        {"coarse_mask", "coarse_mask.png (the neutral's albedo where expression textures are kept, dark where not)"}};
+  }
   write_file_atomically(tmp / "fit_report.json", Overwrite::forbid, [&](std::ostream& o) { o << full.dump(2) << "\n"; });
   staged.commit();
   if (!cmd.quiet) {
     std::cout << "fitted " << n << " expression scan" << (n == 1 ? "" : "s") << " of " << cmd.identity << "; wrote "
               << (fs::path(cmd.output) / "expressions.json").string() << " and fit_report.json\n";
+  }
+}
+
+// furrow make-synthetic-scans: labelled synthetic expression scans of an identity made by furrow fit
+// (fit/synthetic_scan.h): its raw scan's own mesh carried by model expressions, known wrinkles
+// painted into its texture, perturbed like a sensor, in the scanner's frame, with landmarks.
+struct SyntheticScansCommand {
+  std::string identity, model, scan, texture, output;
+  std::vector<std::string> expressions;
+  double noise_mm = 0.2, hole_fraction = 0.02, hole_radius_mm = 2.0, bumps_mm = 0.0, turn_degrees = 4.0, landmark_noise_mm = 0.5;
+  std::uint64_t seed = 1;
+  bool no_paint = false, force = false, quiet = false;
+};
+
+// "NAME=shape[:w]+shape[:w]..." as a name and the model's weights.
+std::pair<std::string, VectorXf> parse_pose(const FaceModel& model, const std::string& spec) {
+  const std::size_t eq = spec.find('=');
+  require(eq != std::string::npos && eq > 0 && eq + 1 < spec.size(),
+          "--expressions '" + spec + "': expected NAME=shape[:weight]+shape[:weight]...");
+  const std::string name = spec.substr(0, eq);
+  require(name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-") == std::string::npos,
+          "--expressions '" + spec + "': the name " + name + " must be letters, digits, '_' or '-' (it names files)");
+  VectorXf w = VectorXf::Zero(model.expression_count());
+  std::stringstream ss(spec.substr(eq + 1));
+  for (std::string item; std::getline(ss, item, '+');) {
+    const std::size_t colon = item.find(':');
+    const std::string shape = item.substr(0, colon);
+    double weight = 1.0;
+    if (colon != std::string::npos) {
+      std::size_t used = 0;
+      try {
+        weight = std::stod(item.substr(colon + 1), &used);
+      } catch (const std::logic_error&) {
+        used = 0;
+      }
+      require(used > 0 && used == item.size() - colon - 1 && weight >= 0 && weight <= 1,
+              "--expressions '" + spec + "': the weight of " + shape + " must be a number in [0, 1]");
+    }
+    const Index k = model.find_expression(shape);
+    require(k >= 0, "--expressions '" + spec + "': the model has no expression " + shape);
+    w[k] += static_cast<float>(weight);
+  }
+  return {name, w};
+}
+
+void run_synthetic_scans(const SyntheticScansCommand& cmd) {
+  require(!cmd.expressions.empty(), "--expressions names no pose");
+  require(std::isfinite(cmd.noise_mm) && cmd.noise_mm >= 0, "--noise-mm must be >= 0");
+  require(std::isfinite(cmd.hole_fraction) && cmd.hole_fraction >= 0 && cmd.hole_fraction <= 0.5, "--hole-fraction must be in [0, 0.5]");
+  require(std::isfinite(cmd.hole_radius_mm) && cmd.hole_radius_mm > 0, "--hole-radius-mm must be > 0");
+  require(std::isfinite(cmd.bumps_mm) && cmd.bumps_mm >= 0, "--bumps-mm must be >= 0");
+  require(std::isfinite(cmd.turn_degrees) && cmd.turn_degrees >= 0 && cmd.turn_degrees <= 30, "--turn-degrees must be in [0, 30]");
+  require(std::isfinite(cmd.landmark_noise_mm) && cmd.landmark_noise_mm >= 0, "--landmark-noise-mm must be >= 0");
+  prepare_output_dir(cmd.output, cmd.force);
+  const Identity id = load_identity(cmd.identity);
+  const std::string where = "identity " + cmd.identity;
+  const json prov = id.provenance.empty() ? json::object() : json::parse(id.provenance);
+  require(prov.is_object() && prov.value("made_by", "") == "furrow fit" && prov.contains("scan_to_model"),
+          where + " was not made by furrow fit (its provenance has no scan_to_model): the synthetic scans carry its raw scan");
+  const Similarity to_model = similarity_from_json(prov["scan_to_model"], where);
+  const auto named = [&](const char* key) {
+    return prov.contains("scan") && prov["scan"].contains(key) ? prov["scan"][key].get<std::string>() : std::string();
+  };
+  const std::string scan_path = cmd.scan.empty() ? named("mesh") : cmd.scan;
+  const std::string texture_path = cmd.texture.empty() ? named("texture") : cmd.texture;
+  std::error_code ec;
+  require(!scan_path.empty() && fs::is_regular_file(scan_path, ec),
+          where + ": its raw scan " + (scan_path.empty() ? "is not named" : scan_path + " does not exist") + "; pass --scan FILE");
+  require(!texture_path.empty() && fs::is_regular_file(texture_path, ec),
+          where + ": its scan's texture " + (texture_path.empty() ? "is not named" : texture_path + " does not exist") +
+              "; pass --texture FILE");
+  const bool flipped = prov.contains("scan") && prov["scan"].value("textures_flipped_v", false);
+  require(!flipped, where + " was fitted with --flip-texture-v; make-synthetic-scans takes textures stored the UVs' way up");
+  const FaceModel model = read_model(cmd.model, "");
+  require(id.neutral.vertex_count() == model.vertex_count(),
+          where + " has " + std::to_string(id.neutral.vertex_count()) + " vertices; the model " + cmd.model + " has " +
+              std::to_string(model.vertex_count()));
+  const double mm_per_unit = unit_mm(model.unit);
+  require(mm_per_unit > 0, "the model " + cmd.model + " states no length unit; the noise is given in mm");
+  const std::vector<Index> lm_vertices = landmark_vertices(cmd.model, model.vertex_count());
+  std::vector<std::pair<std::string, VectorXf>> poses;
+  std::set<std::string> seen;
+  for (const std::string& spec : cmd.expressions) {
+    poses.push_back(parse_pose(model, spec));
+    require(seen.insert(poses.back().first).second, "--expressions names " + poses.back().first + " twice");
+  }
+
+  // The raw scan (welded, in the model's frame) attached to the fitted neutral.
+  Mesh raw = weld_by_position(read_mesh(scan_path)).mesh;
+  require(raw.has_uvs(), "scan " + scan_path + " has no UVs: its texture cannot carry painted wrinkles");
+  raw.positions = to_model.apply_float(raw.positions);
+  const SurfaceAttachment attach(id.neutral, raw.positions);
+  // The landmarks follow the neutral scan's own convention (where its landmarks sat on the skin, in the
+  // provenance's points_model_frame), carried with the skin; the model's landmark vertices without it.
+  MatrixX3fR neutral_lm(static_cast<Eigen::Index>(lm_vertices.size()), 3);
+  const bool has_lm = prov.contains("landmarks") && prov["landmarks"].contains("points_model_frame") &&
+                      prov["landmarks"]["points_model_frame"].is_array() &&
+                      prov["landmarks"]["points_model_frame"].size() == lm_vertices.size();
+  for (std::size_t l = 0; l < lm_vertices.size(); ++l) {
+    for (int a = 0; a < 3; ++a) {
+      neutral_lm(static_cast<Eigen::Index>(l), a) =
+          has_lm ? prov["landmarks"]["points_model_frame"][l][static_cast<std::size_t>(a)].get<float>()
+                 : id.neutral.positions(lm_vertices[l], a);
+    }
+  }
+  const SurfaceAttachment lm_attach(id.neutral, neutral_lm);
+  const ImageF photo = read_image(texture_path, ColorSpace::srgb);
+  const TensionEvaluator tension(id.neutral);
+  const double unit = 1.0 / mm_per_unit;  // model units per mm
+
+  StagedDir staged(cmd.output, cmd.force);
+  const fs::path tmp = staged.path();
+  json scans = json::array();
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    const auto& [name, w] = poses[k];
+    Rng rng = Rng::for_stream(cmd.seed, 24, k);
+    MatrixX3fR truth = model.apply_to(id.neutral.positions, VectorXf::Zero(model.identity_count()), w);
+    if (cmd.bumps_mm > 0) {
+      SmoothDeformationOptions so;
+      so.amplitude = cmd.bumps_mm * unit;
+      so.seed = rng.next();
+      truth += smooth_normal_deformation(id.neutral, truth, so);
+    }
+    Mesh scan = raw;
+    scan.positions = attach.carry(truth);
+    ImageF texture = photo;
+    if (!cmd.no_paint) {
+      const TensionResult t = tension.evaluate(truth);
+      MatrixXfR tw(id.neutral.vertex_count(), 2);
+      tw.col(0) = t.w_compress;
+      tw.col(1) = t.w_stretch;
+      const MatrixXfR on_scan = attach.interpolate(tw);
+      texture = paint_tension_wrinkles(scan, photo, on_scan.col(0), on_scan.col(1));
+    }
+    SensorNoiseOptions no;
+    no.normal_sigma = cmd.noise_mm * unit;
+    no.hole_fraction = cmd.hole_fraction;
+    no.hole_radius = cmd.hole_radius_mm * unit;
+    no.seed = rng.next();
+    const std::vector<std::uint8_t> hidden = attach.covered(truth, {"M_Face", "M_BackHead"}, 2.0);
+    SensorNoiseResult noisy = perturb_like_a_sensor(scan, no, hidden);
+    // Into the scanner's frame, the head turned a little (about an axis drawn near +Y) from the neutral's capture.
+    Similarity to_scanner = to_model.inverse();
+    const Eigen::Vector3d axis = Eigen::Vector3d(rng.uniform(-0.3, 0.3), 1.0, rng.uniform(-0.3, 0.3)).normalized();
+    const double angle = rng.uniform(-1.0, 1.0) * cmd.turn_degrees * M_PI / 180.0;
+    to_scanner.rotation = to_scanner.rotation * Eigen::AngleAxisd(angle, axis).toRotationMatrix();
+    noisy.mesh.positions = to_scanner.apply_float(noisy.mesh.positions);
+    json lm = json::array();
+    const MatrixX3fR carried_lm = lm_attach.carry(truth);
+    for (Eigen::Index l = 0; l < carried_lm.rows(); ++l) {
+      const Eigen::Vector3d jitter(rng.normal(), rng.normal(), rng.normal());
+      const Eigen::Vector3d p =
+          to_scanner.apply(carried_lm.row(l).cast<double>().transpose() + cmd.landmark_noise_mm * unit * jitter);
+      lm.push_back({p.x(), p.y(), p.z()});
+    }
+    write_file_atomically(tmp / (name + ".obj"), Overwrite::forbid, [&](std::ostream& o) {
+      o << "# furrow make-synthetic-scans: SYNTHETIC expression scan " << name << " (generated data, not a capture)\n";
+      write_obj(o, noisy.mesh);
+    });
+    write_file_atomically(tmp / (name + ".json"), Overwrite::forbid, [&](std::ostream& o) { o << lm.dump() << "\n"; });
+    write_image(tmp / (name + ".png"), texture, PixelFormat::uint8, Overwrite::forbid);
+    scans.push_back({{"name", name},
+                     {"weights", weights_json(model, w)},
+                     {"bumps_mm", cmd.bumps_mm},
+                     {"head_turn_degrees", angle * 180.0 / M_PI},
+                     {"removed_area_fraction", noisy.removed_area_fraction},
+                     {"holes", noisy.holes},
+                     {"hidden_faces", noisy.hidden_faces},
+                     {"files", {name + ".obj", name + ".json", name + ".png"}}});
+    if (!cmd.quiet) std::cerr << "make-synthetic-scans: " << (k + 1) << "/" << poses.size() << " " << name << "\n";
+  }
+  const json record = {
+      {"made_by", "furrow make-synthetic-scans"},
+      {"generated", true},
+      {"about", "SYNTHETIC expression scans (generated data, not captures): the fitted identity posed with the model's "
+                "expressions, carried onto its raw scan's own mesh (fit/synthetic_scan.h SurfaceAttachment), known "
+                "wrinkles painted into the scan's texture where the pose compresses or stretches the skin "
+                "(paint_tension_wrinkles), landmarks where the neutral scan's sat on the skin, carried with it; "
+                "faces behind closed lids removed, perturbed like a sensor "
+                "(perturb_like_a_sensor), then put in the scanner's frame with the head turned a little"},
+      {"identity", fs::absolute(cmd.identity).lexically_normal().string()},
+      {"raw_scan", fs::absolute(scan_path).lexically_normal().string()},
+      {"texture", fs::absolute(texture_path).lexically_normal().string()},
+      {"model", model.source},
+      {"painted_wrinkles", !cmd.no_paint},
+      {"noise", {{"normal_sigma_mm", cmd.noise_mm}, {"hole_fraction", cmd.hole_fraction}, {"hole_radius_mm", cmd.hole_radius_mm},
+                 {"landmark_sigma_mm", cmd.landmark_noise_mm}, {"turn_degrees", cmd.turn_degrees}}},
+      {"seed", cmd.seed},
+      {"scans", scans}};
+  write_file_atomically(tmp / "synthetic.json", Overwrite::forbid, [&](std::ostream& o) { o << record.dump(2) << "\n"; });
+  staged.commit();
+  if (!cmd.quiet) {
+    std::cout << "wrote " << poses.size() << " SYNTHETIC expression scan" << (poses.size() == 1 ? "" : "s") << " of "
+              << cmd.identity << " to " << cmd.output << " (generated data; synthetic.json says how)\n";
   }
 }
 
@@ -821,6 +1138,34 @@ void add_fit_command(CLI::App& app) {
   sub->callback([cmd] { run_fit(*cmd); });
 }
 
+void add_synthetic_scans_command(CLI::App& app) {
+  auto cmd = std::make_shared<SyntheticScansCommand>();
+  CLI::App* sub = app.add_subcommand(
+      "make-synthetic-scans",
+      "SYNTHETIC expression scans of an identity made by furrow fit, with landmarks and painted wrinkles (generated data, "
+      "for trying fit-expressions and build-identity)");
+  sub->add_option("--identity", cmd->identity, "identity directory written by furrow fit")->required();
+  sub->add_option("--model", cmd->model, "ICT-FaceKit model folder the identity was fitted to")->required();
+  sub->add_option("--expressions", cmd->expressions,
+                  "poses, NAME=shape[:weight]+shape[:weight]... (e.g. frown=browDown_L+browDown_R)")
+      ->required();
+  sub->add_option("--scan", cmd->scan, "the raw scan (default: the one the identity's provenance names)");
+  sub->add_option("--texture", cmd->texture, "the raw scan's albedo (default: the one the provenance names)");
+  sub->add_option("--noise-mm", cmd->noise_mm, "Gaussian noise along the normals, mm")->capture_default_str();
+  sub->add_option("--hole-fraction", cmd->hole_fraction, "share of the surface removed in holes")->capture_default_str();
+  sub->add_option("--hole-radius-mm", cmd->hole_radius_mm, "radius of each hole, mm")->capture_default_str();
+  sub->add_option("--bumps-mm", cmd->bumps_mm, "a smooth random deformation along the normals, mm (0 = none)")->capture_default_str();
+  sub->add_option("--turn-degrees", cmd->turn_degrees, "largest head turn from the neutral's capture")->capture_default_str();
+  sub->add_option("--landmark-noise-mm", cmd->landmark_noise_mm, "Gaussian noise of each landmark, mm")->capture_default_str();
+  sub->add_option("--seed", cmd->seed, "seed of the noise, holes, bumps and turns")->capture_default_str();
+  sub->add_flag("--no-paint", cmd->no_paint, "keep the texture as it is (no painted wrinkles)");
+  sub->add_option("-o,--output", cmd->output, "folder to create: NAME.obj, NAME.json (landmarks), NAME.png, synthetic.json")
+      ->required();
+  sub->add_flag("--force", cmd->force, "overwrite an existing output");
+  sub->add_flag("--quiet", cmd->quiet, "no progress lines");
+  sub->callback([cmd] { run_synthetic_scans(*cmd); });
+}
+
 void add_fit_expressions_command(CLI::App& app) {
   auto cmd = std::make_shared<FitExpressionsCommand>();
   CLI::App* sub = app.add_subcommand(
@@ -830,7 +1175,10 @@ void add_fit_expressions_command(CLI::App& app) {
   sub->add_option("--identity", cmd->identity, "identity directory written by furrow fit")->required();
   sub->add_option("--model", cmd->model, "ICT-FaceKit model folder (with vertex_indices.json) the identity was fitted to")->required();
   sub->add_option("--scans", cmd->scans, "expression scan meshes (.obj, .gltf, .glb)")->required();
-  sub->add_option("--landmarks", cmd->landmarks, "68 3D landmarks per scan, in the scans' order (menpo LJSON or a JSON list)")->required();
+  sub->add_option("--landmarks", cmd->landmarks,
+                  "68 3D landmarks per scan, in the scans' order (menpo LJSON or a JSON list); the word detect for a scan "
+                  "whose landmarks dlib finds on a frontal textured render (needs --textures)")
+      ->required();
   sub->add_option("--textures", cmd->textures, "each scan's albedo (in its UVs), in the scans' order");
   sub->add_option("--displacements", cmd->displacements, "each scan's displacement map (in its UVs), first channel");
   sub->add_option("--displacement-mid-level", cmd->displacement_mid_level, "file value of zero height (default 0.5)");
@@ -857,6 +1205,9 @@ void add_fit_expressions_command(CLI::App& app) {
                   "boundary loops of a scan shorter than this are holes, not its rim: no margin around them, model units")
       ->capture_default_str();
   sub->add_option("--gutter", cmd->gutter, "texels of gutter around the UV islands (default 4)");
+  sub->add_option("--detect-size", cmd->detect_size, "render size for --landmarks detect (default 640)");
+  sub->add_flag("--previews", cmd->previews,
+                "also write pictures of each fit to OUT/previews (scan, distance, tension, albedo; the coarse mask)");
   sub->add_option("-o,--output", cmd->output, "folder to write: meshes, maps, expressions.json, fit_report.json")->required();
   sub->add_flag("--force", cmd->force, "overwrite an existing output");
   sub->add_flag("--quiet", cmd->quiet, "no progress lines");

@@ -23,6 +23,8 @@ int main(int argc, char** argv) {
   furrow::cli::add_subdivide_command(app);
   furrow::cli::add_fit_command(app);
   furrow::cli::add_fit_expressions_command(app);
+  furrow::cli::add_synthetic_scans_command(app);
+  furrow::cli::add_build_identity_command(app);
   furrow::cli::add_render_command(app);
   furrow::cli::add_dataset_commands(app);
   try {

@@ -169,7 +169,7 @@ struct BuildMapsCommand {
   double temperature = std::nan(""), neutral_score = 0.02;  // NaN: the aggregation's default T
   std::string aggregation = "furrow";
   Index gutter = 4;
-  bool no_weight_maps = false, force = false, quiet = false;
+  bool no_weight_maps = false, copy_meshes = false, force = false, quiet = false;
 };
 
 void run_build_maps(const BuildMapsCommand& cmd) {
@@ -190,6 +190,14 @@ void run_build_maps(const BuildMapsCommand& cmd) {
   prepare_output_dir(cmd.output, cmd.force);
   const Identity id = load_identity(cmd.neutral);
   const IdentityPaths paths = identity_paths(cmd.neutral);
+  if (cmd.copy_meshes) {
+    for (const fs::path& mesh : {paths.neutral_mesh, paths.uv_mesh}) {
+      const std::string ext = extension_of(mesh.string());
+      require(ext == ".obj" || ext == ".glb",
+              "--copy-meshes copies one file per mesh; " + mesh.string() +
+                  " is not .obj or .glb (a .gltf may keep its buffers in other files)");
+    }
+  }
   const ExpressionSet set = load_expression_set(cmd.expressions);
   options.texels.gutter = cmd.gutter;
   options.texels.materials = id.uv_materials;
@@ -334,7 +342,21 @@ void run_build_maps(const BuildMapsCommand& cmd) {
                {"weight_maps", weight_files},
                {"tension_view_scale", view_scale}};
   built.provenance = prov.dump();
-  write_identity(out.path(), built, paths.neutral_mesh, paths.uv_mesh, Overwrite::allow);
+  if (cmd.copy_meshes) {
+    // The meshes inside the new directory (named relatively by write_identity): it stands alone.
+    const auto copy = [&](const fs::path& from, const std::string& stem) {
+      const fs::path to = out.path() / (stem + extension_of(from.string()));
+      std::error_code ec;
+      fs::copy_file(from, to, ec);
+      if (ec) throw IoError("cannot copy " + from.string() + " into " + cmd.output + ": " + ec.message());
+      return to;
+    };
+    const fs::path neutral_copy = copy(paths.neutral_mesh, "neutral");
+    const fs::path uv_copy = paths.uv_mesh != paths.neutral_mesh ? copy(paths.uv_mesh, "uv") : neutral_copy;
+    write_identity(out.path(), built, neutral_copy, uv_copy, Overwrite::allow);
+  } else {
+    write_identity(out.path(), built, paths.neutral_mesh, paths.uv_mesh, Overwrite::allow);
+  }
   out.commit();
   if (calibrated && calibration.fallback) {
     std::cerr << "build-maps: warning: no expression compresses " << co.min_vertices
@@ -624,6 +646,9 @@ void add_maps_commands(CLI::App& app) {
     sub->add_option("--gutter", cmd->gutter, "Gutter texels around the UV islands (default 4)");
     sub->add_option("--name", cmd->name, "Identity name (default: the folder name)");
     sub->add_flag("--no-weight-maps", cmd->no_weight_maps, "Do not write the per-expression weight and tension maps");
+    sub->add_flag("--copy-meshes", cmd->copy_meshes,
+                  "Copy the neutral (and UV) mesh into the new directory, named relatively, so it stands alone "
+                  "(default: it names the neutral identity's meshes)");
     sub->add_flag("--quiet", cmd->quiet, "No progress lines (warnings and errors still go to stderr)");
     cmd->tension.add_to(*sub, TensionFlags::Defaults::calibrated);
     sub->add_option("--calibration-percentile", cmd->calibration.percentile,

@@ -4,6 +4,7 @@
 #include <furrow/fit/synthetic_scan.h>
 #include <furrow/geometry/normals.h>
 #include <furrow/model/sampling.h>
+#include <furrow/texture/texel_map.h>
 
 #include <tbb/parallel_for.h>
 
@@ -222,6 +223,41 @@ MatrixX3fR smooth_normal_deformation(const Mesh& mesh, PositionsRef positions, c
     out.row(v) = s * normals.row(v);
   });
   return out;
+}
+
+void validate(const PaintedWrinkleOptions& o) {
+  require(std::isfinite(o.period) && o.period > 0, "painted wrinkles: period must be > 0");
+  require(std::isfinite(o.full_weight) && o.full_weight > 0, "painted wrinkles: full_weight must be > 0");
+  require(std::isfinite(o.darken) && o.darken >= 0 && o.darken <= 1, "painted wrinkles: darken must be in [0, 1]");
+  require(std::isfinite(o.lighten) && o.lighten >= 0, "painted wrinkles: lighten must be >= 0");
+}
+
+ImageF paint_tension_wrinkles(const Mesh& scan, const ImageF& texture, const VectorXf& w_compress, const VectorXf& w_stretch,
+                              const PaintedWrinkleOptions& o) {
+  validate(o);
+  require(scan.has_uvs(), "painted wrinkles: the scan has no UVs");
+  require(w_compress.size() == scan.vertex_count() && w_stretch.size() == scan.vertex_count(),
+          "painted wrinkles: " + std::to_string(w_compress.size()) + " / " + std::to_string(w_stretch.size()) +
+              " weights for a scan of " + std::to_string(scan.vertex_count()) + " vertices");
+  require(texture.channels >= 3 && !texture.empty(), "painted wrinkles: the texture needs 3 or 4 channels");
+  MatrixXfR w(scan.vertex_count(), 2);
+  w.col(0) = w_compress;
+  w.col(1) = w_stretch;
+  const ImageF cw = TexelMap(scan, texture.width, texture.height).bake(w);
+  ImageF painted = texture;
+  const float two_pi = 2.0f * static_cast<float>(M_PI), period = static_cast<float>(o.period);
+  const float full = static_cast<float>(o.full_weight), darken = static_cast<float>(o.darken), lighten = static_cast<float>(o.lighten);
+  const std::size_t ch = static_cast<std::size_t>(texture.channels);
+  tbb::parallel_for(Index(0), texture.height, [&](Index y) {
+    const float g = 0.5f + 0.5f * std::sin(two_pi * float(y) / period);
+    for (Index x = 0; x < texture.width; ++x) {
+      const std::size_t p = static_cast<std::size_t>(y * texture.width + x);
+      const float c = std::min(1.0f, cw.pixels[2 * p] / full), e = std::min(1.0f, cw.pixels[2 * p + 1] / full);
+      const float k = (1 - darken * c * g) * (1 + lighten * e * (1 - g));
+      for (std::size_t j = 0; j < 3; ++j) painted.pixels[ch * p + j] = std::min(1.0f, painted.pixels[ch * p + j] * k);
+    }
+  });
+  return painted;
 }
 
 }  // namespace furrow

@@ -341,8 +341,17 @@ void write_identity(const fs::path& dir, const Identity& id, const fs::path& neu
   json j;
   j["furrow_identity"] = 1;
   j["name"] = id.name;
-  j["neutral_mesh"] = fs::absolute(neutral_mesh).lexically_normal().string();
-  j["uv_mesh"] = fs::absolute(uv_mesh).lexically_normal().string();
+  // A mesh inside the directory is named relative to it, so the directory can move (or be renamed
+  // into place after being written under a temporary name); any other by its absolute path.
+  const fs::path base = fs::absolute(dir).lexically_normal();
+  const auto mesh_path = [&](const fs::path& mesh) {
+    const fs::path a = fs::absolute(mesh).lexically_normal();
+    const fs::path rel = a.lexically_relative(base);
+    const bool inside = !rel.empty() && *rel.begin() != ".." && !rel.is_absolute();
+    return inside ? rel.generic_string() : a.string();
+  };
+  j["neutral_mesh"] = mesh_path(neutral_mesh);
+  j["uv_mesh"] = mesh_path(uv_mesh);
   if (!id.uv_materials.empty()) j["uv_materials"] = id.uv_materials;
   j["origin"] = {{"neutral", map_origin_name(id.neutral_origin)}};
   if (id.has_wrinkle_maps) j["origin"]["wrinkles"] = map_origin_name(id.wrinkle_origin);

@@ -95,6 +95,8 @@ std::string some_names(const std::vector<std::string>& names) {
 
 void check_replaceable(const fs::path& dir) { refuse_protected(dir); }
 
+void write_output_marker(const fs::path& dir) { write_marker(dir); }
+
 bool remove_files_and_empty_folders(const fs::path& dir, const std::vector<std::string>& files) {
   std::error_code ec;
   for (const std::string& f : files) {

@@ -163,23 +163,6 @@ TEST_F(CliDataset, ThreeShardsMergedEqualOneRun) {
   expect_same_tree(ref(), d);
 }
 
-// Spawns the CLI without waiting, stdout to /dev/null and stderr to `stderr_path` (flags for open).
-pid_t spawn_furrow(const std::vector<std::string>& args, const std::string& stderr_path = "/dev/null",
-                   int stderr_flags = O_WRONLY) {
-  std::vector<std::string> all = {FURROW_CLI};
-  all.insert(all.end(), args.begin(), args.end());
-  std::vector<char*> argv;
-  for (std::string& a : all) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&fa, 2, stderr_path.c_str(), stderr_flags, 0);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&fa);
-  return rc == 0 ? pid : -1;
-}
 
 TEST_F(CliDataset, SigkillAtRandomPointsThenResumeEqualsAnUninterruptedRun) {
   const fs::path d = *tmp_ / "killed";
@@ -212,7 +195,7 @@ TEST_F(CliDataset, SigkillAtRandomPointsThenResumeEqualsAnUninterruptedRun) {
       per_sample *= 0.5;
       trace += " |";
     }
-    const pid_t pid = spawn_furrow({"dataset", "--config", (*tmp_ / "cfg.json").string(), "--out", d.string(),
+    const pid_t pid = test::spawn_furrow({"dataset", "--config", (*tmp_ / "cfg.json").string(), "--out", d.string(),
                                     "--quiet", "--jobs", attempt % 2 ? "2" : "1"});
     ASSERT_GT(pid, 0);
     // the first kill falls in the start-up; the others while the remaining samples render
@@ -264,7 +247,7 @@ TEST_F(CliDataset, ProgressIsABarWithRateAndEtaOnATerminal) {
     t.c_oflag &= ~static_cast<tcflag_t>(OPOST);  // bytes as written (no \n -> \r\n)
     ASSERT_EQ(::tcsetattr(keep, TCSANOW, &t), 0);
   }
-  const pid_t pid = spawn_furrow({"dataset", "--config", (*tmp_ / "cfg.json").string(), "--out", (*tmp_ / "tty").string()},
+  const pid_t pid = test::spawn_furrow({"dataset", "--config", (*tmp_ / "cfg.json").string(), "--out", (*tmp_ / "tty").string()},
                                  slave, O_RDWR | O_NOCTTY);
   ASSERT_GT(pid, 0);
   int status = 0;

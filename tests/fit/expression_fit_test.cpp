@@ -208,7 +208,6 @@ TEST(ExpressionFitRealData, SyntheticScansOfJamesGiveBackTheirTensionAndMaps) {
   // identity's layout (512 px) twice: from the true meshes and textures moved through them, and from
   // the fits and textures moved through them from the perturbed scans.
   const ImageF photo = read_image(test::data_path("james-menpo3d/james.jpg"), ColorSpace::srgb);
-  const TexelMap scan_texels(fit.scan, photo.width, photo.height);
   const TexelMap layout(rest, 512, 512, {4, {"M_Face"}});
   const auto move_texture = [&](const Mesh& fitted_topology, PositionsRef fitted, const Mesh& scan_model, const MatrixX3dR& lm_model,
                                 const ImageF& texture) {
@@ -273,23 +272,15 @@ TEST(ExpressionFitRealData, SyntheticScansOfJamesGiveBackTheirTensionAndMaps) {
     }
     Mesh scan = fit.scan;
     scan.positions = attach.carry(truth);
-    ImageF painted = photo;
+    ImageF painted;
     {
+      // Full strength from 15 % compression (stretch) on: the wrinkles show where the tension does.
       const TensionResult t = tension.evaluate(truth);
       MatrixXfR w(rest.vertex_count(), 2);
       w.col(0) = t.w_compress;
       w.col(1) = t.w_stretch;
-      const ImageF cw = scan_texels.bake(attach.interpolate(w));
-      for (Index y = 0; y < photo.height; ++y) {
-        const float g = 0.5f + 0.5f * std::sin(2.0f * float(M_PI) * float(y) / 12.0f);
-        for (Index x = 0; x < photo.width; ++x) {
-          const std::size_t p = static_cast<std::size_t>(y * photo.width + x);
-          // Full strength from 15 % compression (stretch) on: the wrinkles show where the tension does.
-          const float c = std::min(1.0f, cw.pixels[2 * p] / 0.15f), e = std::min(1.0f, cw.pixels[2 * p + 1] / 0.15f);
-          const float k = (1 - 0.6f * c * g) * (1 + 0.4f * e * (1 - g));
-          for (int ch = 0; ch < 3; ++ch) painted.pixels[3 * p + ch] = std::min(1.0f, painted.pixels[3 * p + ch] * k);
-        }
-      }
+      const MatrixXfR on_scan = attach.interpolate(w);
+      painted = paint_tension_wrinkles(fit.scan, photo, on_scan.col(0), on_scan.col(1));
     }
     const SurfaceQuery clean(scan);
     SensorNoiseOptions no;

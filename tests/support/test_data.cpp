@@ -183,6 +183,22 @@ void write_text(const fs::path& path, const std::string& text) {
   out << text;
 }
 
+pid_t spawn_furrow(const std::vector<std::string>& args, const std::string& stderr_path, int stderr_flags) {
+  std::vector<std::string> all = {FURROW_CLI_PATH};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 1, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&fa, 2, stderr_path.c_str(), stderr_flags, 0644);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&fa);
+  return rc == 0 ? pid : -1;
+}
+
 void expect_ok(const RunResult& r) {
   if (r.exit_code == 0) return;
   ADD_FAILURE() << "furrow exited with " << r.exit_code << "\n" << r.err << r.out;

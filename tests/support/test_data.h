@@ -1,4 +1,6 @@
 #pragma once
+#include <fcntl.h>
+#include <sys/types.h>
 // The one place tests find ../shared (data and the add-on's reference outputs), plus helpers for
 // temporary folders and running the CLI. A missing shared folder fails the test with a message that
 // says where it was looked for and how to point the tests at it.
@@ -63,6 +65,11 @@ struct RunLimits {
 
 /// run_furrow under `limits`. exit_code 125 means the limits could not be applied in the child.
 RunResult run_furrow(const std::vector<std::string>& args, const RunLimits& limits);
+
+/// Starts the furrow CLI with `args` without waiting: stdout to /dev/null, stderr to `stderr_path`
+/// (opened with `stderr_flags`, e.g. O_WRONLY | O_CREAT | O_TRUNC). \returns its pid, or -1 if it
+/// could not be started. For tests that kill a run and resume it.
+pid_t spawn_furrow(const std::vector<std::string>& args, const std::string& stderr_path = "/dev/null", int stderr_flags = O_WRONLY);
 
 /// Checks that a CLI run exited 0; if it did not, records a failure with its stderr and stdout and
 /// ends the calling test (by throwing: GoogleTest reports it and goes on with the next test).

@@ -6,6 +6,7 @@
 /// frame, a smooth random deformation), the pose is carried onto the raw scan's own topology (another
 /// mesh, with its holes) by SurfaceAttachment, and the result is perturbed like a sensor.
 
+#include <furrow/core/image.h>
 #include <furrow/core/mesh.h>
 
 #include <array>
@@ -105,5 +106,27 @@ void validate(const SmoothDeformationOptions& options);
 /// fit can recover from geometry (docs/fitting.md#expressions).
 /// \throws InvalidInput on an invalid mesh, positions of another count, an unknown material, or options.
 MatrixX3fR smooth_normal_deformation(const Mesh& mesh, PositionsRef positions, const SmoothDeformationOptions& options = {});
+
+/// Known wrinkles for a synthetic scan's texture (generated data): horizontal stripes of the texture
+/// rows, `period` texels apart, darkening skin where it compresses and lightening it between the
+/// stripes where it stretches, at full depth from a tension weight of `full_weight` on.
+struct PaintedWrinkleOptions {
+  double period = 12.0;       ///< texels from one stripe to the next, > 0
+  double full_weight = 0.15;  ///< tension weight at which the stripes reach full depth, > 0
+  double darken = 0.6;        ///< a compressed texel's albedo x (1 - darken c g), in [0, 1]
+  double lighten = 0.4;       ///< a stretched texel's albedo x (1 + lighten e (1 - g)), >= 0
+};
+
+/// \throws InvalidInput for values outside the documented ranges.
+void validate(const PaintedWrinkleOptions& options);
+
+/// `texture` (in `scan`'s UVs, 3 or 4 channels; alpha kept) with wrinkles painted where the scan's
+/// skin compresses or stretches: per texel, with c = min(1, w_c / full_weight) and e likewise from
+/// the per-vertex weights of `scan` (#V each, baked through its UVs: TexelMap) and
+/// g = 0.5 + 0.5 sin(2 pi y / period), the colour times (1 - darken c g)(1 + lighten e (1 - g)),
+/// clamped to 1. \throws InvalidInput if the scan has no UVs, a weight count differs from its
+/// vertices, the texture has fewer than 3 channels, or an option is out of range.
+ImageF paint_tension_wrinkles(const Mesh& scan, const ImageF& texture, const VectorXf& w_compress, const VectorXf& w_stretch,
+                              const PaintedWrinkleOptions& options = {});
 
 }  // namespace furrow

@@ -118,7 +118,8 @@ Identity load_identity(const std::filesystem::path& dir);
 /// uint16) and displacement as float EXR with mid-level 0 and scale 1; only the neutral maps when
 /// has_wrinkle_maps is false; the provenance (a JSON object, \throws InvalidInput otherwise); with
 /// has_tension the "tension" section, its vertex mask (if any) as `tension_mask.json` beside it. Meshes are referenced by the
-/// given paths, not copied. Nothing is written if the directory exists and overwrite is forbid.
+/// given paths, not copied: relative to the directory when
+/// inside it (so the directory can move), else absolute. Nothing is written if the directory exists and overwrite is forbid.
 void write_identity(const std::filesystem::path& dir, const Identity& identity,
                     const std::filesystem::path& neutral_mesh, const std::filesystem::path& uv_mesh,
                     Overwrite overwrite = Overwrite::forbid);

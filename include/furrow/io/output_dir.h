@@ -32,6 +32,10 @@ inline constexpr const char* kOutputMarker = ".furrow-output.json";
 /// \throws IoError naming the folder and the reason (and up to 5 foreign files).
 void check_output_dir(const std::filesystem::path& dir, Overwrite overwrite);
 
+/// Writes `dir`'s marker listing every file under it now (for a folder furrow builds step by step and
+/// resumes, so that `--force` can later remove exactly what it wrote). \throws IoError on write failure.
+void write_output_marker(const std::filesystem::path& dir);
+
 /// The files a furrow output folder's marker lists (relative, generic form); empty if it has none.
 /// \throws IoError if the marker exists but cannot be read.
 std::vector<std::string> output_dir_files(const std::filesystem::path& dir);
