@@ -648,6 +648,17 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
   require(cmd.boundary_margin >= 0 && std::isfinite(cmd.boundary_margin), "--boundary-margin must be >= 0");
   require(cmd.hole_perimeter >= 0 && std::isfinite(cmd.hole_perimeter), "--hole-perimeter must be >= 0");
   require(cmd.displacement_units == "scan" || unit_mm(cmd.displacement_units) > 0, "--displacement-units must be scan, mm, cm or m");
+  std::vector<std::string> names = cmd.names;
+  if (names.empty()) {
+    for (const std::string& p : cmd.scans) names.push_back(fs::path(p).stem().string());
+  }
+  std::set<std::string> seen;
+  for (const std::string& name : names) {
+    require(!name.empty() && name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-.") ==
+                                 std::string::npos && name[0] != '.',
+            "expression name '" + name + "' must be letters, digits, '_', '-' or '.' (it names its files)");
+    require(seen.insert(name).second, "two scans are named " + name + " (pass --names)");
+  }
   // Every input file before any work: a missing fifth landmark file costs nothing.
   std::vector<MatrixX3dR> file_landmarks(n);
   for (std::size_t i = 0; i < n; ++i) {
@@ -671,17 +682,6 @@ void run_fit_expressions(const FitExpressionsCommand& cmd) {
                                                 std::to_string(file_landmarks[i].rows()) + " in " + cmd.landmarks[i]);
   }
   require(cmd.scan_units == "unknown" || unit_mm(cmd.scan_units) > 0, "--scan-units must be mm, cm, m or unknown");
-  std::vector<std::string> names = cmd.names;
-  if (names.empty()) {
-    for (const std::string& p : cmd.scans) names.push_back(fs::path(p).stem().string());
-  }
-  std::set<std::string> seen;
-  for (const std::string& name : names) {
-    require(!name.empty() && name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_-.") ==
-                                 std::string::npos && name[0] != '.',
-            "expression name '" + name + "' must be letters, digits, '_', '-' or '.' (it names its files)");
-    require(seen.insert(name).second, "two scans are named " + name + " (pass --names)");
-  }
   prepare_output_dir(cmd.output, cmd.force);
 
   // The identity, and the neutral scan its fit was made from (provenance of furrow fit).
