@@ -1,4 +1,4 @@
-"""Renders docs/images/blender_tension_ict_jawOpen.png headlessly: ICT-FaceKit's neutral with a jawOpen shape
+"""Renders a picture (default jawOpen_tension.png in the working folder) headlessly: ICT-FaceKit's neutral with a jawOpen shape
 key, the furrow Tension add-on enabled (2 compression iterations), a material that shows the add-on's
 tension_map colour attribute (red = compression, green = stretch) over grey, Cycles on the CPU.
 
@@ -17,7 +17,7 @@ sys.path.insert(0, str(HERE.parent))
 shared = pathlib.Path(os.environ.get("FURROW_SHARED", HERE.parents[2] / "shared"))
 ICT = shared / "data" / "ict-facekit" / "FaceXModel"
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
-out = argv[0] if argv else str(HERE.parents[1] / "docs" / "images" / "blender_tension_ict_jawOpen.png")
+out = argv[0] if argv else "jawOpen_tension.png"
 
 bpy.ops.preferences.addon_enable(module="furrow_tension")
 for obj in list(bpy.data.objects):
