@@ -3,6 +3,7 @@ add_library(furrow_core
   core/error.cpp
   core/color.cpp
   core/mesh.cpp
+  core/strands.cpp
   core/atomic_file.cpp)
 target_include_directories(furrow_core PUBLIC ${PROJECT_SOURCE_DIR}/include)
 target_link_libraries(furrow_core PUBLIC Eigen3::Eigen)
@@ -55,7 +56,9 @@ add_library(furrow_render
   render/camera.cpp
   render/environment.cpp
   render/path_tracer.cpp
+  render/hair_bsdf.cpp
   render/face_scene.cpp
+  render/groom.cpp
   render/face_render.cpp
   render/wrinkle_visibility.cpp)
 target_link_libraries(furrow_render PUBLIC furrow_core furrow_geometry furrow_texture furrow_eval PRIVATE TBB::tbb embree)

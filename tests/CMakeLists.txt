@@ -46,7 +46,8 @@ furrow_add_test(io_tests io/obj_test.cpp io/mesh_io_test.cpp io/gltf_test.cpp io
                 io/tension_csv_test.cpp io/image_io_test.cpp io/identity_test.cpp io/output_dir_test.cpp
                 io/npy_test.cpp)
 furrow_add_test(render_tests render/preview_test.cpp render/camera_test.cpp render/environment_test.cpp
-                render/path_tracer_test.cpp render/face_scene_test.cpp render/face_render_test.cpp)
+                render/path_tracer_test.cpp render/face_scene_test.cpp render/face_render_test.cpp
+                render/hair_bsdf_test.cpp)
 furrow_add_test(texture_tests texture/texel_map_test.cpp texture/wrinkle_synthesis_test.cpp texture/ict_synthesis_test.cpp
                 texture/wrinkle_map_builder_test.cpp texture/graft_test.cpp texture/clean_test.cpp
                 texture/furrows_test.cpp texture/ict_furrows_test.cpp texture/skin_tone_test.cpp texture/meso_test.cpp

@@ -72,6 +72,14 @@ void SurfaceFlags::add_to(CLI::App& app) {
       ->capture_default_str();
   app.add_option("--pupil", eyes.pupil, "Pupil radius over the iris radius, 0.1 to 0.7")->capture_default_str();
   app.add_option("--eye-seed", eyes.seed, "Seed of the irises' and scleras' pattern")->capture_default_str();
+  app.add_flag("--hair,!--no-hair", hair,
+               "Eyelashes and eyebrows as strands with a hair BSDF (generated; off by default; docs/hair.md)");
+  app.add_option("--lash-melanin", lash_melanin, "With --hair: the lashes' eumelanin, 0 (white) to 8 (black)")
+      ->capture_default_str();
+  app.add_option("--brow-melanin", brow_melanin, "With --hair: the brows' eumelanin, 0 (white) to 8 (black)")
+      ->capture_default_str();
+  app.add_option("--hair-seed", hair_seed, "With --hair: seed of the strands' placement, lengths and colour")
+      ->capture_default_str();
 }
 
 void SurfaceFlags::validate() const {
@@ -81,6 +89,10 @@ void SurfaceFlags::validate() const {
           "--iris-melanin must be 0 to 1; found " + std::to_string(eyes.iris_melanin));
   require(std::isfinite(eyes.pupil) && eyes.pupil >= 0.1 && eyes.pupil <= 0.7,
           "--pupil must be 0.1 to 0.7 (of the iris radius); found " + std::to_string(eyes.pupil));
+  require(std::isfinite(lash_melanin) && lash_melanin >= 0 && lash_melanin <= 20,
+          "--lash-melanin must be 0 to 20; found " + std::to_string(lash_melanin));
+  require(std::isfinite(brow_melanin) && brow_melanin >= 0 && brow_melanin <= 20,
+          "--brow-melanin must be 0 to 20; found " + std::to_string(brow_melanin));
 }
 
 void SurfaceFlags::apply(FaceRendererOptions& o) const {
@@ -89,6 +101,20 @@ void SurfaceFlags::apply(FaceRendererOptions& o) const {
   o.meso.enabled = meso;
   o.meso.depth_mm = meso_depth;
   o.materials.eyes = eyes;
+  o.hair = hair;
+  o.groom.lashes.material.eumelanin = lash_melanin;
+  o.groom.brows.material.eumelanin = brow_melanin;
+  o.groom.seed = hair_seed;
+}
+
+nlohmann::json SurfaceFlags::hair_record(const Groom& groom) const {
+  if (!hair) return false;
+  const GroomOptions g;
+  return {{"lashes", groom.lash_count()}, {"brows", groom.brow_count()},
+          {"lash_eumelanin", lash_melanin}, {"brow_eumelanin", brow_melanin},
+          {"upper_lash_length_mm", g.lashes.upper.length_mm}, {"lower_lash_length_mm", g.lashes.lower.length_mm},
+          {"brow_length_mm", g.brows.length_mm}, {"brow_density_per_mm2", g.brows.density_per_mm2},
+          {"seed", hair_seed}, {"bsdf", "Chiang et al. 2016 (Principled Hair, melanin)"}, {"origin", "generated"}};
 }
 
 nlohmann::json SurfaceFlags::eyes_record() const {

@@ -51,6 +51,10 @@ struct SurfaceFlags {
   bool meso = MesoOptions{}.enabled;
   double meso_depth = MesoOptions{}.depth_mm;
   EyeTextureParameters eyes;
+  bool hair = FaceRendererOptions{}.hair;
+  double lash_melanin = EyelashOptions{}.material.eumelanin;
+  double brow_melanin = EyebrowOptions{}.material.eumelanin;
+  std::uint64_t hair_seed = 0;
 
   void add_to(CLI::App& app);
   /// \throws InvalidInput naming the flag that is out of range (before any output is made).
@@ -61,6 +65,8 @@ struct SurfaceFlags {
   nlohmann::json meso_record(bool applied) const;
   /// The metadata record of the eyes' texture parameters (generated).
   nlohmann::json eyes_record() const;
+  /// The metadata record of the lashes and brows (generated): false without --hair.
+  nlohmann::json hair_record(const Groom& groom) const;
 };
 
 /// `--subdivision`: "auto" (-1) or a Catmull-Clark level 0 to kMaxSubdivisionLevel.

@@ -244,6 +244,8 @@ void run_render(const RenderCommand& cmd) {
   const HeadPose given_pose = cmd.pose.empty() ? HeadPose{} : parse_pose(cmd.pose);
   const fs::path env_path = resolve_environment(cmd.env);
   cmd.surface.validate();
+  require(!(cmd.export_blender && cmd.surface.hair),
+          "export-blender does not write strands yet: --hair renders with furrow only (docs/hair.md)");
   const TensionOverrides overrides = cmd.tension.overrides();
   prepare_output_dir(cmd.output, cmd.force);
 
@@ -403,6 +405,7 @@ void run_render(const RenderCommand& cmd) {
                    {"bump", cmd.surface.bump},
                    {"meso", cmd.surface.meso_record(face.meso)}};
   j["eyes"] = cmd.surface.eyes_record();
+  j["hair"] = cmd.surface.hair_record(renderer.groom());
   if (fixed_level < 0) {
     j["geometry"]["median_edge_texels"] = renderer.auto_level().median_edge_texels;
     j["geometry"]["texel_level"] = renderer.subdivision_level();  // the most the maps' density asks for

@@ -1,6 +1,7 @@
 #include <furrow/render/face_render.h>
 
 #include <furrow/core/error.h>
+#include <furrow/geometry/normals.h>
 
 #include <algorithm>
 #include <chrono>
@@ -70,6 +71,7 @@ struct FaceRenderer::Impl {
   EyelidCollision eyelids;
   EyelidClosure closure;
   std::vector<SegmentClass> base_segments;  // per base face; empty = the materials' classes
+  Groom groom;  // empty without hair
 };
 
 FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRendererOptions& options)
@@ -130,6 +132,12 @@ FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRend
     s.base_segments = face_segments(s.neutral, materials, face_parts(s.neutral, options.landmark_vertices, po));
   }
 
+  if (options.hair) {
+    require(!options.landmark_vertices.empty(), "face renderer: hair (lashes and brows) needs the 68 landmark vertices");
+    GroomOptions go = options.groom;
+    if (go.skin_materials.empty()) go.skin_materials = options.uv_materials;
+    s.groom = Groom(neutral, options.landmark_vertices, go);
+  }
   if (options.subdivision_level >= 0) {
     s.auto_level = AutoLevel{};  // the level was given: nothing measured for it
     s.auto_level.level = options.subdivision_level;
@@ -150,6 +158,7 @@ FaceRenderer& FaceRenderer::operator=(FaceRenderer&&) noexcept = default;
 int FaceRenderer::subdivision_level() const { return impl_->level; }
 const AutoLevel& FaceRenderer::auto_level() const { return impl_->auto_level; }
 const Mesh& FaceRenderer::neutral() const { return impl_->neutral; }
+const Groom& FaceRenderer::groom() const { return impl_->groom; }
 const WrinkleSynthesizer& FaceRenderer::synthesizer() const { return *impl_->synth; }
 
 PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view) const {
@@ -213,6 +222,9 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
   SubdividedMesh refined = s.subdivider(f.subdivision_level).evaluate(f.posed.positions);
   f.geometry = displace(refined, f.displacement, dopt);
   f.face_parent = std::move(refined.face_parent);
+  if (!s.groom.empty())  // grown from the rendered surface's base vertices, framed by the posed base normals
+    f.strands = s.groom.pose(f.geometry.mesh.positions.topRows(f.posed.vertex_count()),
+                             angle_weighted_normals(f.posed, f.posed.positions));
   FaceMaterialOptions material_options = s.options.materials;
   if (view.eyes) material_options.eyes = *view.eyes;
   f.materials = face_materials(f.geometry.mesh, f.albedo, material_options);
@@ -254,7 +266,7 @@ PreparedFace FaceRenderer::prepare(PositionsRef expression, const FaceView& view
 RenderedFace FaceRenderer::render(const PreparedFace& f, const Environment& env, const RenderOptions& options) const {
   const auto start = std::chrono::steady_clock::now();
   const RenderScene scene(f.geometry.mesh, f.materials, f.shading_normals.rows() > 0 ? f.shading_normals : f.geometry.normals,
-                          f.face_segments);
+                          f.face_segments, f.strands);
   RenderedFace out;
   out.scene_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   out.image = furrow::render(scene, f.camera, env, options);

@@ -5,6 +5,7 @@
 #include <furrow/core/hash.h>
 #include <furrow/geometry/displacement.h>
 #include <furrow/geometry/normals.h>
+#include <furrow/render/hair_bsdf.h>
 
 #include <embree3/rtcore.h>
 #include <tbb/blocked_range2d.h>
@@ -303,6 +304,24 @@ namespace {
 void pass_shadow_rays(const RTCFilterFunctionNArguments* args) {
   for (unsigned i = 0; i < args->N; ++i) args->valid[i] = 0;
 }
+
+// The context of a query, passed to the strands' filter: whether strands count at all (the public
+// queries, the ground truth and landmark visibility see the surfaces only) and the strand a path's
+// ray leaves, which it does not meet again. `base` first: Embree hands the filter the base's address.
+struct StrandContext {
+  RTCIntersectContext base;
+  bool strands = false;
+  Index skip_strand = -1;
+};
+
+void filter_strands(const RTCFilterFunctionNArguments* args) {
+  const auto* ctx = reinterpret_cast<const StrandContext*>(args->context);
+  const auto* segment_strand = static_cast<const Index*>(args->geometryUserPtr);
+  for (unsigned i = 0; i < args->N; ++i) {
+    if (args->valid[i] != -1) continue;
+    if (!ctx->strands || segment_strand[RTCHitN_primID(args->hit, args->N, i)] == ctx->skip_strand) args->valid[i] = 0;
+  }
+}
 }  // namespace
 
 struct RenderScene::Impl {
@@ -323,6 +342,13 @@ struct RenderScene::Impl {
   // Triangles [0, opaque) are Embree geometry 0; [opaque, size) the transmissive ones, geometry 1,
   // which shadow rays pass through (its occlusion filter rejects every hit).
   std::size_t opaque = 0;
+  // Strands, Embree geometry 2: every group's points (x, y, z, radius), per segment its first point,
+  // its strand (over all groups) and per strand its group and absorption sigma_a.
+  Eigen::Matrix<float, Eigen::Dynamic, 4, Eigen::RowMajor> strand_points;
+  std::vector<Index> segment_point, segment_strand;
+  std::vector<Index> strand_group;
+  std::vector<Eigen::Vector3d> strand_sigma_a;
+  std::vector<StrandMaterial> strand_materials;
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -331,7 +357,7 @@ struct RenderScene::Impl {
 };
 
 RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> materials, const MatrixX3fR& vertex_normals,
-                         std::vector<SegmentClass> face_segments)
+                         std::vector<SegmentClass> face_segments, std::vector<StrandGroup> strands)
     : impl_(std::make_unique<Impl>()) {
   validate(mesh, "render mesh");
   const std::size_t expected = mesh.material_names.empty() ? 1 : mesh.material_names.size();
@@ -407,6 +433,47 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
   require(!s.tri_vertices.empty(), "render scene: no visible faces");
   s.extent = std::max((hi - lo).norm(), 1e-12);
 
+  Index point_total = 0;
+  for (std::size_t g = 0; g < strands.size(); ++g) {
+    const StrandGroup& group = strands[g];
+    const std::string what = "render strands '" + group.material.name + "'";
+    validate(group.strands, what);
+    const StrandMaterial& m = group.material;
+    HairBsdfParameters hp;
+    hp.beta_m = m.roughness;
+    hp.beta_n = m.radial_roughness;
+    hp.alpha_deg = m.offset_deg;
+    hp.eta = m.ior;
+    try {
+      hp.sigma_a = hair_absorption_from_melanin(m.eumelanin, m.pheomelanin);
+      validate(hp);
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(what + ": " + e.what());
+    }
+    point_total += group.strands.point_count();
+  }
+  s.strand_points.resize(point_total, 4);
+  Index p0 = 0;
+  for (std::size_t g = 0; g < strands.size(); ++g) {
+    const StrandGroup& group = strands[g];
+    const Strands& st = group.strands;
+    const Eigen::Vector3d sigma = hair_absorption_from_melanin(group.material.eumelanin, group.material.pheomelanin);
+    for (Index i = 0; i < st.point_count(); ++i) {
+      s.strand_points.row(p0 + i) << st.points(i, 0), st.points(i, 1), st.points(i, 2), st.radii[i];
+    }
+    for (Index k = 0; k < st.strand_count(); ++k) {
+      const Index id = static_cast<Index>(s.strand_group.size());
+      s.strand_group.push_back(static_cast<Index>(g));
+      s.strand_sigma_a.push_back(sigma * (st.melanin_scale.empty() ? 1.0 : static_cast<double>(st.melanin_scale[k])));
+      for (Index i = st.offsets[k]; i + 1 < st.offsets[k + 1]; ++i) {
+        s.segment_point.push_back(p0 + i);
+        s.segment_strand.push_back(id);
+      }
+    }
+    p0 += st.point_count();
+    s.strand_materials.push_back(group.material);
+  }
+
   s.device = rtcNewDevice(nullptr);
   if (!s.device)
     throw IoError("render scene: Embree could not create a device (" +
@@ -431,6 +498,30 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
   };
   if (s.opaque > 0) attach(0, s.opaque, 0);
   if (s.opaque < s.tri_vertices.size()) attach(s.opaque, s.tri_vertices.size(), 1);
+  if (!s.segment_point.empty()) {
+    RTCGeometry geom = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE);
+    auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
+                                                           4 * sizeof(float), s.strand_points.rows()));
+    std::copy(s.strand_points.data(), s.strand_points.data() + s.strand_points.size(), vb);
+    auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT,
+                                                              sizeof(unsigned), s.segment_point.size()));
+    auto* fb = static_cast<unsigned char*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_FLAGS, 0, RTC_FORMAT_UCHAR,
+                                                                   sizeof(unsigned char), s.segment_point.size()));
+    for (std::size_t k = 0; k < s.segment_point.size(); ++k) {
+      ib[k] = static_cast<unsigned>(s.segment_point[k]);
+      unsigned char flags = 0;
+      if (k > 0 && s.segment_strand[k - 1] == s.segment_strand[k]) flags |= RTC_CURVE_FLAG_NEIGHBOR_LEFT;
+      if (k + 1 < s.segment_point.size() && s.segment_strand[k + 1] == s.segment_strand[k])
+        flags |= RTC_CURVE_FLAG_NEIGHBOR_RIGHT;
+      fb[k] = flags;
+    }
+    rtcSetGeometryUserData(geom, s.segment_strand.data());
+    rtcSetGeometryIntersectFilterFunction(geom, filter_strands);
+    rtcSetGeometryOccludedFilterFunction(geom, filter_strands);
+    rtcCommitGeometry(geom);
+    rtcAttachGeometryByID(s.scene, geom, 2);
+    rtcReleaseGeometry(geom);
+  }
   rtcCommitScene(s.scene);
   s.errors.check(s.device, "render scene of " + std::to_string(s.tri_vertices.size()) + " triangles");
 }
@@ -439,10 +530,21 @@ RenderScene::~RenderScene() = default;
 RenderScene::RenderScene(RenderScene&&) noexcept = default;
 RenderScene& RenderScene::operator=(RenderScene&&) noexcept = default;
 
-RenderScene::Hit RenderScene::intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
-                                        double t_max) const {
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
+namespace {
+// A hit of a path's ray: on a surface (hit.triangle) or on strand segment `segment` at curve
+// parameter u.
+struct TraceHit {
+  RenderScene::Hit hit;
+  Index segment = -1;
+  double u = 0;
+};
+
+TraceHit intersect_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
+                        double t_max, bool strands, Index skip_strand) {
+  StrandContext ctx;
+  rtcInitIntersectContext(&ctx.base);
+  ctx.strands = strands;
+  ctx.skip_strand = skip_strand;
   RTCRayHit rh;
   rh.ray.org_x = static_cast<float>(o.x());
   rh.ray.org_y = static_cast<float>(o.y());
@@ -457,20 +559,28 @@ RenderScene::Hit RenderScene::intersect(const Eigen::Vector3d& o, const Eigen::V
   rh.ray.time = 0;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
   rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(impl_->scene, &ctx, &rh);
-  Hit h;
-  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return h;
-  h.hit = true;
-  h.t = rh.ray.tfar;
-  h.triangle = static_cast<Index>(rh.hit.primID) + (rh.hit.geomID == 1 ? static_cast<Index>(impl_->opaque) : 0);
-  h.b1 = rh.hit.u;
-  h.b2 = rh.hit.v;
-  return h;
+  rtcIntersect1(s.scene, &ctx.base, &rh);
+  TraceHit th;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return th;
+  th.hit.hit = true;
+  th.hit.t = rh.ray.tfar;
+  if (rh.hit.geomID == 2) {
+    th.segment = static_cast<Index>(rh.hit.primID);
+    th.u = std::clamp(static_cast<double>(rh.hit.u), 0.0, 1.0);
+    return th;
+  }
+  th.hit.triangle = static_cast<Index>(rh.hit.primID) + (rh.hit.geomID == 1 ? static_cast<Index>(s.opaque) : 0);
+  th.hit.b1 = rh.hit.u;
+  th.hit.b2 = rh.hit.v;
+  return th;
 }
 
-bool RenderScene::occluded(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max) const {
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
+bool occluded_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
+                   double t_max, bool strands, Index skip_strand) {
+  StrandContext ctx;
+  rtcInitIntersectContext(&ctx.base);
+  ctx.strands = strands;
+  ctx.skip_strand = skip_strand;
   RTCRay r;
   r.org_x = static_cast<float>(o.x());
   r.org_y = static_cast<float>(o.y());
@@ -483,8 +593,18 @@ bool RenderScene::occluded(const Eigen::Vector3d& o, const Eigen::Vector3d& d, d
   r.mask = 0xFFFFFFFFu;
   r.flags = 0;
   r.time = 0;
-  rtcOccluded1(impl_->scene, &ctx, &r);
+  rtcOccluded1(s.scene, &ctx.base, &r);
   return r.tfar < 0;
+}
+}  // namespace
+
+RenderScene::Hit RenderScene::intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
+                                        double t_max) const {
+  return intersect_with(*impl_, o, d, t_min, t_max, false, -1).hit;
+}
+
+bool RenderScene::occluded(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max) const {
+  return occluded_with(*impl_, o, d, t_min, t_max, false, -1);
 }
 
 Index RenderScene::triangle_count() const { return static_cast<Index>(impl_->tri_vertices.size()); }
@@ -493,6 +613,8 @@ const SurfaceMaterial& RenderScene::triangle_material(Index t) const {
   return impl_->materials.at(impl_->tri_material.at(t));
 }
 SegmentClass RenderScene::triangle_segment(Index t) const { return impl_->tri_segment.at(t); }
+Index RenderScene::strand_count() const { return static_cast<Index>(impl_->strand_group.size()); }
+Index RenderScene::strand_segment_count() const { return static_cast<Index>(impl_->segment_point.size()); }
 double RenderScene::extent() const { return impl_->extent; }
 
 namespace {
@@ -602,8 +724,12 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
   double bsdf_pdf = 0;  // of the ray being traced, 0 for the camera ray
   bool specular = false;  // the ray being traced left a dielectric
   bool diffuse_seen = false;  // the path has bounced off a non-dielectric surface
+  Index leaving_strand = -1;  // the strand the ray being traced leaves
   for (int bounce = 0;; ++bounce) {
-    const RenderScene::Hit h = scene.intersect(o, d, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity());
+    const TraceHit th = intersect_with(s, o, d, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity(), true,
+                                       leaving_strand);
+    const RenderScene::Hit& h = th.hit;
+    leaving_strand = -1;
     if (!h.hit) {
       if (bounce == 0) {
         if (!opt.transparent_background) out.radiance += env.eval(d).cast<double>();
@@ -619,6 +745,69 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
     if (bounce == 0) out.hit = true;
     if (bounce > opt.max_bounces) break;
     const Vec3 wo = -d;
+    if (th.segment >= 0) {
+      // A strand: Chiang et al.'s BSDF in the fibre's frame at the hit (x along the fibre, z towards
+      // wo across it, y = z x x; h the hit's offset along y over the radius).
+      const Index first = s.segment_point[th.segment], strand = s.segment_strand[th.segment];
+      const Vec3 a = s.strand_points.row(first).head<3>().cast<double>();
+      const Vec3 b = s.strand_points.row(first + 1).head<3>().cast<double>();
+      const Vec3 p = o + h.t * d;
+      Vec3 x = b - a;
+      const double len = x.norm();
+      Vec3 z = len > 0 ? Vec3(wo - (x / len) * wo.dot(x / len)) : Vec3::Zero();
+      if (!(len > 0) || !(z.norm() > 1e-9)) break;  // a degenerate segment or a view along the fibre
+      x /= len;
+      z.normalize();
+      const Vec3 y = z.cross(x);
+      const Vec3 axis = a + std::clamp((p - a).dot(x) / len, 0.0, 1.0) * (b - a);
+      const Vec3 radial = p - axis;
+      const double rn = radial.norm();
+      const double hh = rn > 0 ? std::clamp(radial.dot(y) / rn, -1.0, 1.0) : 0.0;
+      const StrandMaterial& m = s.strand_materials[s.strand_group[strand]];
+      HairBsdfParameters hp;
+      hp.sigma_a = s.strand_sigma_a[strand];
+      hp.beta_m = m.roughness;
+      hp.beta_n = m.radial_roughness;
+      hp.alpha_deg = m.offset_deg;
+      hp.eta = m.ior;
+      const HairBsdf bsdf(hp, hh);
+      const auto local = [&](const Vec3& v) { return Vec3(v.dot(x), v.dot(y), v.dot(z)); };
+      const Vec3 wo_l = local(wo);
+      specular = false;
+      diffuse_seen = true;
+      {
+        double u1, u2;
+        rng.pair(1 + 2 * bounce, u1, u2);
+        const EnvironmentSample es = env.sample(u1, u2);
+        if (es.pdf > 0 && es.radiance.maxCoeff() > 0) {
+          const Vec3 wi_l = local(es.direction.cast<double>());
+          const Vec3 f = bsdf.eval(wo_l, wi_l);
+          const double pdf_b = bsdf.pdf(wo_l, wi_l);
+          if (f.maxCoeff() > 0 && pdf_b > 0 &&
+              !occluded_with(s, p, es.direction.cast<double>(), eps, std::numeric_limits<double>::infinity(), true,
+                             strand)) {
+            out.radiance += throughput.cwiseProduct(f).cwiseProduct(es.radiance.cast<double>()) *
+                            (power_heuristic(es.pdf, pdf_b) / es.pdf);
+          }
+        }
+      }
+      double u1, u2;
+      rng.pair(2 + 2 * bounce, u1, u2);
+      const double u3 = rng.uniform(), u4 = rng.uniform();
+      const HairBsdf::Sample hs = bsdf.sample(wo_l, u1, u2, u3, u4);
+      if (!hs.valid || !(hs.pdf > 0)) break;
+      throughput = throughput.cwiseProduct(hs.weight);
+      if (bounce >= 3) {
+        const double q = std::max(0.05, 1 - throughput.maxCoeff());
+        if (rng.uniform() < q) break;
+        throughput /= 1 - q;
+      }
+      bsdf_pdf = hs.pdf;
+      o = p;
+      d = (hs.wi.x() * x + hs.wi.y() * y + hs.wi.z() * z).normalized();
+      leaving_strand = strand;
+      continue;
+    }
     const Shading sh = shade(s, h, wo);
     if (s.materials[s.tri_material[h.triangle]].transmissive && diffuse_seen) {
       // After a diffuse or glossy bounce a dielectric is passed straight through, as the light
@@ -643,7 +832,7 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
       if (!reflect) {
         const bool reflected_escapes =
             F > 0 && reflected.dot(sh.ng) > 0 &&
-            !scene.intersect(refl_origin, reflected, 0.0, std::numeric_limits<double>::infinity()).hit;
+            !intersect_with(s, refl_origin, reflected, 0.0, std::numeric_limits<double>::infinity(), true, -1).hit.hit;
         if (reflected_escapes) {
           out.radiance += throughput.cwiseProduct(env.eval(reflected).cast<double>()) * F;
           throughput *= 1 - F;
@@ -674,7 +863,8 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
         Vec3 f;
         double pdf_b;
         eval_bsdf(sh, wo, es.direction, f, pdf_b);
-        if (pdf_b > 0 && !scene.occluded(origin, es.direction, 0.0, std::numeric_limits<double>::infinity())) {
+        if (pdf_b > 0 &&
+            !occluded_with(s, origin, es.direction, 0.0, std::numeric_limits<double>::infinity(), true, -1)) {
           const double w = power_heuristic(es.pdf, pdf_b);
           out.radiance += throughput.cwiseProduct(f).cwiseProduct(es.radiance.cast<double>()) *
                           (sh.ns.dot(es.direction) * w / es.pdf);

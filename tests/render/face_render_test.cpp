@@ -254,5 +254,116 @@ TEST(FaceRenderer, EyesShowTheirIrisColourAndACatchlight) {
   }
 }
 
+
+// Distance from p to the triangle abc (Ericson, "Real-Time Collision Detection", 5.1.5).
+double point_triangle_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
+                               const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return ap.norm();
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return bp.norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return (p - (a + d1 / (d1 - d3) * ab)).norm();
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return cp.norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return (p - (a + d2 / (d2 - d6) * ac)).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) return (p - (b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b))).norm();
+  const double denom = 1 / (va + vb + vc);
+  return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
+}
+
+// Lashes and brows (render/groom.h) on ICT-FaceKit's mean face: both lids of both eyes and both brows
+// get strands; they grow from the rendered surface (every root within half a millimetre of it) and
+// follow a blink (the upper lashes' tips come down with the lid); rendered, they darken the brows and
+// the lash line and leave the ground truth (classes, depth, normals, landmarks) byte for byte as it was.
+TEST(FaceRenderer, LashesAndBrowsGrowFromTheSkinAndFollowABlink) {
+  const IctWithModes& m = ict_with_modes();
+  const Mesh neutral = m.model.evaluate_mesh(VectorXf::Zero(m.model.identity_count()), VectorXf::Zero(m.model.expression_count()));
+  VectorXf blink = VectorXf::Zero(m.model.expression_count());
+  blink.setConstant(1.0f);  // both eyeBlink shapes
+  const MatrixX3fR closed = m.model.evaluate(VectorXf::Zero(m.model.identity_count()), blink);
+  FaceRendererOptions o;
+  o.landmark_vertices = m.ibug;
+  o.uv_materials = {"M_Face"};
+  const FaceRenderer bald(neutral, flat_maps(), o);
+  o.hair = true;
+  const FaceRenderer haired(neutral, flat_maps(), o);
+  const Groom& groom = haired.groom();
+  std::printf("[face render] groom: %lld lashes, %lld brow hairs\n", static_cast<long long>(groom.lash_count()),
+              static_cast<long long>(groom.brow_count()));
+  EXPECT_EQ(groom.lash_count(), 2 * (120 + 70));
+  EXPECT_GT(groom.brow_count(), 2 * 150);
+  EXPECT_LT(groom.brow_count(), 2 * 1500);
+  FaceView view;
+  view.width = view.height = 128;
+  const PreparedFace open = haired.prepare(neutral.positions, view);
+  const PreparedFace shut = haired.prepare(closed, view);
+  ASSERT_EQ(open.strands.size(), 2u);
+  // roots on the surface: within the sink (0.1 mm) and an edge's sag of the rendered triangles
+  double worst_root = 0;
+  const Mesh& surface = open.geometry.mesh;
+  for (const StrandGroup& g : open.strands)
+    for (Index k = 0; k < g.strands.strand_count(); k += 11) {
+      const Eigen::Vector3d root = g.strands.points.row(g.strands.offsets[k]).cast<double>().transpose();
+      double best = 1e30;
+      for (Index f = 0; f < surface.face_count(); ++f)
+        for_each_fan_triangle(surface, f, [&](const std::array<Index, 3>& c) {
+          const std::array<Index, 3> v = corner_vertices(surface, c);
+          const Eigen::Vector3d a = surface.positions.row(v[0]).cast<double>().transpose();
+          if ((a - root).squaredNorm() > 1.0) return;  // farther than 1 cm
+          best = std::min(best, point_triangle_distance(root, a, surface.positions.row(v[1]).cast<double>().transpose(),
+                                                              surface.positions.row(v[2]).cast<double>().transpose()));
+        });
+      worst_root = std::max(worst_root, best);
+    }
+  std::printf("[face render] farthest root from the rendered surface: %.4f cm\n", worst_root);
+  EXPECT_LT(worst_root, 0.03) << "the sink is 0.01 cm";
+  // the upper lashes (the first 120 of each eye's 190) come down with the lid
+  const Strands& lo = open.strands[0].strands;
+  const Strands& ls = shut.strands[0].strands;
+  double drop = 0;
+  int upper = 0;
+  for (int eye = 0; eye < 2; ++eye)
+    for (Index k = eye * 190; k < eye * 190 + 120; ++k) {
+      const Index tip = lo.offsets[k + 1] - 1;
+      drop += lo.points(tip, 1) - ls.points(tip, 1);
+      ++upper;
+    }
+  drop /= upper;
+  std::printf("[face render] a blink lowers the upper lashes' tips by %.2f cm on average\n", drop);
+  EXPECT_GT(drop, 0.4);
+  // rendered: the ground truth is the surfaces', the brows darker
+  RenderOptions ro;
+  ro.min_samples = ro.max_samples = 16;
+  ro.noise_target = 0;
+  const Environment env = Environment::constant({1, 1, 1});
+  const RenderedFace with = haired.render(open, env, ro);
+  const RenderedFace without = bald.render(bald.prepare(neutral.positions, view), env, ro);
+  EXPECT_EQ(with.image.nonfinite_samples, 0);
+  EXPECT_EQ(with.image.segmentation.pixels, without.image.segmentation.pixels);
+  EXPECT_EQ(with.image.depth.pixels, without.image.depth.pixels);
+  EXPECT_EQ(with.image.normals.pixels, without.image.normals.pixels);
+  EXPECT_EQ(with.landmarks.visible, without.landmarks.visible);
+  double brow_with = 0, brow_without = 0;
+  int brow_pixels = 0;
+  for (Index y = 0; y < 128; ++y)
+    for (Index x = 0; x < 128; ++x) {
+      const int cls = with.image.segmentation.at(y, x, 0);
+      if (cls != static_cast<int>(SegmentClass::left_brow) && cls != static_cast<int>(SegmentClass::right_brow)) continue;
+      brow_with += with.image.color.at(y, x, 1);
+      brow_without += without.image.color.at(y, x, 1);
+      ++brow_pixels;
+    }
+  ASSERT_GT(brow_pixels, 20);
+  std::printf("[face render] brow pixels' mean green %.3f with brows, %.3f without (%d pixels)\n", brow_with / brow_pixels,
+              brow_without / brow_pixels, brow_pixels);
+  EXPECT_LT(brow_with, 0.85 * brow_without);
+}
+
 }  // namespace
 }  // namespace furrow

@@ -489,5 +489,67 @@ TEST(PathTracer, RejectsBadScenesAndOptions) {
   test::expect_invalid([&] { render(scene, s.camera, Environment::constant({1, 1, 1}), o); }, "max_samples");
 }
 
+
+// Strands (core/strands.h) shaded by the hair BSDF: a single white fibre (eumelanin 0) in a white
+// furnace scatters all the light it receives (its BSDF integrates to 1 and the ray that leaves it
+// does not meet it again), so it is as bright as the sky; a black one (eumelanin 8) is dark. The
+// strands leave the surfaces' ground truth (classes, normals, depth) as it was, and a bad strand is
+// refused naming it.
+TEST(PathTracer, AWhiteFibreInTheWhiteFurnaceIsAsBrightAsTheSky) {
+  // a tiny black plane far away, so that the scene has a surface that hides no sky from the fibre, a
+  // horizontal tube across the view
+  Mesh plane = make_grid(2, 2, 0.01f, 0.01f);
+  for (Index v = 0; v < plane.vertex_count(); ++v) plane.positions(v, 2) = -500.0f;
+  const Camera cam = look_at_camera({0, 0, 4}, {0, 0, 0}, {0, 1, 0}, 64, 64, 30);
+  auto fibre = [](double eumelanin) {
+    StrandGroup g;
+    g.material.name = "fibre";
+    g.material.eumelanin = eumelanin;
+    g.strands.points.resize(3, 3);
+    g.strands.points << -3, 0, 0, 0, 0.05f, 0, 3, 0, 0;
+    g.strands.radii = VectorXf::Constant(3, 0.25f);
+    g.strands.offsets = {0, 3};
+    return g;
+  };
+  RenderOptions o;
+  o.min_samples = o.max_samples = 256;
+  o.noise_target = 0;
+  const Environment white = Environment::constant({1, 1, 1});
+  const RenderResult bare = render(RenderScene(plane, {diffuse(0.0f)}), cam, white, o);
+  for (const double eumelanin : {0.0, 8.0}) {
+    const RenderScene scene(plane, {diffuse(0.0f)}, {}, {}, {fibre(eumelanin)});
+    EXPECT_EQ(scene.strand_count(), 1);
+    EXPECT_EQ(scene.strand_segment_count(), 2);
+    const RenderResult r = render(scene, cam, white, o);
+    EXPECT_EQ(r.nonfinite_samples, 0);
+    // the fibre's rows: the middle of the image, away from its ends
+    double sum = 0;
+    int n = 0;
+    for (Index y = 30; y < 34; ++y)
+      for (Index x = 16; x < 48; ++x) {
+        sum += (r.color.at(y, x, 0) + r.color.at(y, x, 1) + r.color.at(y, x, 2)) / 3.0;
+        ++n;
+      }
+    const double mean = sum / n;
+    std::printf("[path tracer] a fibre of eumelanin %.0f in the white furnace: mean radiance %.4f over %d pixels\n",
+                eumelanin, mean, n);
+    if (eumelanin == 0.0) {
+      EXPECT_NEAR(mean, 1.0, 0.03);
+    } else {
+      EXPECT_LT(mean, 0.3);
+      EXPECT_GT(mean, 0.01) << "the cuticle still reflects";
+    }
+    EXPECT_EQ(r.segmentation.pixels, bare.segmentation.pixels) << "strands are not in the ground truth";
+    EXPECT_EQ(r.depth.pixels, bare.depth.pixels);
+    EXPECT_EQ(r.normals.pixels, bare.normals.pixels);
+  }
+  StrandGroup bad = fibre(1.0);
+  bad.strands.radii[1] = -1;
+  test::expect_invalid([&] { RenderScene(plane, {diffuse(0.0f)}, {}, {}, {bad}); },
+                       "render strands 'fibre': strand 0 point 1 has radius");
+  StrandGroup bad_melanin = fibre(-1.0);
+  test::expect_invalid([&] { RenderScene(plane, {diffuse(0.0f)}, {}, {}, {bad_melanin}); }, "render strands 'fibre'");
+}
+
 }  // namespace
 }  // namespace furrow

@@ -13,6 +13,7 @@
 #include <furrow/render/camera.h>
 #include <furrow/render/environment.h>
 #include <furrow/render/face_scene.h>
+#include <furrow/render/groom.h>
 #include <furrow/render/path_tracer.h>
 #include <furrow/texture/meso.h>
 #include <furrow/texture/wrinkle_synthesis.h>
@@ -61,6 +62,11 @@ struct FaceRendererOptions {
   /// displacement map's size and added to the bump map of every frame: shading only (the geometry,
   /// depth and classes are the same with it as without). Needs the bump; off by default.
   MesoOptions meso;
+  /// Eyelashes and eyebrows as strands (render/groom.h, generated), rooted on the neutral and carried
+  /// by every frame's skin; needs landmark_vertices; `groom.skin_materials` empty = uv_materials.
+  /// Off by default (docs/hair.md): `export-blender` does not write strands yet.
+  bool hair = false;
+  GroomOptions groom;
 };
 
 /// Settings of one frame's view.
@@ -101,6 +107,9 @@ struct PreparedFace {
   MatrixX3fR shading_normals;
   /// #F of geometry.mesh: the base face (of `posed`) each subdivided face comes from.
   std::vector<Index> face_parent;
+  /// The frame's strands (FaceRendererOptions::hair): world space, grown from the displaced surface's
+  /// base vertices; empty without hair.
+  std::vector<StrandGroup> strands;
   /// #F of geometry.mesh: each face's segmentation class, its base face's (render/face_scene.h
   /// face_segments: the materials' classes, the skin refined into the face's parts where the
   /// renderer has landmark_vertices); empty = the materials' classes.
@@ -145,6 +154,7 @@ public:
   /// The automatic level's measurement (median_edge_texels etc.); level only when the level was given.
   const AutoLevel& auto_level() const;
   const Mesh& neutral() const;  ///< with the corneas split
+  const Groom& groom() const;   ///< empty without FaceRendererOptions::hair
   const WrinkleSynthesizer& synthesizer() const;
 
 private:

@@ -15,6 +15,13 @@
 /// masking term, alpha = roughness^2: Cycles' Mix Shader of a Diffuse BSDF (roughness 0) and a Glossy
 /// BSDF (GGX), with the mix factor a Fresnel node times `specular`.
 ///
+/// Strands (hair, brows, lashes: core/strands.h) are Embree round linear curves shaded by Chiang et
+/// al.'s hair BSDF (render/hair_bsdf.h, Cycles' Principled Hair BSDF with its melanin
+/// parametrisation), lit by the same next-event estimation and MIS. A ray that leaves a strand does not
+/// meet that strand again (the BSDF accounts for the light's passage through its fibre).
+/// The per-pixel ground truth (normals, depth, classes, faces) and landmark visibility are those of
+/// the surfaces: strands are left out of them (docs/hair.md#ground-truth).
+///
 /// Sampling: the pixel position and the first three bounces' light, lobe and direction choices come
 /// from Owen-scrambled Sobol pairs (Burley 2020), each pair decorrelated by its own index shuffle;
 /// deeper bounces from PCG32.
@@ -25,6 +32,7 @@
 
 #include <furrow/core/image.h>
 #include <furrow/core/mesh.h>
+#include <furrow/core/strands.h>
 #include <furrow/render/camera.h>
 #include <furrow/render/environment.h>
 #include <furrow/texture/eye_texture.h>
@@ -110,6 +118,25 @@ struct SurfaceMaterial {
   bool occludes_points = true;
 };
 
+/// A hair fibre material: Chiang et al. 2016's BSDF (render/hair_bsdf.h) with the absorption from
+/// melanin, as Cycles' Principled Hair BSDF in its "Melanin concentration" mode.
+struct StrandMaterial {
+  std::string name;
+  double eumelanin = 1.3;         ///< >= 0: 0 white, about 0.3 blond, 1.3 brown, 8 black (per unit radius)
+  double pheomelanin = 0;         ///< >= 0: red hair's pigment
+  double roughness = 0.3;         ///< longitudinal roughness beta_m, (0, 1]
+  double radial_roughness = 0.3;  ///< azimuthal roughness beta_n, (0, 1]
+  double offset_deg = 2;          ///< cuticle tilt alpha, degrees
+  double ior = 1.55;              ///< the fibre's index of refraction
+  SegmentClass segment = SegmentClass::hair;  ///< reserved for coverage labels (not in this step's ground truth)
+};
+
+/// Strands with one material (a groom's lashes, its brows).
+struct StrandGroup {
+  Strands strands;           ///< world space; strands.melanin_scale varies the melanin per strand
+  StrandMaterial material;
+};
+
 /// Geometry and materials, with Embree's acceleration structure built once.
 class RenderScene {
 public:
@@ -118,15 +145,18 @@ public:
   /// `vertex_normals`: #V x 3 shading normals, or empty for the mesh's angle-weighted vertex normals
   ///   (geometry/displacement.h, as Blender computes them).
   /// `face_segments`: optional class per face, overriding the material's.
+  /// `strands`: optional hair (validated; an empty group is skipped).
   /// \throws InvalidInput for an invalid mesh, a material count mismatch, a material whose albedo map
-  ///   is empty or not 3/4-channel, bad roughness/ior/specular, normals of the wrong size or non-finite.
+  ///   is empty or not 3/4-channel, bad roughness/ior/specular, normals of the wrong size or non-finite,
+  ///   invalid strands or strand materials.
   RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> materials, const MatrixX3fR& vertex_normals = {},
-              std::vector<SegmentClass> face_segments = {});
+              std::vector<SegmentClass> face_segments = {}, std::vector<StrandGroup> strands = {});
   ~RenderScene();
   RenderScene(RenderScene&&) noexcept;
   RenderScene& operator=(RenderScene&&) noexcept;
 
-  /// A ray hit: distance, triangle and barycentrics (point = (1-b1-b2) p0 + b1 p1 + b2 p2).
+  /// A ray hit on the surfaces (strands are not hit): distance, triangle and barycentrics
+  /// (point = (1-b1-b2) p0 + b1 p1 + b2 p2).
   struct Hit {
     bool hit = false;
     double t = 0;
@@ -137,6 +167,8 @@ public:
   bool occluded(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction, double t_min, double t_max) const;
 
   Index triangle_count() const;
+  Index strand_count() const;   ///< over all groups
+  Index strand_segment_count() const;
   Index triangle_face(Index t) const;             ///< the mesh face triangle t came from
   const SurfaceMaterial& triangle_material(Index t) const;
   SegmentClass triangle_segment(Index t) const;
