@@ -3,7 +3,7 @@
 // dense landmarks, metadata), and the projected core-hours of the paper's 100k images.
 //
 //   build/bench/dataset_bench [--count N] [--jobs J] [--sizes 256,512] [--spp 64] [--subdivision auto]
-//                             [--identity-size 1024] [--shape library|model] [--bump on|off]
+//                             [--identity-size 1024] [--shape library|model] [--bump on|off] [--hair on|off]
 //
 // Identities are fixture identities (`furrow make-fixture-identity`, maps of --identity-size texels)
 // on ICT-FaceKit with its 53 expressions, 5 samples each; the rest is the config defaults of
@@ -11,7 +11,8 @@
 // identity modes (ict-facekit/derived/identity_modes_100.npy), so each identity's renderer is built
 // for its own shape; `library` (default) renders the two fixture identities' own shape. The time is
 // that of rendering and writing, identity preparation included (the generator's own clock), not of
-// loading the model.
+// loading the model. `--hair on` gives every identity the dataset's default "hair" section (scalp hair
+// of 80,000 strands drawn 10 to 50 mm long, lashes and brows; docs/hair.md).
 #include <furrow/dataset/dataset.h>
 
 #include <nlohmann/json.hpp>
@@ -29,7 +30,7 @@ namespace fs = std::filesystem;
 
 int main(int argc, char** argv) {
   int count = 6, jobs = 1, spp = 64, identity_size = 1024;
-  std::string sizes = "256,512", subdivision = "auto", shape = "library", bump = "on";
+  std::string sizes = "256,512", subdivision = "auto", shape = "library", bump = "on", hair = "off";
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--count") count = std::stoi(v);
@@ -40,6 +41,7 @@ int main(int argc, char** argv) {
     else if (a == "--identity-size") identity_size = std::stoi(v);
     else if (a == "--shape") shape = v;
     else if (a == "--bump") bump = v;
+    else if (a == "--hair") hair = v;
     else {
       std::cerr << "unknown option " << a << "\n";
       return 1;
@@ -61,8 +63,8 @@ int main(int argc, char** argv) {
   }
   const int cores = tbb::info::default_concurrency();
   std::printf("dataset_bench: %d cores, %d samples per size, --jobs %d, spp %d (noise 0.02, min 16), subdivision %s, "
-              "identity maps %d px, shape %s, bump %s\n",
-              cores, count, jobs, spp, subdivision.c_str(), identity_size, shape.c_str(), bump.c_str());
+              "identity maps %d px, shape %s, bump %s, hair %s\n",
+              cores, count, jobs, spp, subdivision.c_str(), identity_size, shape.c_str(), bump.c_str(), hair.c_str());
   std::printf("%-6s %10s %12s %16s %22s\n", "size", "s/sample", "samples/s", "samples/s/core", "core-hours per 100k");
   std::stringstream ss(sizes);
   std::string item;
@@ -94,6 +96,11 @@ int main(int argc, char** argv) {
       return 1;
     }
     c["wrinkles"]["bump"] = bump == "on";
+    if (hair != "on" && hair != "off") {
+      std::cerr << "--hair: expected on or off\n";
+      return 1;
+    }
+    if (hair == "on") c["hair"] = nlohmann::json::object();
     const furrow::DatasetConfig config = furrow::parse_dataset_config(c.dump(), "bench");
     furrow::GenerateOptions o;
     o.jobs = jobs;

@@ -73,7 +73,13 @@ void SurfaceFlags::add_to(CLI::App& app) {
   app.add_option("--pupil", eyes.pupil, "Pupil radius over the iris radius, 0.1 to 0.7")->capture_default_str();
   app.add_option("--eye-seed", eyes.seed, "Seed of the irises' and scleras' pattern")->capture_default_str();
   app.add_flag("--hair,!--no-hair", hair,
-               "Eyelashes and eyebrows as strands with a hair BSDF (generated; off by default; docs/hair.md)");
+               "Eyelashes, eyebrows and short scalp hair as strands with a hair BSDF (generated; off by default; "
+               "docs/hair.md)");
+  app.add_option("--hair-length", hair_length, "With --hair: the scalp hair's length along the head, mm (0 = none)")
+      ->capture_default_str();
+  app.add_option("--hair-strands", hair_strands, "With --hair: the scalp's strands")->capture_default_str();
+  app.add_option("--hair-melanin", hair_melanin, "With --hair: the scalp hair's eumelanin, 0 (white) to 8 (black)")
+      ->capture_default_str();
   app.add_option("--lash-melanin", lash_melanin, "With --hair: the lashes' eumelanin, 0 (white) to 8 (black)")
       ->capture_default_str();
   app.add_option("--brow-melanin", brow_melanin, "With --hair: the brows' eumelanin, 0 (white) to 8 (black)")
@@ -93,6 +99,11 @@ void SurfaceFlags::validate() const {
           "--lash-melanin must be 0 to 20; found " + std::to_string(lash_melanin));
   require(std::isfinite(brow_melanin) && brow_melanin >= 0 && brow_melanin <= 20,
           "--brow-melanin must be 0 to 20; found " + std::to_string(brow_melanin));
+  require(std::isfinite(hair_melanin) && hair_melanin >= 0 && hair_melanin <= 20,
+          "--hair-melanin must be 0 to 20; found " + std::to_string(hair_melanin));
+  require(std::isfinite(hair_length) && hair_length >= 0 && hair_length <= 120,
+          "--hair-length must be 0 (none) to 120 mm; found " + std::to_string(hair_length));
+  require(hair_strands >= 0 && hair_strands <= 400000, "--hair-strands must be 0 to 400000; found " + std::to_string(hair_strands));
 }
 
 void SurfaceFlags::apply(FaceRendererOptions& o) const {
@@ -105,13 +116,18 @@ void SurfaceFlags::apply(FaceRendererOptions& o) const {
   o.groom.lashes.material.eumelanin = lash_melanin;
   o.groom.brows.material.eumelanin = brow_melanin;
   o.groom.seed = hair_seed;
+  o.groom.scalp.enabled = hair_length > 0 && hair_strands > 0;
+  if (o.groom.scalp.enabled) o.groom.scalp.length_mm = hair_length;
+  o.groom.scalp.strands = hair_strands;
+  o.groom.scalp.material.eumelanin = hair_melanin;
 }
 
 nlohmann::json SurfaceFlags::hair_record(const Groom& groom) const {
   if (!hair) return false;
   const GroomOptions g;
-  return {{"lashes", groom.lash_count()}, {"brows", groom.brow_count()},
-          {"lash_eumelanin", lash_melanin}, {"brow_eumelanin", brow_melanin},
+  return {{"lashes", groom.lash_count()}, {"brows", groom.brow_count()}, {"scalp_strands", groom.scalp_count()},
+          {"lash_eumelanin", lash_melanin}, {"brow_eumelanin", brow_melanin}, {"hair_eumelanin", hair_melanin},
+          {"hair_length_mm", hair_length},
           {"upper_lash_length_mm", g.lashes.upper.length_mm}, {"lower_lash_length_mm", g.lashes.lower.length_mm},
           {"brow_length_mm", g.brows.length_mm}, {"brow_density_per_mm2", g.brows.density_per_mm2},
           {"seed", hair_seed}, {"bsdf", "Chiang et al. 2016 (Principled Hair, melanin)"}, {"origin", "generated"}};

@@ -54,6 +54,9 @@ struct SurfaceFlags {
   bool hair = FaceRendererOptions{}.hair;
   double lash_melanin = EyelashOptions{}.material.eumelanin;
   double brow_melanin = EyebrowOptions{}.material.eumelanin;
+  double hair_melanin = ScalpHairOptions{}.material.eumelanin;
+  double hair_length = ScalpHairOptions{}.length_mm;
+  int hair_strands = ScalpHairOptions{}.strands;
   std::uint64_t hair_seed = 0;
 
   void add_to(CLI::App& app);

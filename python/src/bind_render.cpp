@@ -99,6 +99,52 @@ void bind_render(py::module_& m) {
       .def_readwrite("depth_mm", &MesoOptions::depth_mm)
       .def_readwrite("units_per_mm", &MesoOptions::units_per_mm);
 
+  py::class_<StrandMaterial>(m, "StrandMaterial", "A hair fibre material: Chiang et al.'s BSDF with melanin (docs/hair.md)")
+      .def(py::init<>())
+      .def_readwrite("name", &StrandMaterial::name)
+      .def_readwrite("eumelanin", &StrandMaterial::eumelanin, "0 white, about 0.3 blond, 1.3 brown, 8 black")
+      .def_readwrite("pheomelanin", &StrandMaterial::pheomelanin)
+      .def_readwrite("roughness", &StrandMaterial::roughness, "longitudinal roughness beta_m")
+      .def_readwrite("radial_roughness", &StrandMaterial::radial_roughness, "azimuthal roughness beta_n")
+      .def_readwrite("offset_deg", &StrandMaterial::offset_deg, "cuticle tilt")
+      .def_readwrite("ior", &StrandMaterial::ior)
+      .def_readwrite("ground_truth", &StrandMaterial::ground_truth,
+                     "in the segmentation, normals, depth and landmark visibility (scalp hair)");
+
+  py::class_<ScalpHairOptions>(m, "ScalpHairOptions", "Short scalp hair lying along the head (render/groom.h)")
+      .def(py::init<>())
+      .def_readwrite("enabled", &ScalpHairOptions::enabled)
+      .def_readwrite("strands", &ScalpHairOptions::strands)
+      .def_readwrite("length_mm", &ScalpHairOptions::length_mm)
+      .def_readwrite("volume_mm", &ScalpHairOptions::volume_mm)
+      .def_readwrite("gravity", &ScalpHairOptions::gravity)
+      .def_readwrite("direction_jitter_deg", &ScalpHairOptions::direction_jitter_deg)
+      .def_readwrite("wave", &ScalpHairOptions::wave)
+      .def_readwrite("root_radius_mm", &ScalpHairOptions::root_radius_mm)
+      .def_readwrite("tip_radius_mm", &ScalpHairOptions::tip_radius_mm)
+      .def_readwrite("material", &ScalpHairOptions::material);
+
+  py::class_<GroomOptions>(m, "GroomOptions",
+                           "Generated scalp hair, eyelashes and eyebrows (render/groom.h, docs/hair.md); the lashes' and "
+                           "brows' own settings are the C++ defaults, their melanin and switches are here")
+      .def(py::init<>())
+      .def_readwrite("scalp", &GroomOptions::scalp)
+      .def_property(
+          "lashes", [](const GroomOptions& o) { return o.lashes.enabled; },
+          [](GroomOptions& o, bool on) { o.lashes.enabled = on; })
+      .def_property(
+          "brows", [](const GroomOptions& o) { return o.brows.enabled; }, [](GroomOptions& o, bool on) { o.brows.enabled = on; })
+      .def_property(
+          "lash_eumelanin", [](const GroomOptions& o) { return o.lashes.material.eumelanin; },
+          [](GroomOptions& o, double e) { o.lashes.material.eumelanin = e; })
+      .def_property(
+          "brow_eumelanin", [](const GroomOptions& o) { return o.brows.material.eumelanin; },
+          [](GroomOptions& o, double e) { o.brows.material.eumelanin = e; })
+      .def_readwrite("length_jitter", &GroomOptions::length_jitter)
+      .def_readwrite("melanin_variation", &GroomOptions::melanin_variation)
+      .def_readwrite("segments", &GroomOptions::segments)
+      .def_readwrite("seed", &GroomOptions::seed);
+
   py::class_<FaceRendererOptions>(m, "FaceRendererOptions")
       .def(py::init<>())
       .def_readwrite("subdivision_level", &FaceRendererOptions::subdivision_level, "-1 = from the displacement map")
@@ -109,6 +155,9 @@ void bind_render(py::module_& m) {
                      "with the bump and the automatic level: a subdivided edge spans at most this many pixels "
                      "(0 = the texel density alone; docs/render.md#levels)")
       .def_readwrite("meso", &FaceRendererOptions::meso, "MesoOptions (off by default; shading only, with the bump)")
+      .def_readwrite("hair", &FaceRendererOptions::hair,
+                     "generated scalp hair, lashes and brows as strands (off by default; needs landmark_vertices)")
+      .def_readwrite("groom", &FaceRendererOptions::groom, "GroomOptions of the hair")
       .def_readwrite("uv_materials", &FaceRendererOptions::uv_materials)
       .def_property(
           "eyes", [](const FaceRendererOptions& o) { return o.materials.eyes; },

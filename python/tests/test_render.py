@@ -194,3 +194,31 @@ def test_eyes_take_the_identitys_iris(ict):
     bad.pupil = 0.9
     with pytest.raises(ValueError, match="pupil"):
         options.eyes = bad
+
+
+def test_hair_is_drawn_as_strands_and_labelled(ict):
+    """FaceRendererOptions.hair and .groom (docs/hair.md): scalp hair labels its pixels hair (13)."""
+    neutral, _, landmarks = ict
+    maps = furrow.make_fixture_maps(64, 64, 3)
+    options = ict_options(landmarks)
+    assert options.hair is False
+    options.hair = True
+    groom = furrow.GroomOptions()
+    groom.scalp.strands = 5000
+    groom.scalp.length_mm = 20.0
+    groom.scalp.material.eumelanin = 8.0
+    groom.lashes = False
+    options.groom = groom
+    renderer = furrow.FaceRenderer(neutral, maps, options)
+    view = furrow.FaceView()
+    view.width = view.height = 64
+    ro = furrow.RenderOptions()
+    ro.min_samples = ro.max_samples = 4
+    env = furrow.Environment.constant(np.array([1.0, 1.0, 1.0], dtype=np.float32))
+    out = renderer.render(np.asarray(neutral.positions), env, view, ro)
+    seg = np.asarray(out["segmentation"])[:, :, 0]
+    hair = seg == 13
+    assert hair.sum() > 30
+    color = np.asarray(out["color"])[:, :, :3]
+    assert color[hair].mean() < 0.8 * color[seg == 1].mean(), "black hair (partly covering its pixels) is darker than the skin"
+    assert furrow.segment_class_name(13) == "hair"

@@ -57,6 +57,7 @@ constexpr std::uint64_t kStreamShape = 0x73686170;     // "shap"
 constexpr std::uint64_t kStreamTexture = 0x74657874;   // "text"
 constexpr std::uint64_t kStreamTone = 0x746f6e65;      // "tone"
 constexpr std::uint64_t kStreamEyes = 0x65796573;      // "eyes"
+constexpr std::uint64_t kStreamHair = 0x68616972;      // "hair"
 
 std::string id6(std::int64_t i) {
   char b[32];
@@ -325,6 +326,15 @@ SampleSpec SampleDrawer::draw(std::int64_t index) const {
     s.eyes.pupil = c.pupil.at(eyes.uniform());
     s.eyes.seed = eyes.next();
   }
+  if (c.hair.enabled) {
+    Rng rng = Rng::for_stream(c.seed, kStreamHair, static_cast<std::uint64_t>(s.identity));
+    SampleSpec::Hair h;
+    h.length_mm = c.hair.length_mm.at(rng.uniform());
+    h.eumelanin = c.hair.eumelanin.at(rng.uniform());
+    h.pheomelanin = c.hair.pheomelanin.at(rng.uniform());
+    h.seed = rng.next();
+    s.hair = h;
+  }
   if (c.procedural.enabled) {
     // One severity per dataset identity, rounded to a level so that identities share builds.
     Rng rng = Rng::for_stream(c.seed, kStreamSeverity, static_cast<std::uint64_t>(s.identity));
@@ -504,7 +514,8 @@ struct Shared {
   std::shared_ptr<const IdentityRenderer> renderer(const SampleSpec& spec) {
     const bool drawn = config.shape.source == DatasetShape::Source::model;
     // Drawn shapes and drawn tones are the identity's own; otherwise renderers are shared per source.
-    const RendererKey key{spec.library_entry, severity_key(spec), drawn || spec.skin_ita_deg ? spec.identity : -1};
+    const RendererKey key{spec.library_entry, severity_key(spec),
+                          drawn || spec.skin_ita_deg || spec.hair ? spec.identity : -1};
     return renderers.get(key, [&]() -> std::shared_ptr<const IdentityRenderer> {
       const std::shared_ptr<const TextureSource> src = source(spec);
       const Identity& id = src->identity;
@@ -522,6 +533,20 @@ struct Shared {
       o.bump = config.bump;
       o.pixels_per_edge = config.pixels_per_edge;
       o.meso = config.meso;
+      if (spec.hair) {
+        o.hair = true;
+        o.groom.seed = spec.hair->seed;
+        o.groom.scalp.enabled = spec.hair->length_mm > 0 && config.hair.strands > 0;
+        o.groom.scalp.length_mm = std::max(spec.hair->length_mm, 1.0);
+        o.groom.scalp.strands = config.hair.strands;
+        o.groom.scalp.material.eumelanin = spec.hair->eumelanin;
+        o.groom.scalp.material.pheomelanin = spec.hair->pheomelanin;
+        o.groom.brows.enabled = config.hair.brows;
+        o.groom.brows.material.eumelanin = 0.9 * spec.hair->eumelanin;
+        o.groom.brows.material.pheomelanin = spec.hair->pheomelanin;
+        o.groom.lashes.enabled = config.hair.lashes;
+        o.groom.lashes.material.eumelanin = std::max(spec.hair->eumelanin, 4.0);
+      }
       o.uv_materials = id.uv_materials;
       o.landmark_vertices = ibug68;
       o.synthesis.tension = id.tension;
@@ -695,8 +720,16 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
     j["landmarks"] = {{"order", "68 iBUG (0-based), then right and left pupil"}, {"points", pts}};
     j["eyes"] = {{"iris_melanin", s.eyes.iris_melanin}, {"pupil", s.eyes.pupil}, {"seed", s.eyes.seed},
                  {"cornea_ior", FaceMaterialOptions{}.cornea_ior}, {"origin", "generated, drawn per identity"}};
+    if (s.hair) {
+      const Groom& g = identity->renderer.groom();
+      j["hair"] = {{"scalp_strands", g.scalp_count()}, {"lashes", g.lash_count()}, {"brows", g.brow_count()},
+                   {"length_mm", g.scalp_count() > 0 ? s.hair->length_mm : 0.0}, {"eumelanin", s.hair->eumelanin},
+                   {"pheomelanin", s.hair->pheomelanin}, {"seed", s.hair->seed},
+                   {"bsdf", "Chiang et al. 2016 (Principled Hair, melanin)"}, {"origin", "generated, drawn per identity"}};
+    }
     json classes = json::object();
     for (SegmentClass c : face_segment_classes()) classes[std::to_string(static_cast<int>(c))] = segment_class_name(c);
+    if (s.hair && identity->renderer.groom().scalp_count() > 0) classes["13"] = segment_class_name(SegmentClass::hair);
     j["segmentation_classes"] = classes;
     j["files"] = files;
     write_file_atomically(dir / files[7], Overwrite::allow, [&](std::ostream& o) {

@@ -225,6 +225,17 @@ DatasetConfig parse_dataset_config(std::string_view text, const std::string& sou
     c.pupil = e.range("pupil", c.pupil, 0.1, 0.7);
     e.finish();
   }
+  if (root.has("hair")) {
+    Section h = root.child("hair");
+    c.hair.enabled = h.flag("enabled", true);  // a "hair" section turns it on unless it says otherwise
+    c.hair.length_mm = h.range("length_mm", c.hair.length_mm, 0.0, 120.0);
+    c.hair.eumelanin = h.range("eumelanin", c.hair.eumelanin, 0.0, 20.0);
+    c.hair.pheomelanin = h.range("pheomelanin", c.hair.pheomelanin, 0.0, 20.0);
+    c.hair.strands = static_cast<int>(h.integer("strands", c.hair.strands, 0, 400000));
+    c.hair.lashes = h.flag("lashes", c.hair.lashes);
+    c.hair.brows = h.flag("brows", c.hair.brows);
+    h.finish();
+  }
   if (root.has("meso")) {
     Section m = root.child("meso");
     c.meso.enabled = m.flag("enabled", true);  // a "meso" section turns it on unless it says otherwise
@@ -369,6 +380,11 @@ std::string canonical_json(const DatasetConfig& c) {
   // always: the eyes (a refracting cornea and drawn irises, 2026-12-21) render differently from
   // before, so a dataset made earlier is not resumed with them
   j["eyes"] = {{"iris_melanin", range_json(c.iris_melanin)}, {"pupil", range_json(c.pupil)}};
+  // "hair" only when on: other configs keep their text
+  if (c.hair.enabled)
+    j["hair"] = {{"length_mm", range_json(c.hair.length_mm)}, {"eumelanin", range_json(c.hair.eumelanin)},
+                 {"pheomelanin", range_json(c.hair.pheomelanin)}, {"strands", c.hair.strands},
+                 {"lashes", c.hair.lashes}, {"brows", c.hair.brows}};
   // "meso" only when it acts (on, with the bump): other configs keep their text
   if (c.bump && c.meso.enabled) j["meso"] = {{"depth_mm", c.meso.depth_mm}, {"sigma_mm", c.meso.sigma_mm}};
   // "shape" only when drawn from the model: a library config's text is what it was before the key.

@@ -505,6 +505,40 @@ std::vector<float> expression_area(const Mesh& mesh, const std::vector<Index>& i
   return w;
 }
 
+std::vector<float> scalp_area(const Mesh& mesh, const std::vector<Index>& ibug68, const FacePartOptions& options) {
+  const FaceRegions parts = face_parts(mesh, ibug68, options);
+  const FaceLandmarks lm(mesh, ibug68, "scalp area");
+  const double D = lm.D, x_mid = lm.x_mid, m = kPartMargin * D;
+  const double y_brow = 0.5 * (lm.at(19).y() + lm.at(24).y());
+  const double y_eye = 0.5 * (lm.at(36).y() + lm.at(45).y());
+  const double y_jaw = 0.5 * (lm.at(0).y() + lm.at(16).y());
+  const double z_centre = 0.5 * (lm.at(0).z() + lm.at(16).z()) - 0.2 * D;
+  // the hairline's height by azimuth about the vertical axis (x_mid, z_centre), 0 = the front
+  const double knots_deg[7] = {0, 30, 55, 80, 105, 140, 180};
+  const double heights[7] = {y_brow + 0.62 * D, y_brow + 0.62 * D, y_brow + 0.40 * D, y_eye + 0.05 * D,
+                             y_eye + 0.05 * D, y_jaw - 0.2 * D, y_jaw - 0.35 * D};
+  const auto hairline = [&](double deg) {
+    for (int k = 1; k < 7; ++k)
+      if (deg <= knots_deg[k])
+        return heights[k - 1] + (heights[k] - heights[k - 1]) * (deg - knots_deg[k - 1]) / (knots_deg[k] - knots_deg[k - 1]);
+    return heights[6];
+  };
+  const std::vector<float>& ear_r = named_part(parts, "ear_right").weight;
+  const std::vector<float>& ear_l = named_part(parts, "ear_left").weight;
+  const std::vector<float>& socket = named_part(parts, "mouth_interior").weight;
+  std::vector<float> w(static_cast<std::size_t>(mesh.vertex_count()), 0.0f);
+  std::vector<std::string> skin = options.face_materials;
+  skin.insert(skin.end(), options.other_skin_materials.begin(), options.other_skin_materials.end());
+  if (options.face_materials.empty()) skin.clear();  // every face
+  for (Index v : material_vertices(mesh, skin)) {
+    const Eigen::Vector3d p = mesh.positions.row(v).cast<double>().transpose();
+    const double deg = std::atan2(std::abs(p.x() - x_mid), p.z() - z_centre) * 180.0 / std::numbers::pi;
+    const std::size_t i = static_cast<std::size_t>(v);
+    w[i] = static_cast<float>(above(p.y(), hairline(deg), m) * (1.0 - std::max({ear_r[i], ear_l[i], socket[i]})));
+  }
+  return w;
+}
+
 std::vector<int> face_part_labels(const FaceRegions& parts) {
   const std::size_t nv = parts.regions.empty() ? 0 : parts.regions.front().weight.size();
   std::vector<int> label(nv, -1);

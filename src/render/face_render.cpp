@@ -136,6 +136,13 @@ FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRend
     require(!options.landmark_vertices.empty(), "face renderer: hair (lashes and brows) needs the 68 landmark vertices");
     GroomOptions go = options.groom;
     if (go.skin_materials.empty()) go.skin_materials = options.uv_materials;
+    if (go.other_skin_materials.empty() && !go.skin_materials.empty()) {
+      // the scalp also lies on the other visible skin (ICT-FaceKit: M_BackHead)
+      for (const SurfaceMaterial& m : face_materials(s.neutral, nullptr, options.materials))
+        if (m.visible && m.segment == SegmentClass::skin &&
+            std::find(go.skin_materials.begin(), go.skin_materials.end(), m.name) == go.skin_materials.end())
+          go.other_skin_materials.push_back(m.name);
+    }
     s.groom = Groom(neutral, options.landmark_vertices, go);
   }
   if (options.subdivision_level >= 0) {

@@ -101,6 +101,18 @@ void validate(const GroomOptions& o) {
   require(std::isfinite(b.elevation_deg) && b.elevation_deg >= 0 && b.elevation_deg <= 60,
           "groom: brow elevation must be 0 to 60 degrees");
   check_radii(b.root_radius_mm, b.tip_radius_mm, "groom: brows");
+  const ScalpHairOptions& h = o.scalp;
+  require(h.strands >= 0 && h.strands <= 400000, "groom: scalp strands must be 0 to 400000; found " + std::to_string(h.strands));
+  require(std::isfinite(h.length_mm) && h.length_mm > 0 && h.length_mm <= 120,
+          "groom: scalp hair length must be in (0, 120] mm; found " + std::to_string(h.length_mm));
+  require(std::isfinite(h.volume_mm) && h.volume_mm >= 0 && h.volume_mm <= 30, "groom: scalp hair volume must be 0 to 30 mm");
+  require(std::isfinite(h.gravity) && h.gravity >= 0 && h.gravity <= 4, "groom: scalp hair gravity must be 0 to 4");
+  require(std::isfinite(h.direction_jitter_deg) && h.direction_jitter_deg >= 0 && h.direction_jitter_deg <= 90,
+          "groom: scalp hair direction jitter must be 0 to 90 degrees");
+  require(std::isfinite(h.wave) && h.wave >= 0 && h.wave <= 1, "groom: scalp hair wave must be 0 to 1");
+  check_radii(h.root_radius_mm, h.tip_radius_mm, "groom: scalp hair");
+  require(std::isfinite(h.segment_mm) && h.segment_mm > 0 && h.segment_mm <= 50,
+          "groom: scalp hair segment length must be in (0, 50] mm");
   require(std::isfinite(o.units_per_mm) && o.units_per_mm > 0,
           "groom: units per millimetre must be > 0 (0.1 for centimetre meshes)");
   require(std::isfinite(o.length_jitter) && o.length_jitter >= 0 && o.length_jitter <= 0.9,
@@ -277,6 +289,136 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
       }
     }
     brow_count_ = part.local.strand_count();
+    if (part.local.strand_count() > 0) parts_.push_back(std::move(part));
+  }
+
+  if (o.scalp.enabled && o.scalp.strands > 0) {
+    const ScalpHairOptions& h = o.scalp;
+    Part part;
+    part.material = h.material;
+    FacePartOptions po;
+    po.face_materials = o.skin_materials;
+    po.other_skin_materials = o.other_skin_materials;
+    const std::vector<float> scalp = scalp_area(rest, ibug68, po);
+    std::vector<std::string> head = o.skin_materials;
+    head.insert(head.end(), o.other_skin_materials.begin(), o.other_skin_materials.end());
+    const std::vector<std::uint8_t> on_head = material_faces(rest, o.skin_materials.empty() ? std::vector<std::string>{} : head);
+    // the head's skin as a ray-cast scene, to keep the strands on it
+    std::vector<SurfaceMaterial> materials;
+    if (rest.material_names.empty()) {
+      materials.emplace_back();
+    } else {
+      for (const std::string& name : rest.material_names) {
+        SurfaceMaterial m;
+        m.name = name;
+        m.visible = o.skin_materials.empty() || std::find(head.begin(), head.end(), name) != head.end();
+        materials.push_back(m);
+      }
+    }
+    const RenderScene scene(rest, materials);
+    const auto face_normal = [&](Index f) {
+      Vec3 n = Vec3::Zero();
+      const Index b = rest.face_offsets[f], e = rest.face_offsets[f + 1];
+      for (Index c = b; c < e; ++c) {
+        const Vec3 p = P(rest.face_vertices[c]), q = P(rest.face_vertices[c + 1 < e ? c + 1 : b]);
+        n += Vec3((p.y() - q.y()) * (p.z() + q.z()), (p.z() - q.z()) * (p.x() + q.x()), (p.x() - q.x()) * (p.y() + q.y()));
+      }
+      return n.normalized();
+    };
+    // the crown: the scalp point nearest to 0.35 D behind the head's axis at the scalp's top
+    double top = -1e300, z_axis = 0;
+    for (Index v = 0; v < rest.vertex_count(); ++v)
+      if (scalp[static_cast<std::size_t>(v)] > 0.5f) top = std::max(top, P(v).y());
+    require(top > -1e300, "groom: the mesh has no scalp (scalp_area() is empty)");
+    z_axis = 0.5 * (P(L(0)).z() + P(L(16)).z()) - 0.2 * D;
+    const Vec3 crown_target(0.5 * (P(L(21)).x() + P(L(22)).x()), top, z_axis - 0.35 * D);
+    Vec3 crown = crown_target;
+    double best = 1e300;
+    for (Index v = 0; v < rest.vertex_count(); ++v)
+      if (scalp[static_cast<std::size_t>(v)] > 0.5f && (P(v) - crown_target).squaredNorm() < best) {
+        best = (P(v) - crown_target).squaredNorm();
+        crown = P(v);
+      }
+    // roots: per triangle, its weighted share of the strands
+    struct Tri {
+      std::array<Index, 3> v;
+      double share;
+    };
+    std::vector<Tri> tris;
+    double total = 0;
+    for (Index f = 0; f < rest.face_count(); ++f) {
+      if (!on_head.empty() && !on_head[static_cast<std::size_t>(f)]) continue;
+      for_each_fan_triangle(rest, f, [&](const std::array<Index, 3>& c) {
+        const std::array<Index, 3> v = corner_vertices(rest, c);
+        const double w = (scalp[v[0]] + scalp[v[1]] + scalp[v[2]]) / 3.0;
+        if (w <= 0.02) return;
+        const double a = 0.5 * (P(v[1]) - P(v[0])).cross(P(v[2]) - P(v[0])).norm() * w;
+        tris.push_back({v, a});
+        total += a;
+      });
+    }
+    require(total > 0, "groom: the scalp has no area");
+    const std::uint64_t stream = 30;
+    const int segments = std::clamp(static_cast<int>(std::ceil(h.length_mm / h.segment_mm)), 2, 64);
+    const double step_len = h.length_mm * mm / segments;
+    const double reach = 0.25 * D;  // how far above a step the projection's ray starts
+    std::uint64_t id = 0;
+    for (std::size_t t = 0; t < tris.size(); ++t) {
+      const double expected = h.strands * tris[t].share / total;
+      const int count = static_cast<int>(std::floor(expected + groom_uniform(o.seed, stream, 8 * t)));
+      const auto& v = tris[t].v;
+      for (int c = 0; c < count; ++c, ++id) {
+        double r1 = groom_uniform(o.seed, stream + 1, 4 * id), r2 = groom_uniform(o.seed, stream + 1, 4 * id + 1);
+        if (r1 + r2 > 1) {
+          r1 = 1 - r1;
+          r2 = 1 - r2;
+        }
+        const Eigen::Vector3f bary(static_cast<float>(1 - r1 - r2), static_cast<float>(r1), static_cast<float>(r2));
+        const Vec3 root = bary[0] * P(v[0]) + bary[1] * P(v[1]) + bary[2] * P(v[2]);
+        Eigen::Matrix3d frame;
+        if (!root_frame(bary[0] * N(v[0]) + bary[1] * N(v[1]) + bary[2] * N(v[2]), P(v[1]) - P(v[0]), frame)) continue;
+        const double jitter_angle = radians(h.direction_jitter_deg) * (2 * groom_uniform(o.seed, stream + 2, id) - 1);
+        const double phase = 2 * kPi * groom_uniform(o.seed, stream + 3, id);
+        const double lift = h.volume_mm * mm * (0.2 + 0.8 * groom_uniform(o.seed, stream + 4, id));
+        const double length_scale = jitter(stream + 5, id, o.length_jitter);
+        // walk along the head from the root
+        std::vector<Vec3> points{root - frame.col(2) * (o.sink_mm * mm)};
+        Vec3 surface = root, n = frame.col(2);
+        for (int k = 1; k <= segments; ++k) {
+          const double s = static_cast<double>(k) / segments;
+          Vec3 d = (surface - crown).normalized() + h.gravity * Vec3(0, -1, 0);
+          d -= n * n.dot(d);
+          if (!(d.norm() > 1e-9)) d = frame.col(0);
+          d.normalize();
+          d = rotate_about(d, n, jitter_angle + h.wave * std::sin(2 * kPi * 1.5 * s + phase));
+          const Vec3 q = surface + d * (step_len * length_scale);
+          const RenderScene::Hit hit = scene.intersect(q + n * reach, -n, 0.0, 2 * reach);
+          if (hit.hit) {
+            surface = q + n * reach - n * hit.t;
+            const Vec3 fn = face_normal(scene.triangle_face(hit.triangle));
+            if (fn.allFinite() && fn.dot(n) > 0.2) n = fn;
+          } else {
+            surface = q;
+          }
+          points.push_back(surface + n * (lift * s * s * (3 - 2 * s) + 0.5 * h.root_radius_mm * mm));
+        }
+        const Index first = part.local.point_count();
+        part.local.points.conservativeResize(first + static_cast<Index>(points.size()), 3);
+        part.local.radii.conservativeResize(first + static_cast<Index>(points.size()));
+        for (std::size_t k = 0; k < points.size(); ++k) {
+          const double s = static_cast<double>(k) / segments;
+          part.local.points.row(first + static_cast<Index>(k)) = (frame.transpose() * (points[k] - root)).transpose().cast<float>();
+          part.local.radii[first + static_cast<Index>(k)] =
+              static_cast<float>((h.root_radius_mm + (h.tip_radius_mm - h.root_radius_mm) * s) * mm);
+        }
+        part.local.offsets.push_back(part.local.point_count());
+        part.root_vertices.push_back(v);
+        part.root_weights.push_back(bary);
+        part.reference.push_back({v[0], v[1]});
+        part.local.melanin_scale.push_back(static_cast<float>(jitter(stream + 6, id, o.melanin_variation)));
+      }
+    }
+    scalp_count_ = part.local.strand_count();
     if (part.local.strand_count() > 0) parts_.push_back(std::move(part));
   }
 }

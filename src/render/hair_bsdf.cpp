@@ -221,6 +221,11 @@ double HairBsdf::pdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi) const
   return density;
 }
 
+void HairBsdf::eval_pdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi, Eigen::Vector3d& value,
+                        double& density) const {
+  evaluate(outgoing(wo), wi, &value, &density);
+}
+
 HairBsdf::Sample HairBsdf::sample(const Eigen::Vector3d& wo, double u0, double u1, double u2, double u3) const {
   using namespace hair_math;
   Sample out;

@@ -305,21 +305,46 @@ void pass_shadow_rays(const RTCFilterFunctionNArguments* args) {
   for (unsigned i = 0; i < args->N; ++i) args->valid[i] = 0;
 }
 
-// The context of a query, passed to the strands' filter: whether strands count at all (the public
-// queries, the ground truth and landmark visibility see the surfaces only) and the strand a path's
-// ray leaves, which it does not meet again. `base` first: Embree hands the filter the base's address.
+// Which strands a query meets: none (the public queries), all (a path's rays) or those of materials
+// in the ground truth (StrandMaterial::ground_truth: the per-pixel ground truth and landmark visibility).
+enum class StrandMode : std::uint8_t { none, all, ground_truth };
+
+// The context of a query, passed to the strands' filter: the mode and the strand a path's ray leaves,
+// which it does not meet again. `base` first: Embree hands the filter the base's address.
 struct StrandContext {
   RTCIntersectContext base;
-  bool strands = false;
+  StrandMode mode = StrandMode::none;
   Index skip_strand = -1;
+};
+
+// Ray masks: where Embree supports them (Debian's does), a query skips the geometries it does not
+// meet without calling the filter; the filter below gives the same answer without them.
+constexpr unsigned kSurfaceMask = 0x1, kStrandMask = 0x2, kTruthMask = 0x4;
+unsigned ray_mask(StrandMode m) {
+  switch (m) {
+    case StrandMode::none: return kSurfaceMask;
+    case StrandMode::ground_truth: return kSurfaceMask | kTruthMask;
+    case StrandMode::all: break;
+  }
+  return kSurfaceMask | kStrandMask | kTruthMask;
+}
+
+// The strands' filter's data (one per strand geometry): per segment (its primitive ID) its strand,
+// per strand whether it is in the ground truth.
+struct StrandFilterData {
+  const Index* segment_strand = nullptr;
+  const std::uint8_t* strand_ground_truth = nullptr;
 };
 
 void filter_strands(const RTCFilterFunctionNArguments* args) {
   const auto* ctx = reinterpret_cast<const StrandContext*>(args->context);
-  const auto* segment_strand = static_cast<const Index*>(args->geometryUserPtr);
+  const auto* data = static_cast<const StrandFilterData*>(args->geometryUserPtr);
   for (unsigned i = 0; i < args->N; ++i) {
     if (args->valid[i] != -1) continue;
-    if (!ctx->strands || segment_strand[RTCHitN_primID(args->hit, args->N, i)] == ctx->skip_strand) args->valid[i] = 0;
+    const Index strand = data->segment_strand[RTCHitN_primID(args->hit, args->N, i)];
+    const bool keep = ctx->mode == StrandMode::all ||
+                      (ctx->mode == StrandMode::ground_truth && data->strand_ground_truth[strand] != 0);
+    if (!keep || strand == ctx->skip_strand) args->valid[i] = 0;
   }
 }
 }  // namespace
@@ -349,6 +374,9 @@ struct RenderScene::Impl {
   std::vector<Index> strand_group;
   std::vector<Eigen::Vector3d> strand_sigma_a;
   std::vector<StrandMaterial> strand_materials;
+  std::vector<std::uint8_t> strand_ground_truth;
+  std::size_t truth_segments_begin = 0;  // segments [0, begin) are geometry 2, [begin, size) geometry 3
+  StrandFilterData filter_data[2];
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -454,24 +482,30 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
   }
   s.strand_points.resize(point_total, 4);
   Index p0 = 0;
-  for (std::size_t g = 0; g < strands.size(); ++g) {
-    const StrandGroup& group = strands[g];
-    const Strands& st = group.strands;
-    const Eigen::Vector3d sigma = hair_absorption_from_melanin(group.material.eumelanin, group.material.pheomelanin);
-    for (Index i = 0; i < st.point_count(); ++i) {
-      s.strand_points.row(p0 + i) << st.points(i, 0), st.points(i, 1), st.points(i, 2), st.radii[i];
-    }
-    for (Index k = 0; k < st.strand_count(); ++k) {
-      const Index id = static_cast<Index>(s.strand_group.size());
-      s.strand_group.push_back(static_cast<Index>(g));
-      s.strand_sigma_a.push_back(sigma * (st.melanin_scale.empty() ? 1.0 : static_cast<double>(st.melanin_scale[k])));
-      for (Index i = st.offsets[k]; i + 1 < st.offsets[k + 1]; ++i) {
-        s.segment_point.push_back(p0 + i);
-        s.segment_strand.push_back(id);
+  for (const StrandGroup& group : strands) s.strand_materials.push_back(group.material);
+  // the segments of strands outside the ground truth first, then those in it (two Embree geometries
+  // with their own ray masks)
+  for (const bool truth : {false, true}) {
+    if (truth) s.truth_segments_begin = s.segment_point.size();
+    for (std::size_t g = 0; g < strands.size(); ++g) {
+      const StrandGroup& group = strands[g];
+      if (group.material.ground_truth != truth) continue;
+      const Strands& st = group.strands;
+      const Eigen::Vector3d sigma = hair_absorption_from_melanin(group.material.eumelanin, group.material.pheomelanin);
+      for (Index i = 0; i < st.point_count(); ++i)
+        s.strand_points.row(p0 + i) << st.points(i, 0), st.points(i, 1), st.points(i, 2), st.radii[i];
+      for (Index k = 0; k < st.strand_count(); ++k) {
+        const Index id = static_cast<Index>(s.strand_group.size());
+        s.strand_group.push_back(static_cast<Index>(g));
+        s.strand_ground_truth.push_back(truth ? 1 : 0);
+        s.strand_sigma_a.push_back(sigma * (st.melanin_scale.empty() ? 1.0 : static_cast<double>(st.melanin_scale[k])));
+        for (Index i = st.offsets[k]; i + 1 < st.offsets[k + 1]; ++i) {
+          s.segment_point.push_back(p0 + i);
+          s.segment_strand.push_back(id);
+        }
       }
+      p0 += st.point_count();
     }
-    p0 += st.point_count();
-    s.strand_materials.push_back(group.material);
   }
 
   s.device = rtcNewDevice(nullptr);
@@ -492,36 +526,43 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
     for (std::size_t t = begin; t < end; ++t)
       for (int k = 0; k < 3; ++k) ib[3 * (t - begin) + k] = static_cast<unsigned>(s.tri_vertices[t][k]);
     if (id == 1) rtcSetGeometryOccludedFilterFunction(geom, pass_shadow_rays);
+    rtcSetGeometryMask(geom, kSurfaceMask);
     rtcCommitGeometry(geom);
     rtcAttachGeometryByID(s.scene, geom, id);
     rtcReleaseGeometry(geom);
   };
   if (s.opaque > 0) attach(0, s.opaque, 0);
   if (s.opaque < s.tri_vertices.size()) attach(s.opaque, s.tri_vertices.size(), 1);
-  if (!s.segment_point.empty()) {
+  // strands: geometry 2 (outside the ground truth, ray mask kStrandMask) and 3 (in it, kTruthMask)
+  const auto attach_strands = [&](std::size_t begin, std::size_t end, unsigned id) {
+    if (begin == end) return;
     RTCGeometry geom = rtcNewGeometry(s.device, RTC_GEOMETRY_TYPE_ROUND_LINEAR_CURVE);
     auto* vb = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT4,
                                                            4 * sizeof(float), s.strand_points.rows()));
     std::copy(s.strand_points.data(), s.strand_points.data() + s.strand_points.size(), vb);
     auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT,
-                                                              sizeof(unsigned), s.segment_point.size()));
+                                                              sizeof(unsigned), end - begin));
     auto* fb = static_cast<unsigned char*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_FLAGS, 0, RTC_FORMAT_UCHAR,
-                                                                   sizeof(unsigned char), s.segment_point.size()));
-    for (std::size_t k = 0; k < s.segment_point.size(); ++k) {
-      ib[k] = static_cast<unsigned>(s.segment_point[k]);
+                                                                   sizeof(unsigned char), end - begin));
+    for (std::size_t k = begin; k < end; ++k) {
+      ib[k - begin] = static_cast<unsigned>(s.segment_point[k]);
       unsigned char flags = 0;
-      if (k > 0 && s.segment_strand[k - 1] == s.segment_strand[k]) flags |= RTC_CURVE_FLAG_NEIGHBOR_LEFT;
-      if (k + 1 < s.segment_point.size() && s.segment_strand[k + 1] == s.segment_strand[k])
-        flags |= RTC_CURVE_FLAG_NEIGHBOR_RIGHT;
-      fb[k] = flags;
+      if (k > begin && s.segment_strand[k - 1] == s.segment_strand[k]) flags |= RTC_CURVE_FLAG_NEIGHBOR_LEFT;
+      if (k + 1 < end && s.segment_strand[k + 1] == s.segment_strand[k]) flags |= RTC_CURVE_FLAG_NEIGHBOR_RIGHT;
+      fb[k - begin] = flags;
     }
-    rtcSetGeometryUserData(geom, s.segment_strand.data());
+    StrandFilterData& data = s.filter_data[id - 2];
+    data = {s.segment_strand.data() + begin, s.strand_ground_truth.data()};
+    rtcSetGeometryUserData(geom, &data);
     rtcSetGeometryIntersectFilterFunction(geom, filter_strands);
     rtcSetGeometryOccludedFilterFunction(geom, filter_strands);
+    rtcSetGeometryMask(geom, id == 2 ? kStrandMask : kTruthMask);
     rtcCommitGeometry(geom);
-    rtcAttachGeometryByID(s.scene, geom, 2);
+    rtcAttachGeometryByID(s.scene, geom, id);
     rtcReleaseGeometry(geom);
-  }
+  };
+  attach_strands(0, s.truth_segments_begin, 2);
+  attach_strands(s.truth_segments_begin, s.segment_point.size(), 3);
   rtcCommitScene(s.scene);
   s.errors.check(s.device, "render scene of " + std::to_string(s.tri_vertices.size()) + " triangles");
 }
@@ -540,10 +581,10 @@ struct TraceHit {
 };
 
 TraceHit intersect_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
-                        double t_max, bool strands, Index skip_strand) {
+                        double t_max, StrandMode strands, Index skip_strand) {
   StrandContext ctx;
   rtcInitIntersectContext(&ctx.base);
-  ctx.strands = strands;
+  ctx.mode = strands;
   ctx.skip_strand = skip_strand;
   RTCRayHit rh;
   rh.ray.org_x = static_cast<float>(o.x());
@@ -554,7 +595,7 @@ TraceHit intersect_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, co
   rh.ray.dir_z = static_cast<float>(d.z());
   rh.ray.tnear = static_cast<float>(t_min);
   rh.ray.tfar = static_cast<float>(std::min(t_max, 1e30));
-  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.mask = ray_mask(strands);
   rh.ray.flags = 0;
   rh.ray.time = 0;
   rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
@@ -564,8 +605,8 @@ TraceHit intersect_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, co
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return th;
   th.hit.hit = true;
   th.hit.t = rh.ray.tfar;
-  if (rh.hit.geomID == 2) {
-    th.segment = static_cast<Index>(rh.hit.primID);
+  if (rh.hit.geomID >= 2) {
+    th.segment = static_cast<Index>(rh.hit.primID) + (rh.hit.geomID == 3 ? static_cast<Index>(s.truth_segments_begin) : 0);
     th.u = std::clamp(static_cast<double>(rh.hit.u), 0.0, 1.0);
     return th;
   }
@@ -576,10 +617,10 @@ TraceHit intersect_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, co
 }
 
 bool occluded_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
-                   double t_max, bool strands, Index skip_strand) {
+                   double t_max, StrandMode strands, Index skip_strand) {
   StrandContext ctx;
   rtcInitIntersectContext(&ctx.base);
-  ctx.strands = strands;
+  ctx.mode = strands;
   ctx.skip_strand = skip_strand;
   RTCRay r;
   r.org_x = static_cast<float>(o.x());
@@ -590,7 +631,7 @@ bool occluded_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, const E
   r.dir_z = static_cast<float>(d.z());
   r.tnear = static_cast<float>(t_min);
   r.tfar = static_cast<float>(std::min(t_max, 1e30));
-  r.mask = 0xFFFFFFFFu;
+  r.mask = ray_mask(strands);
   r.flags = 0;
   r.time = 0;
   rtcOccluded1(s.scene, &ctx.base, &r);
@@ -600,11 +641,11 @@ bool occluded_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, const E
 
 RenderScene::Hit RenderScene::intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
                                         double t_max) const {
-  return intersect_with(*impl_, o, d, t_min, t_max, false, -1).hit;
+  return intersect_with(*impl_, o, d, t_min, t_max, StrandMode::none, -1).hit;
 }
 
 bool RenderScene::occluded(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max) const {
-  return occluded_with(*impl_, o, d, t_min, t_max, false, -1);
+  return occluded_with(*impl_, o, d, t_min, t_max, StrandMode::none, -1);
 }
 
 Index RenderScene::triangle_count() const { return static_cast<Index>(impl_->tri_vertices.size()); }
@@ -713,6 +754,7 @@ namespace {
 struct PathSample {
   Vec3 radiance = Vec3::Zero();
   bool hit = false;
+  Index first_group = -1;  // the strand group the camera ray meets first, when it is in the ground truth
 };
 
 PathSample trace_path(const RenderScene& scene, const Environment& env, const RenderOptions& opt, Vec3 o, Vec3 d,
@@ -726,8 +768,8 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
   bool diffuse_seen = false;  // the path has bounced off a non-dielectric surface
   Index leaving_strand = -1;  // the strand the ray being traced leaves
   for (int bounce = 0;; ++bounce) {
-    const TraceHit th = intersect_with(s, o, d, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity(), true,
-                                       leaving_strand);
+    const TraceHit th = intersect_with(s, o, d, bounce == 0 ? 0.0 : eps, std::numeric_limits<double>::infinity(),
+                                       StrandMode::all, leaving_strand);
     const RenderScene::Hit& h = th.hit;
     leaving_strand = -1;
     if (!h.hit) {
@@ -742,7 +784,13 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
       }
       break;
     }
-    if (bounce == 0) out.hit = true;
+    if (bounce == 0) {
+      out.hit = true;
+      if (th.segment >= 0) {
+        const Index g = s.strand_group[s.segment_strand[th.segment]];
+        if (s.strand_materials[g].ground_truth) out.first_group = g;
+      }
+    }
     if (bounce > opt.max_bounces) break;
     const Vec3 wo = -d;
     if (th.segment >= 0) {
@@ -781,11 +829,12 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
         const EnvironmentSample es = env.sample(u1, u2);
         if (es.pdf > 0 && es.radiance.maxCoeff() > 0) {
           const Vec3 wi_l = local(es.direction.cast<double>());
-          const Vec3 f = bsdf.eval(wo_l, wi_l);
-          const double pdf_b = bsdf.pdf(wo_l, wi_l);
+          Vec3 f;
+          double pdf_b;
+          bsdf.eval_pdf(wo_l, wi_l, f, pdf_b);
           if (f.maxCoeff() > 0 && pdf_b > 0 &&
-              !occluded_with(s, p, es.direction.cast<double>(), eps, std::numeric_limits<double>::infinity(), true,
-                             strand)) {
+              !occluded_with(s, p, es.direction.cast<double>(), eps, std::numeric_limits<double>::infinity(),
+                             StrandMode::all, strand)) {
             out.radiance += throughput.cwiseProduct(f).cwiseProduct(es.radiance.cast<double>()) *
                             (power_heuristic(es.pdf, pdf_b) / es.pdf);
           }
@@ -832,7 +881,7 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
       if (!reflect) {
         const bool reflected_escapes =
             F > 0 && reflected.dot(sh.ng) > 0 &&
-            !intersect_with(s, refl_origin, reflected, 0.0, std::numeric_limits<double>::infinity(), true, -1).hit.hit;
+            !intersect_with(s, refl_origin, reflected, 0.0, std::numeric_limits<double>::infinity(), StrandMode::all, -1).hit.hit;
         if (reflected_escapes) {
           out.radiance += throughput.cwiseProduct(env.eval(reflected).cast<double>()) * F;
           throughput *= 1 - F;
@@ -864,7 +913,7 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
         double pdf_b;
         eval_bsdf(sh, wo, es.direction, f, pdf_b);
         if (pdf_b > 0 &&
-            !occluded_with(s, origin, es.direction, 0.0, std::numeric_limits<double>::infinity(), true, -1)) {
+            !occluded_with(s, origin, es.direction, 0.0, std::numeric_limits<double>::infinity(), StrandMode::all, -1)) {
           const double w = power_heuristic(es.pdf, pdf_b);
           out.radiance += throughput.cwiseProduct(f).cwiseProduct(es.radiance.cast<double>()) *
                           (sh.ns.dot(es.direction) * w / es.pdf);
@@ -914,6 +963,8 @@ RenderResult render(const RenderScene& scene, const Camera& camera, const Enviro
   r.triangles.assign(static_cast<std::size_t>(w) * h, -1);
   const Vec3 eye = camera.center();
   const RenderScene::Impl& s = scene.impl();
+  const bool has_truth_strands =
+      std::find(s.strand_ground_truth.begin(), s.strand_ground_truth.end(), std::uint8_t{1}) != s.strand_ground_truth.end();
 
   std::atomic<std::int64_t> nonfinite_samples{0};
   tbb::parallel_for(tbb::blocked_range2d<Index>(0, h, 16, 0, w, 16), [&](const tbb::blocked_range2d<Index>& range) {
@@ -933,12 +984,31 @@ RenderResult render(const RenderScene& scene, const Camera& camera, const Enviro
             r.segmentation.at(y, x, 0) = static_cast<std::uint8_t>(scene.triangle_segment(hit.triangle));
             r.triangles[pixel] = hit.triangle;
           }
+          if (has_truth_strands) {
+            const TraceHit th = intersect_with(s, eye, d, 0.0, std::numeric_limits<double>::infinity(),
+                                               StrandMode::ground_truth, -1);
+            if (th.segment >= 0) {  // the fibre's normal at the hit, facing the viewer, and its depth
+              const Index first = s.segment_point[th.segment];
+              const Vec3 a = s.strand_points.row(first).head<3>().cast<double>();
+              const Vec3 b = s.strand_points.row(first + 1).head<3>().cast<double>();
+              const Vec3 p = eye + th.hit.t * d;
+              const Vec3 axis = a + std::clamp((p - a).dot(b - a) / std::max((b - a).squaredNorm(), 1e-300), 0.0, 1.0) * (b - a);
+              Vec3 n = p - axis;
+              if (!(n.norm() > 0)) n = -d;
+              n.normalize();
+              if (n.dot(d) > 0) n = -n;
+              const Vec3 n_cam = camera.rotation * n;
+              for (int c = 0; c < 3; ++c) r.normals.at(y, x, c) = static_cast<float>(n_cam[c]);
+              r.depth.at(y, x, 0) = static_cast<float>(camera.to_camera(p).z());
+            }
+          }
         }
         const PixelScramble scramble(splitmix64(opt.seed ^ splitmix64(pixel)));
         std::int64_t nonfinite = 0;
         Vec3 sum = Vec3::Zero();
         double lum_sum = 0, lum_sq = 0, hits = 0;
         int n = 0;
+        std::vector<int> group_hits;  // camera samples meeting each ground-truth strand group first
         while (n < opt.max_samples) {
           const int batch_end = n < opt.min_samples ? opt.min_samples : std::min(opt.max_samples, n + 8);
           for (; n < batch_end; ++n) {
@@ -957,6 +1027,10 @@ RenderResult render(const RenderScene& scene, const Camera& camera, const Enviro
             lum_sum += l;
             lum_sq += l * l;
             hits += ps.hit ? 1.0 : 0.0;
+            if (ps.first_group >= 0) {
+              if (group_hits.empty()) group_hits.assign(s.strand_materials.size(), 0);
+              ++group_hits[static_cast<std::size_t>(ps.first_group)];
+            }
           }
           if (opt.noise_target <= 0) continue;
           const double mean = lum_sum / n;
@@ -967,6 +1041,11 @@ RenderResult render(const RenderScene& scene, const Camera& camera, const Enviro
         for (int c = 0; c < 3; ++c) r.color.at(y, x, c) = static_cast<float>(sum[c] / n);
         r.color.at(y, x, 3) = opt.transparent_background ? static_cast<float>(hits / n) : 1.0f;
         r.samples.at(y, x, 0) = static_cast<float>(n);
+        if (!group_hits.empty()) {  // covered by ground-truth strands in at least half of its samples
+          const auto most = std::max_element(group_hits.begin(), group_hits.end());
+          if (2 * *most >= n)
+            r.segmentation.at(y, x, 0) = static_cast<std::uint8_t>(s.strand_materials[static_cast<std::size_t>(most - group_hits.begin())].segment);
+        }
         if (nonfinite > 0) nonfinite_samples.fetch_add(nonfinite, std::memory_order_relaxed);
       }
     }
@@ -1003,12 +1082,14 @@ ProjectedPoints project_points(const RenderScene& scene, const Camera& camera, c
     const Vec3 d = to / dist;
     double t0 = 0.0;
     for (int guard = 0; guard < 64; ++guard) {
-      const RenderScene::Hit hit = scene.intersect(eye, d, t0, std::numeric_limits<double>::infinity());
+      const TraceHit th = intersect_with(scene.impl(), eye, d, t0, std::numeric_limits<double>::infinity(),
+                                         StrandMode::ground_truth, -1);
+      const RenderScene::Hit& hit = th.hit;
       if (!hit.hit || hit.t >= dist - tol) {
         out.visible[i] = 1;
         return;
       }
-      if (scene.triangle_material(hit.triangle).occludes_points) return;
+      if (th.segment >= 0 || scene.triangle_material(hit.triangle).occludes_points) return;
       t0 = hit.t * (1 + 1e-7) + 1e-9 * scene.extent();  // pass through a non-occluder
     }
   });

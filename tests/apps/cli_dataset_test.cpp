@@ -513,6 +513,41 @@ TEST_F(CliDataset, SkinTonesDrawnPerIdentity) {
   test::expect_ok(test::run_furrow({"check", (*tmp_ / "toned").string()}));
 }
 
+TEST_F(CliDataset, HairDrawnPerIdentityIsLabelledAndRecorded) {
+  // "hair": each dataset identity's scalp hair (length and melanin drawn per identity), lashes and
+  // brows: an identity's samples share them, the samples record them, the segmentation has hair
+  // pixels (13) and lists the class, and two runs give the same bytes.
+  json c = json::parse(test::read_text(*tmp_ / "cfg.json"));
+  c["count"] = 4;
+  c["samples_per_identity"] = 2;
+  c["identities"] = {"id5"};
+  c["hair"] = {{"length_mm", {15, 40}}, {"strands", 6000}};
+  c["image"] = {{"size", 64}, {"spp", 4}, {"min_spp", 2}, {"bounces", 1}};
+  c["pose"] = {{"yaw", {{"sigma_deg", 0.001}}}, {"pitch", {{"sigma_deg", 0.001}}}, {"roll", {{"sigma_deg", 0.001}}}};
+  test::write_text(*tmp_ / "haired.json", c.dump());
+  test::expect_ok(run({"--out", (*tmp_ / "haired").string()}, "haired.json"));
+  std::vector<json> meta;
+  for (int i = 0; i < 4; ++i) {
+    meta.push_back(json::parse(test::read_text(*tmp_ / "haired" / ("00000" + std::to_string(i) + "_meta.json"))));
+    const json& h = meta.back()["hair"];
+    EXPECT_GE(h["length_mm"].get<double>(), 15.0);
+    EXPECT_LE(h["length_mm"].get<double>(), 40.0);
+    EXPECT_GT(h["scalp_strands"].get<int>(), 5000);
+    EXPECT_EQ(h["lashes"].get<int>(), 380);
+    EXPECT_GT(h["brows"].get<int>(), 100);
+    EXPECT_NE(h["origin"].get<std::string>().find("generated"), std::string::npos);
+    EXPECT_EQ(meta.back()["segmentation_classes"]["13"], "hair");
+    const Image8 seg = read_image8(*tmp_ / "haired" / ("00000" + std::to_string(i) + "_seg.png"));
+    const auto hair = std::count(seg.pixels.begin(), seg.pixels.end(), std::uint8_t{13});
+    EXPECT_GT(hair, 50) << "sample " << i;
+  }
+  EXPECT_EQ(meta[0]["hair"], meta[1]["hair"]);
+  EXPECT_NE(meta[0]["hair"]["seed"], meta[2]["hair"]["seed"]);
+  test::expect_ok(run({"--out", (*tmp_ / "haired2").string()}, "haired.json"));
+  expect_same_tree(*tmp_ / "haired", *tmp_ / "haired2");
+  test::expect_ok(test::run_furrow({"check", (*tmp_ / "haired").string()}));
+}
+
 // --force replaces a dataset folder only as far as its files are the dataset's: a user's file inside
 // is named and the run refused before anything is deleted; without it the folder is rebuilt, the
 // same bytes as the reference.

@@ -82,6 +82,29 @@ TEST(DatasetConfig, TheBumpIsOnByDefaultAndItsTextSaysSo) {
   EXPECT_EQ(json::parse(canonical_json(parse(j))).count("meso"), 0u) << "no bump, no meso";
 }
 
+// "hair" is off without the section, and then absent from the canonical text (a dataset made before
+// the key resumes); a section turns it on with the documented defaults, and its text round-trips.
+TEST(DatasetConfig, HairIsOffUntilItsSectionTurnsItOn) {
+  const DatasetConfig none = parse(minimal());
+  EXPECT_FALSE(none.hair.enabled);
+  EXPECT_EQ(json::parse(canonical_json(none)).count("hair"), 0u);
+  json j = minimal();
+  j["hair"] = {{"length_mm", {5, 20}}, {"eumelanin", 1.3}, {"lashes", false}};
+  const DatasetConfig h = parse(j);
+  EXPECT_TRUE(h.hair.enabled);
+  EXPECT_DOUBLE_EQ(h.hair.length_mm.low, 5);
+  EXPECT_DOUBLE_EQ(h.hair.length_mm.high, 20);
+  EXPECT_DOUBLE_EQ(h.hair.eumelanin.low, 1.3);
+  EXPECT_DOUBLE_EQ(h.hair.eumelanin.high, 1.3);
+  EXPECT_DOUBLE_EQ(h.hair.pheomelanin.high, 0.6);
+  EXPECT_EQ(h.hair.strands, 80000);
+  EXPECT_FALSE(h.hair.lashes);
+  EXPECT_TRUE(h.hair.brows);
+  EXPECT_EQ(canonical_json(parse_dataset_config(canonical_json(h), "canonical")), canonical_json(h));
+  j["hair"] = {{"enabled", false}};
+  EXPECT_FALSE(parse(j).hair.enabled);
+}
+
 TEST(DatasetConfig, FullConfigRoundTripsThroughCanonicalJson) {
   json j = minimal();
   j["seed"] = 18446744073709551615ull;
@@ -188,6 +211,10 @@ TEST(DatasetConfig, RejectsImpossibleValuesNamingTheKey) {
       {"wrinkles.pixels_per_edge", {{"wrinkles", {{"pixels_per_edge", -1}}}}},
       {"meso.depth_mm", {{"meso", {{"depth_mm", -1}}}}},
       {"meso.sigma", {{"meso", {{"sigma", 1}}}}},
+      {"hair.length_mm", {{"hair", {{"length_mm", -1}}}}},
+      {"hair.eumelanin[1]", {{"hair", {{"eumelanin", {0, 30}}}}}},
+      {"hair.strands", {{"hair", {{"strands", 1.5}}}}},
+      {"hair.colour", {{"hair", {{"colour", "red"}}}}},
       {"pose.roll.limit_deg", {{"pose", {{"roll", {{"limit_deg", 0}}}}}}},
       {"pose.yaw.sigma_deg", {{"pose", {{"yaw", {{"sigma_deg", -1}}}}}}},
       {"camera.fov_deg", {{"camera", {{"fov_deg", 120}}}}},

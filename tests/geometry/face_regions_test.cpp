@@ -322,6 +322,47 @@ TEST(FaceParts, ExpressionAreaIsTheHockeyMaskAndTheNeck) {
   test::expect_invalid([&] { expression_area(m, {1, 2, 3}); }, "face parts: 3 landmark vertices given");
 }
 
+// Where scalp hair grows (scalp_area): the crown and the back of the head above the eyes are in; the
+// face below the hairline (the forehead 0.3 D above the brows, every inner landmark), the ears, the
+// mouth socket and the back of the neck below the nape are out.
+TEST(FaceParts, ScalpIsAboveTheHairlineAndOffTheFaceAndEars) {
+  const IctParts& p = ict_parts();
+  const Mesh& m = p.f.neutral;
+  const std::vector<float> scalp = scalp_area(m, p.f.landmarks, {{"M_Face"}, {"M_BackHead"}});
+  ASSERT_EQ(scalp.size(), static_cast<std::size_t>(m.vertex_count()));
+  const double D = p.parts.unit;
+  Index top = 0;
+  for (Index v = 0; v < m.vertex_count(); ++v)
+    if (m.positions(v, 1) > m.positions(top, 1)) top = v;
+  EXPECT_GE(scalp[static_cast<std::size_t>(top)], 0.99f) << "the crown";
+  for (int k = 17; k < 68; ++k) EXPECT_EQ(scalp[static_cast<std::size_t>(p.f.landmarks[static_cast<std::size_t>(k)])], 0.0f) << "landmark " << k;
+  EXPECT_EQ(scalp[static_cast<std::size_t>(p.nearest(p.f.landmark(24) + Eigen::Vector3d(0, 0.3 * D, 0)))], 0.0f) << "the forehead";
+  Index behind = 0, behind_in = 0, nape = 0, nape_in = 0;
+  std::map<std::string, double> in, all;
+  for (Index v = 0; v < m.vertex_count(); ++v) {
+    const std::string n = p.of(v);
+    all[n] += 1;
+    in[n] += scalp[static_cast<std::size_t>(v)] >= 0.5f ? 1 : 0;
+    if (n != "none") continue;
+    const double z = m.positions(v, 2), y = m.positions(v, 1);
+    if (z < p.f.landmark(0).z() - 0.6 * D && y > p.f.landmark(27).y()) {
+      ++behind;
+      behind_in += scalp[static_cast<std::size_t>(v)] >= 0.5f ? 1 : 0;
+    }
+    if (z < p.f.landmark(0).z() - 0.6 * D && y < p.f.landmark(0).y() - 0.6 * D) {
+      ++nape;
+      nape_in += scalp[static_cast<std::size_t>(v)] > 0.0f ? 1 : 0;
+    }
+  }
+  ASSERT_GT(behind, 200);
+  EXPECT_GT(behind_in, 0.95 * behind) << "the back of the head above the eyes";
+  ASSERT_GT(nape, 50);
+  EXPECT_EQ(nape_in, 0) << "the back of the neck";
+  for (const char* n : {"nose", "top_lip", "bottom_lip", "brow_right", "brow_left", "neck", "ear_right", "ear_left", "mouth_interior"})
+    EXPECT_LT(in[n], 0.02 * all[n]) << n;
+  test::expect_invalid([&] { scalp_area(m, {1, 2, 3}); }, "face parts: 3 landmark vertices given");
+}
+
 TEST(FaceParts, ScaleAndBadInput) {
   const IctParts& p = ict_parts();
   Mesh scaled = p.f.neutral;

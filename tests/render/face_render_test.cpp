@@ -292,6 +292,7 @@ TEST(FaceRenderer, LashesAndBrowsGrowFromTheSkinAndFollowABlink) {
   o.uv_materials = {"M_Face"};
   const FaceRenderer bald(neutral, flat_maps(), o);
   o.hair = true;
+  o.groom.scalp.enabled = false;  // lashes and brows alone: they stay out of the ground truth
   const FaceRenderer haired(neutral, flat_maps(), o);
   const Groom& groom = haired.groom();
   std::printf("[face render] groom: %lld lashes, %lld brow hairs\n", static_cast<long long>(groom.lash_count()),
@@ -363,6 +364,61 @@ TEST(FaceRenderer, LashesAndBrowsGrowFromTheSkinAndFollowABlink) {
   std::printf("[face render] brow pixels' mean green %.3f with brows, %.3f without (%d pixels)\n", brow_with / brow_pixels,
               brow_without / brow_pixels, brow_pixels);
   EXPECT_LT(brow_with, 0.85 * brow_without);
+}
+
+
+// Scalp hair (render/groom.h, scalp_area()): the strands cover the top of the head, and the pixels
+// they cover in at least half of their samples are labelled hair (13), above the brows and nowhere on
+// the face below them; frontally they hide none of the inner landmarks (17-67) and pupils; the render
+// stays finite.
+TEST(FaceRenderer, ScalpHairCoversTheHeadAndIsLabelledHair) {
+  const IctWithModes& m = ict_with_modes();
+  const Mesh neutral = m.model.evaluate_mesh(VectorXf::Zero(m.model.identity_count()), VectorXf::Zero(m.model.expression_count()));
+  FaceRendererOptions o;
+  o.landmark_vertices = m.ibug;
+  o.uv_materials = {"M_Face"};
+  const FaceRenderer bald(neutral, flat_maps(), o);
+  o.hair = true;
+  o.groom.scalp.strands = 20000;
+  const FaceRenderer haired(neutral, flat_maps(), o);
+  std::printf("[face render] scalp: %lld strands\n", static_cast<long long>(haired.groom().scalp_count()));
+  EXPECT_GT(haired.groom().scalp_count(), 19000);
+  EXPECT_LT(haired.groom().scalp_count(), 21000);
+  FaceView view;
+  view.width = view.height = 128;
+  RenderOptions ro;
+  ro.min_samples = ro.max_samples = 8;
+  ro.noise_target = 0;
+  const Environment env = Environment::constant({1, 1, 1});
+  const PreparedFace face = haired.prepare(neutral.positions, view);
+  const RenderedFace with = haired.render(face, env, ro);
+  const RenderedFace without = bald.render(bald.prepare(neutral.positions, view), env, ro);
+  EXPECT_EQ(with.image.nonfinite_samples, 0);
+  // the brows' height in the image: the highest brow landmark
+  double brow_v = 1e9;
+  for (int k = 17; k <= 26; ++k) brow_v = std::min(brow_v, with.landmarks.pixels(k, 1));
+  int hair = 0, hair_below_brows = 0;
+  for (Index y = 0; y < 128; ++y)
+    for (Index x = 0; x < 128; ++x)
+      if (with.image.segmentation.at(y, x, 0) == static_cast<int>(SegmentClass::hair)) {
+        ++hair;
+        // the sideburns reach down beside the eyes; the face between them stays clear
+        if (y > brow_v && std::abs(x - 64.0) < 20) ++hair_below_brows;
+      }
+  std::printf("[face render] hair pixels %d (%d below the brows between the eyes' outer corners)\n", hair, hair_below_brows);
+  EXPECT_GT(hair, 400);
+  EXPECT_EQ(hair_below_brows, 0);
+  for (Index k = 17; k < 70; ++k)  // the jaw's top points beside the ears may be under the sideburns
+    EXPECT_EQ(with.landmarks.visible[k], without.landmarks.visible[k]) << "frontally the hair hides no inner landmark: " << k;
+  // where the label is hair, the depth is in front of the bald head's
+  int nearer = 0, labelled = 0;
+  for (Index i = 0; i < 128 * 128; ++i)
+    if (with.image.segmentation.pixels[static_cast<std::size_t>(i)] == static_cast<int>(SegmentClass::hair) &&
+        without.image.depth.pixels[static_cast<std::size_t>(i)] > 0) {
+      ++labelled;
+      nearer += with.image.depth.pixels[static_cast<std::size_t>(i)] < without.image.depth.pixels[static_cast<std::size_t>(i)];
+    }
+  EXPECT_GT(nearer, labelled / 2) << "most hair pixels' centre rays meet a strand in front of the scalp";
 }
 
 }  // namespace

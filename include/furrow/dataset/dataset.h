@@ -46,6 +46,13 @@ struct SampleSpec {
   std::optional<double> skin_ita_deg;
   /// The identity's eyes: melanin, pupil and pattern seed drawn per dataset identity ("eyes").
   EyeTextureParameters eyes;
+  /// "hair": the identity's scalp hair length (mm, 0 = none), melanin and strands' seed, drawn per
+  /// dataset identity; unset without the key.
+  struct Hair {
+    double length_mm = 0, eumelanin = 0, pheomelanin = 0;
+    std::uint64_t seed = 0;
+  };
+  std::optional<Hair> hair;
   VectorXf expression;              ///< prior: drawn; capture: mapped from the captured frame
   std::size_t capture = 0;          ///< capture source only: which file and frame
   std::int64_t capture_frame = -1;

@@ -17,6 +17,8 @@
 ///       "skin_tone": {"ita_deg": [-50, 65]},              (optional; default the sources' own tones)
 ///       "meso": {"depth_mm": 0.2, "sigma_mm": 0.5},      (optional; default off)
 ///       "eyes": {"iris_melanin": [0, 1], "pupil": [0.2, 0.45]},  (optional; these defaults)
+///       "hair": {"length_mm": [10, 50], "eumelanin": [0.3, 8], "pheomelanin": [0, 0.6],
+///                "strands": 80000, "lashes": true, "brows": true},  (optional; default off)
 ///       "landmarks": "vertex_indices.json",                (optional; default MODEL/vertex_indices.json)
 ///       "expression": {"source": "prior", "shapes": [...], "neutral_share": 0.1}
 ///                  or {"source": "capture", "captures": ["capture.json", ...]},
@@ -149,6 +151,19 @@ struct DatasetConfig {
   /// brown, uniform), pupil [0.2, 0.45] of the iris radius (about 2.3 to 5.3 mm).
   UniformRange iris_melanin{0.0, 1.0};
   UniformRange pupil{0.2, 0.45};
+  /// "hair": each dataset identity's scalp hair, lashes and brows (render/groom.h, generated), drawn
+  /// per identity: the scalp hair's length (mm along the head; 0 = none) and melanin (the brows take
+  /// 0.9 of its eumelanin, the lashes max(its eumelanin, 4)), and the strands' seed. Absent: none (no
+  /// strands); a "hair" section turns it on unless its "enabled" is false.
+  struct Hair {
+    bool enabled = false;
+    UniformRange length_mm{10.0, 50.0};
+    UniformRange eumelanin{0.3, 8.0};
+    UniformRange pheomelanin{0.0, 0.6};
+    int strands = 80000;
+    bool lashes = true;
+    bool brows = true;
+  } hair;
 
   enum class ExpressionSource { prior, capture };
   ExpressionSource expression_source = ExpressionSource::prior;

@@ -129,6 +129,19 @@ FaceRegions face_parts(const Mesh& neutral, const std::vector<Index>& ibug68, co
 /// \throws InvalidInput as face_parts().
 std::vector<float> expression_area(const Mesh& neutral, const std::vector<Index>& ibug68, const FacePartOptions& options = {});
 
+/// Where scalp hair grows (docs/regions.md#scalp), furrow's own definition for the hair grooms
+/// (render/groom.h): the skin (face and other skin materials) above a hairline whose height depends on
+/// the azimuth phi about the head's vertical axis (through x_mid and 0.2 D behind the jaw's top
+/// landmarks 0 and 16; phi = 0 the front), linear between the knots
+///
+/// | phi (deg) | 0 and 30 | 55 | 80 and 105 | 140 | 180 |
+/// |---|---|---|---|---|---|
+/// | hairline | 0.62 D above the brows (19, 24) | 0.40 D above them (the temples) | 0.05 D above the outer eye corners (the sideburns) | 0.2 D below the jaw's top (0, 16) | 0.35 D below it (the nape) |
+///
+/// soft over 0.02 D, times one minus the ears' and the mouth socket's weights (face_parts()). Weights
+/// per vertex in [0, 1]. \throws InvalidInput as face_parts().
+std::vector<float> scalp_area(const Mesh& neutral, const std::vector<Index>& ibug68, const FacePartOptions& options = {});
+
 /// Per vertex, the index into `parts.regions` of the part with the largest weight when that weight
 /// is at least 0.5 (the earlier part on a tie), else -1.
 std::vector<int> face_part_labels(const FaceRegions& parts);

@@ -24,6 +24,13 @@
 ///   medial end, landmarks 21/22) to `tail_angle_deg` at its tail (17/26), turned `herringbone_deg`
 ///   down above the brow line B(x) and up below it (hairs converge on the line), and rises
 ///   `elevation_deg` off the skin at its root, lying down to the skin along its length.
+/// - **Scalp hair** roots in the scalp (geometry/face_regions.h scalp_area(), on the skin and other
+///   skin materials) with a density proportional to its weight, and walks along the head: each step
+///   follows the direction field "away from the crown plus `gravity` x down" in the skin's tangent
+///   plane (the crown is the scalp's point nearest to 0.35 D behind the head's vertical axis at the
+///   scalp's top), turned by the strand's jitter and a wave, and is projected back onto the head (a
+///   ray along the skin's normal), standing off it by up to `volume_mm` towards the tip (each strand
+///   a random share of it, so the hair has layers).
 /// - Lengths, counts, radii and melanin (Chiang et al. 2016's parametrisation, render/hair_bsdf.h):
 ///   the defaults are docs/hair.md's, with their sources and which are estimates. Each strand's length
 ///   is scaled by a uniform draw in [1 - length_jitter, 1 + length_jitter] and its melanin by one in
@@ -70,12 +77,33 @@ struct EyebrowOptions {
   StrandMaterial material{"eyebrows", 2.2, 0.4, 0.3, 0.3, 2.0, 1.55, SegmentClass::hair};
 };
 
+/// Short scalp hair lying along the head (from a crop to a few centimetres).
+struct ScalpHairOptions {
+  bool enabled = true;
+  int strands = 80000;           ///< over the whole scalp, 0 to 400000
+  double length_mm = 30;         ///< along the scalp, (0, 120]
+  double volume_mm = 4;          ///< how far a strand's tip stands off the scalp at most, [0, 30]
+  double gravity = 0.6;          ///< weight of "down" against "away from the crown" in the direction field, [0, 4]
+  double direction_jitter_deg = 12;  ///< per strand, about the normal, [0, 90]
+  double wave = 0.12;            ///< amplitude of a strand's sideways wave, radians, [0, 1]
+  double root_radius_mm = 0.04;  ///< a scalp hair is 50 to 100 um across
+  double tip_radius_mm = 0.02;
+  /// Length of a strand's segments, mm (a strand has ceil(length / segment_mm) of them, at least 2;
+  /// GroomOptions::segments is the lashes' and brows'), (0, 50].
+  double segment_mm = 7.5;
+  StrandMaterial material{"scalp_hair", 2.5, 0.2, 0.3, 0.3, 2.0, 1.55, SegmentClass::hair, true};
+};
+
 struct GroomOptions {
   EyelashOptions lashes;
   EyebrowOptions brows;
+  ScalpHairOptions scalp;
   double units_per_mm = 0.1;     ///< mesh units per millimetre (0.1: centimetres, ICT-FaceKit)
   /// The skin the margins run over and the brows lie on (ICT-FaceKit: M_Face); empty = all faces.
   std::vector<std::string> skin_materials;
+  /// Other skin the scalp extends over (ICT-FaceKit: M_BackHead); empty = none (the scalp then lies
+  /// on skin_materials alone).
+  std::vector<std::string> other_skin_materials;
   double length_jitter = 0.15;   ///< [0, 0.9]
   double melanin_variation = 0.2;  ///< [0, 0.9]
   int segments = 6;              ///< segments per strand, 1 to 32
@@ -107,6 +135,7 @@ public:
   Index strand_count() const;
   Index lash_count() const { return lash_count_; }  ///< both eyes, both lids
   Index brow_count() const { return brow_count_; }  ///< both brows
+  Index scalp_count() const { return scalp_count_; }  ///< scalp hairs
   bool empty() const { return strand_count() == 0; }
 
   struct Part {
@@ -119,7 +148,7 @@ public:
 
 private:
   Index vertex_count_ = 0;
-  Index lash_count_ = 0, brow_count_ = 0;
+  Index lash_count_ = 0, brow_count_ = 0, scalp_count_ = 0;
   std::vector<Part> parts_;
 };
 

@@ -81,6 +81,9 @@ public:
   /// The density (per steradian) with which sample() draws wi; integrates to 1 over the sphere.
   double pdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi) const;
 
+  /// eval() and pdf() at once (one pass over the lobes: what a light sample needs).
+  void eval_pdf(const Eigen::Vector3d& wo, const Eigen::Vector3d& wi, Eigen::Vector3d& value, double& density) const;
+
   struct Sample {
     Eigen::Vector3d wi = Eigen::Vector3d::Zero();      ///< unit, the fibre's frame
     Eigen::Vector3d weight = Eigen::Vector3d::Zero();  ///< eval(wo, wi) / pdf(wo, wi)

@@ -19,8 +19,9 @@
 /// al.'s hair BSDF (render/hair_bsdf.h, Cycles' Principled Hair BSDF with its melanin
 /// parametrisation), lit by the same next-event estimation and MIS. A ray that leaves a strand does not
 /// meet that strand again (the BSDF accounts for the light's passage through its fibre).
-/// The per-pixel ground truth (normals, depth, classes, faces) and landmark visibility are those of
-/// the surfaces: strands are left out of them (docs/hair.md#ground-truth).
+/// The per-pixel ground truth and landmark visibility see the strands whose material is in the ground
+/// truth (StrandMaterial::ground_truth: scalp hair) and not the others (lashes, brows); the faces
+/// (RenderResult::triangles) are always the surfaces' (docs/hair.md#ground-truth).
 ///
 /// Sampling: the pixel position and the first three bounces' light, lobe and direction choices come
 /// from Owen-scrambled Sobol pairs (Burley 2020), each pair decorrelated by its own index shuffle;
@@ -128,7 +129,12 @@ struct StrandMaterial {
   double radial_roughness = 0.3;  ///< azimuthal roughness beta_n, (0, 1]
   double offset_deg = 2;          ///< cuticle tilt alpha, degrees
   double ior = 1.55;              ///< the fibre's index of refraction
-  SegmentClass segment = SegmentClass::hair;  ///< reserved for coverage labels (not in this step's ground truth)
+  SegmentClass segment = SegmentClass::hair;  ///< the class of the pixels it covers (with ground_truth)
+  /// true: in the ground truth (scalp hair, beards): a pixel at least half of whose camera samples
+  /// meet these strands first gets `segment`; the ray through a pixel's centre that meets them first
+  /// takes its normal (the fibre's, facing the viewer) and depth from them; they hide landmarks.
+  /// false (lashes, brows): left out of the ground truth, which is the surfaces' under them.
+  bool ground_truth = false;
 };
 
 /// Strands with one material (a groom's lashes, its brows).
@@ -193,7 +199,8 @@ struct RenderOptions {
   bool transparent_background = false;  ///< true: background pixels get radiance 0 and alpha 0
 };
 
-/// An image and its per-pixel ground truth. Ground truth is that of the ray through the pixel centre.
+/// An image and its per-pixel ground truth. Ground truth is that of the ray through the pixel centre,
+/// but for the classes of ground-truth strands, which go by the share of the pixel's samples.
 struct RenderResult {
   ImageF color;                 ///< H x W x 4: linear RGB and alpha (the share of samples hitting geometry)
   ImageF normals;               ///< H x W x 3: camera-space unit shading normals, facing the camera; 0 = none
