@@ -380,7 +380,9 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
         const double jitter_angle = radians(h.direction_jitter_deg) * (2 * groom_uniform(o.seed, stream + 2, id) - 1);
         const double phase = 2 * kPi * groom_uniform(o.seed, stream + 3, id);
         const double lift = h.volume_mm * mm * (0.2 + 0.8 * groom_uniform(o.seed, stream + 4, id));
-        const double length_scale = jitter(stream + 5, id, o.length_jitter);
+        // shorter towards the hairline (the root's scalp weight, soft over 0.02 D)
+        const double w_root = bary[0] * scalp[v[0]] + bary[1] * scalp[v[1]] + bary[2] * scalp[v[2]];
+        const double length_scale = jitter(stream + 5, id, o.length_jitter) * (0.4 + 0.6 * std::clamp(w_root, 0.0, 1.0));
         // walk along the head from the root
         std::vector<Vec3> points{root - frame.col(2) * (o.sink_mm * mm)};
         Vec3 surface = root, n = frame.col(2);
@@ -393,15 +395,14 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
           d = rotate_about(d, n, jitter_angle + h.wave * std::sin(2 * kPi * 1.5 * s + phase));
           const Vec3 q = surface + d * (step_len * length_scale);
           const RenderScene::Hit hit = scene.intersect(q + n * reach, -n, 0.0, 2 * reach);
-          if (hit.hit) {
-            surface = q + n * reach - n * hit.t;
-            const Vec3 fn = face_normal(scene.triangle_face(hit.triangle));
-            if (fn.allFinite() && fn.dot(n) > 0.2) n = fn;
-          } else {
-            surface = q;
-          }
+          // a step that leaves the head (no skin under it) or jumps to other skin (an ear) ends the strand
+          if (!hit.hit || std::abs(hit.t - reach) > step_len * length_scale) break;
+          surface = q + n * reach - n * hit.t;
+          const Vec3 fn = face_normal(scene.triangle_face(hit.triangle));
+          if (fn.allFinite() && fn.dot(n) > 0.2) n = fn;
           points.push_back(surface + n * (lift * s * s * (3 - 2 * s) + 0.5 * h.root_radius_mm * mm));
         }
+        if (points.size() < 2) continue;
         const Index first = part.local.point_count();
         part.local.points.conservativeResize(first + static_cast<Index>(points.size()), 3);
         part.local.radii.conservativeResize(first + static_cast<Index>(points.size()));

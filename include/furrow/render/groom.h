@@ -30,7 +30,9 @@
 ///   plane (the crown is the scalp's point nearest to 0.35 D behind the head's vertical axis at the
 ///   scalp's top), turned by the strand's jitter and a wave, and is projected back onto the head (a
 ///   ray along the skin's normal), standing off it by up to `volume_mm` towards the tip (each strand
-///   a random share of it, so the hair has layers).
+///   a random share of it, so the hair has layers). A step with no head skin under it, or whose
+///   projection jumps farther than the step, ends the strand; a strand's length is scaled by
+///   0.4 + 0.6 x its root's scalp weight (shorter at the hairline).
 /// - Lengths, counts, radii and melanin (Chiang et al. 2016's parametrisation, render/hair_bsdf.h):
 ///   the defaults are docs/hair.md's, with their sources and which are estimates. Each strand's length
 ///   is scaled by a uniform draw in [1 - length_jitter, 1 + length_jitter] and its melanin by one in
