@@ -13,8 +13,10 @@ pybind11_add_module(furrow_python MODULE NO_EXTRAS
   src/bind_model.cpp
   src/bind_render.cpp
   src/bind_regions.cpp
-  src/bind_fit.cpp)
-target_link_libraries(furrow_python PRIVATE furrow_core furrow_geometry furrow_texture furrow_io furrow_model furrow_render furrow_fit)
+  src/bind_fit.cpp
+  src/bind_dataset.cpp)
+target_link_libraries(furrow_python PRIVATE furrow_core furrow_geometry furrow_texture furrow_io furrow_model furrow_render furrow_fit
+  furrow_dataset furrow_dataset_config)
 furrow_target_defaults(furrow_python)
 target_compile_definitions(furrow_python PRIVATE FURROW_VERSION="${PROJECT_VERSION}")
 set_target_properties(furrow_python PROPERTIES

@@ -15,6 +15,7 @@ void bind_model(py::module_& m);
 void bind_render(py::module_& m);
 void bind_regions(py::module_& m);
 void bind_fit(py::module_& m);
+void bind_dataset(py::module_& m);
 }  // namespace furrow::python
 
 PYBIND11_MODULE(furrow, m) {
@@ -40,4 +41,5 @@ PYBIND11_MODULE(furrow, m) {
   furrow::python::bind_render(m);
   furrow::python::bind_regions(m);
   furrow::python::bind_fit(m);
+  furrow::python::bind_dataset(m);
 }

@@ -179,7 +179,7 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
         seg = std::clamp<std::size_t>(seg, 1, path.size() - 1);
         const double t = std::clamp((at - arc[seg - 1]) / std::max(arc[seg] - arc[seg - 1], 1e-30), 0.0, 1.0);
         const Index va = path[seg - 1], vb = path[seg];
-        Eigen::Matrix3d frame;
+        Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
         if (!root_frame((1 - t) * N(va) + t * N(vb), P(vb) - P(va), frame)) continue;
         // leaves forward, fanned towards the nearer corner, drooping, then curls away from the eye
         const double fan = 0.5 * (share - 0.45);
@@ -261,7 +261,7 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
             }
             const Eigen::Vector3f bary(static_cast<float>(1 - r1 - r2), static_cast<float>(r1), static_cast<float>(r2));
             const Vec3 root = bary[0] * p0 + bary[1] * p1 + bary[2] * p2;
-            Eigen::Matrix3d frame;
+            Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
             if (!root_frame(bary[0] * N(v[0]) + bary[1] * N(v[1]) + bary[2] * N(v[2]), p1 - p0, frame)) continue;
             const Vec3 n = frame.col(2);
             const double along = std::clamp((root.x() - x_head) / (x_tail - x_head), 0.0, 1.0);
@@ -375,7 +375,7 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
         }
         const Eigen::Vector3f bary(static_cast<float>(1 - r1 - r2), static_cast<float>(r1), static_cast<float>(r2));
         const Vec3 root = bary[0] * P(v[0]) + bary[1] * P(v[1]) + bary[2] * P(v[2]);
-        Eigen::Matrix3d frame;
+        Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
         if (!root_frame(bary[0] * N(v[0]) + bary[1] * N(v[1]) + bary[2] * N(v[2]), P(v[1]) - P(v[0]), frame)) continue;
         const double jitter_angle = radians(h.direction_jitter_deg) * (2 * groom_uniform(o.seed, stream + 2, id) - 1);
         const double phase = 2 * kPi * groom_uniform(o.seed, stream + 3, id);
@@ -441,7 +441,7 @@ std::vector<StrandGroup> Groom::pose(PositionsRef positions, const MatrixX3fR& n
       const auto& v = part.root_vertices[static_cast<std::size_t>(k)];
       const Eigen::Vector3f& w = part.root_weights[static_cast<std::size_t>(k)];
       const Vec3 root = w[0] * P(v[0]) + w[1] * P(v[1]) + w[2] * P(v[2]);
-      Eigen::Matrix3d frame;
+      Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
       const auto& r = part.reference[static_cast<std::size_t>(k)];
       if (!root_frame(w[0] * N(v[0]) + w[1] * N(v[1]) + w[2] * N(v[2]), P(r[1]) - P(r[0]), frame))
         frame = Eigen::Matrix3d::Identity();  // a collapsed face: the strand keeps the world axes

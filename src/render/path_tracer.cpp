@@ -329,13 +329,17 @@ unsigned ray_mask(StrandMode m) {
   return kSurfaceMask | kStrandMask | kTruthMask;
 }
 
+}  // namespace
+
 // The strands' filter's data (one per strand geometry): per segment (its primitive ID) its strand,
-// per strand whether it is in the ground truth.
+// per strand whether it is in the ground truth. (Outside the anonymous namespace: RenderScene::Impl
+// holds it.)
 struct StrandFilterData {
   const Index* segment_strand = nullptr;
   const std::uint8_t* strand_ground_truth = nullptr;
 };
 
+namespace {
 void filter_strands(const RTCFilterFunctionNArguments* args) {
   const auto* ctx = reinterpret_cast<const StrandContext*>(args->context);
   const auto* data = static_cast<const StrandFilterData*>(args->geometryUserPtr);
@@ -829,8 +833,8 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
         const EnvironmentSample es = env.sample(u1, u2);
         if (es.pdf > 0 && es.radiance.maxCoeff() > 0) {
           const Vec3 wi_l = local(es.direction.cast<double>());
-          Vec3 f;
-          double pdf_b;
+          Vec3 f = Vec3::Zero();
+          double pdf_b = 0;
           bsdf.eval_pdf(wo_l, wi_l, f, pdf_b);
           if (f.maxCoeff() > 0 && pdf_b > 0 &&
               !occluded_with(s, p, es.direction.cast<double>(), eps, std::numeric_limits<double>::infinity(),
