@@ -78,6 +78,9 @@ void SurfaceFlags::add_to(CLI::App& app) {
   app.add_option("--hair-length", hair_length, "With --hair: the scalp hair's length along the head, mm (0 = none)")
       ->capture_default_str();
   app.add_option("--hair-strands", hair_strands, "With --hair: the scalp's strands")->capture_default_str();
+  app.add_option("--beard", beard_length,
+                 "With --hair: a beard (stubble below 4) of this length, mm, in the hair's melanin (0 = none)")
+      ->capture_default_str();
   app.add_option("--hair-melanin", hair_melanin, "With --hair: the scalp hair's eumelanin, 0 (white) to 8 (black)")
       ->capture_default_str();
   app.add_option("--lash-melanin", lash_melanin, "With --hair: the lashes' eumelanin, 0 (white) to 8 (black)")
@@ -104,6 +107,8 @@ void SurfaceFlags::validate() const {
   require(std::isfinite(hair_length) && hair_length >= 0 && hair_length <= 120,
           "--hair-length must be 0 (none) to 120 mm; found " + std::to_string(hair_length));
   require(hair_strands >= 0 && hair_strands <= 400000, "--hair-strands must be 0 to 400000; found " + std::to_string(hair_strands));
+  require(std::isfinite(beard_length) && beard_length >= 0 && beard_length <= 60,
+          "--beard must be 0 (none) to 60 mm; found " + std::to_string(beard_length));
 }
 
 void SurfaceFlags::apply(FaceRendererOptions& o) const {
@@ -120,12 +125,16 @@ void SurfaceFlags::apply(FaceRendererOptions& o) const {
   if (o.groom.scalp.enabled) o.groom.scalp.length_mm = hair_length;
   o.groom.scalp.strands = hair_strands;
   o.groom.scalp.material.eumelanin = hair_melanin;
+  o.groom.beard.enabled = beard_length > 0;
+  if (o.groom.beard.enabled) o.groom.beard.length_mm = beard_length;
+  o.groom.beard.material.eumelanin = hair_melanin;
 }
 
 nlohmann::json SurfaceFlags::hair_record(const Groom& groom) const {
   if (!hair) return false;
   const GroomOptions g;
   return {{"lashes", groom.lash_count()}, {"brows", groom.brow_count()}, {"scalp_strands", groom.scalp_count()},
+          {"beard_strands", groom.beard_count()}, {"beard_length_mm", beard_length},
           {"lash_eumelanin", lash_melanin}, {"brow_eumelanin", brow_melanin}, {"hair_eumelanin", hair_melanin},
           {"hair_length_mm", hair_length},
           {"upper_lash_length_mm", g.lashes.upper.length_mm}, {"lower_lash_length_mm", g.lashes.lower.length_mm},

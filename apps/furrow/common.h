@@ -57,6 +57,7 @@ struct SurfaceFlags {
   double hair_melanin = ScalpHairOptions{}.material.eumelanin;
   double hair_length = ScalpHairOptions{}.length_mm;
   int hair_strands = ScalpHairOptions{}.strands;
+  double beard_length = 0;
   std::uint64_t hair_seed = 0;
 
   void add_to(CLI::App& app);

@@ -428,6 +428,7 @@ void run_render(const RenderCommand& cmd) {
   nlohmann::json classes = nlohmann::json::object();
   for (SegmentClass c : face_segment_classes()) classes[std::to_string(static_cast<int>(c))] = segment_class_name(c);
   if (renderer.groom().scalp_count() > 0) classes["13"] = segment_class_name(SegmentClass::hair);
+  if (renderer.groom().beard_count() > 0) classes["14"] = segment_class_name(SegmentClass::beard);
   j["segmentation_classes"] = classes;
   nlohmann::json pts = nlohmann::json::array();
   for (Index k = 0; k < sp.pixels.rows(); ++k) {

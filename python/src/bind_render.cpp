@@ -124,11 +124,22 @@ void bind_render(py::module_& m) {
       .def_readwrite("tip_radius_mm", &ScalpHairOptions::tip_radius_mm)
       .def_readwrite("material", &ScalpHairOptions::material);
 
+  py::class_<BeardOptions>(m, "BeardOptions", "A beard or stubble on the beard area (render/groom.h; off by default)")
+      .def(py::init<>())
+      .def_readwrite("enabled", &BeardOptions::enabled)
+      .def_readwrite("density_per_mm2", &BeardOptions::density_per_mm2)
+      .def_readwrite("length_mm", &BeardOptions::length_mm)
+      .def_readwrite("elevation_deg", &BeardOptions::elevation_deg)
+      .def_readwrite("root_radius_mm", &BeardOptions::root_radius_mm)
+      .def_readwrite("tip_radius_mm", &BeardOptions::tip_radius_mm)
+      .def_readwrite("material", &BeardOptions::material);
+
   py::class_<GroomOptions>(m, "GroomOptions",
                            "Generated scalp hair, eyelashes and eyebrows (render/groom.h, docs/hair.md); the lashes' and "
                            "brows' own settings are the C++ defaults, their melanin and switches are here")
       .def(py::init<>())
       .def_readwrite("scalp", &GroomOptions::scalp)
+      .def_readwrite("beard", &GroomOptions::beard)
       .def_property(
           "lashes", [](const GroomOptions& o) { return o.lashes.enabled; },
           [](GroomOptions& o, bool on) { o.lashes.enabled = on; })

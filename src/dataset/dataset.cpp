@@ -333,6 +333,8 @@ SampleSpec SampleDrawer::draw(std::int64_t index) const {
     h.eumelanin = c.hair.eumelanin.at(rng.uniform());
     h.pheomelanin = c.hair.pheomelanin.at(rng.uniform());
     h.seed = rng.next();
+    const double beard = rng.uniform(), beard_length = rng.uniform();  // drawn whether or not used
+    if (beard < c.hair.beard_share) h.beard_length_mm = c.hair.beard_length_mm.at(beard_length);
     s.hair = h;
   }
   if (c.procedural.enabled) {
@@ -546,6 +548,10 @@ struct Shared {
         o.groom.brows.material.pheomelanin = spec.hair->pheomelanin;
         o.groom.lashes.enabled = config.hair.lashes;
         o.groom.lashes.material.eumelanin = std::max(spec.hair->eumelanin, 4.0);
+        o.groom.beard.enabled = spec.hair->beard_length_mm > 0;
+        o.groom.beard.length_mm = std::max(spec.hair->beard_length_mm, 0.1);
+        o.groom.beard.material.eumelanin = spec.hair->eumelanin;
+        o.groom.beard.material.pheomelanin = spec.hair->pheomelanin;
       }
       o.uv_materials = id.uv_materials;
       o.landmark_vertices = ibug68;
@@ -723,6 +729,7 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
     if (s.hair) {
       const Groom& g = identity->renderer.groom();
       j["hair"] = {{"scalp_strands", g.scalp_count()}, {"lashes", g.lash_count()}, {"brows", g.brow_count()},
+                   {"beard_strands", g.beard_count()}, {"beard_length_mm", s.hair->beard_length_mm},
                    {"length_mm", g.scalp_count() > 0 ? s.hair->length_mm : 0.0}, {"eumelanin", s.hair->eumelanin},
                    {"pheomelanin", s.hair->pheomelanin}, {"seed", s.hair->seed},
                    {"bsdf", "Chiang et al. 2016 (Principled Hair, melanin)"}, {"origin", "generated, drawn per identity"}};
@@ -730,6 +737,7 @@ void render_sample(Shared& sh, const fs::path& out, const std::vector<std::strin
     json classes = json::object();
     for (SegmentClass c : face_segment_classes()) classes[std::to_string(static_cast<int>(c))] = segment_class_name(c);
     if (s.hair && identity->renderer.groom().scalp_count() > 0) classes["13"] = segment_class_name(SegmentClass::hair);
+    if (s.hair && identity->renderer.groom().beard_count() > 0) classes["14"] = segment_class_name(SegmentClass::beard);
     j["segmentation_classes"] = classes;
     j["files"] = files;
     write_file_atomically(dir / files[7], Overwrite::allow, [&](std::ostream& o) {

@@ -234,6 +234,8 @@ DatasetConfig parse_dataset_config(std::string_view text, const std::string& sou
     c.hair.strands = static_cast<int>(h.integer("strands", c.hair.strands, 0, 400000));
     c.hair.lashes = h.flag("lashes", c.hair.lashes);
     c.hair.brows = h.flag("brows", c.hair.brows);
+    c.hair.beard_share = h.number("beard_share", c.hair.beard_share, 0.0, 1.0);
+    c.hair.beard_length_mm = h.range("beard_length_mm", c.hair.beard_length_mm, 0.0, 60.0, true);
     h.finish();
   }
   if (root.has("meso")) {
@@ -384,7 +386,8 @@ std::string canonical_json(const DatasetConfig& c) {
   if (c.hair.enabled)
     j["hair"] = {{"length_mm", range_json(c.hair.length_mm)}, {"eumelanin", range_json(c.hair.eumelanin)},
                  {"pheomelanin", range_json(c.hair.pheomelanin)}, {"strands", c.hair.strands},
-                 {"lashes", c.hair.lashes}, {"brows", c.hair.brows}};
+                 {"lashes", c.hair.lashes}, {"brows", c.hair.brows}, {"beard_share", c.hair.beard_share},
+                 {"beard_length_mm", range_json(c.hair.beard_length_mm)}};
   // "meso" only when it acts (on, with the bump): other configs keep their text
   if (c.bump && c.meso.enabled) j["meso"] = {{"depth_mm", c.meso.depth_mm}, {"sigma_mm", c.meso.sigma_mm}};
   // "shape" only when drawn from the model: a library config's text is what it was before the key.

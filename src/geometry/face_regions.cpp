@@ -539,6 +539,42 @@ std::vector<float> scalp_area(const Mesh& mesh, const std::vector<Index>& ibug68
   return w;
 }
 
+std::vector<float> beard_area(const Mesh& mesh, const std::vector<Index>& ibug68, const FacePartOptions& options) {
+  const FaceRegions parts = face_parts(mesh, ibug68, options);
+  const FaceLandmarks lm(mesh, ibug68, "beard area");
+  const double D = lm.D, x_mid = lm.x_mid, m = kPartMargin * D;
+  const double y_eye = 0.5 * (lm.at(36).y() + lm.at(45).y());
+  const double y_nose_base = lm.at(33).y();
+  // the cheek line: from the sideburns' foot in front of each ear down to 0.12 D outside the mouth's
+  // corners at the nose's base, level between them (the moustache's top)
+  const Polyline cheek = polyline({{lm.at(0).x(), y_eye - 0.05 * D},
+                                   {lm.at(48).x() - 0.12 * D, y_nose_base - 0.02 * D},
+                                   {lm.at(54).x() + 0.12 * D, y_nose_base - 0.02 * D},
+                                   {lm.at(16).x(), y_eye - 0.05 * D}});
+  std::vector<Vec2> jaw_y, jaw_z;
+  for (int k = 4; k <= 12; ++k) {
+    jaw_y.push_back(lm.at(k).head<2>());
+    jaw_z.push_back({lm.at(k).x(), lm.at(k).z()});
+  }
+  const Polyline jaw = polyline(jaw_y), jaw_depth = polyline(jaw_z);
+  const double half_width = std::max(std::abs(lm.at(0).x() - x_mid), std::abs(lm.at(16).x() - x_mid));
+  std::vector<float> w(static_cast<std::size_t>(mesh.vertex_count()), 0.0f);
+  std::vector<float> excluded(w.size(), 0.0f);
+  for (const char* name : {"nose", "top_lip", "bottom_lip", "mouth_interior", "ear_right", "ear_left"}) {
+    const std::vector<float>& e = named_part(parts, name).weight;
+    for (std::size_t i = 0; i < w.size(); ++i) excluded[i] = std::max(excluded[i], e[i]);
+  }
+  for (Index v : material_vertices(mesh, options.face_materials)) {
+    const Eigen::Vector3d p = mesh.positions.row(v).cast<double>().transpose();
+    const std::size_t i = static_cast<std::size_t>(v);
+    const double x = std::clamp(p.x(), lm.at(0).x(), lm.at(16).x());
+    const double face = below(p.y(), cheek.at(x), m) * above(p.y(), jaw.at(x) - 0.3 * D, m) *
+                        above(p.z(), jaw_depth.at(x) - 0.35 * D, m) * below(std::abs(p.x() - x_mid), half_width, m);
+    w[i] = static_cast<float>(face * (1.0 - excluded[i]));
+  }
+  return w;
+}
+
 std::vector<int> face_part_labels(const FaceRegions& parts) {
   const std::size_t nv = parts.regions.empty() ? 0 : parts.regions.front().weight.size();
   std::vector<int> label(nv, -1);

@@ -44,6 +44,55 @@ bool root_frame(const Vec3& normal, const Vec3& edge, Eigen::Matrix3d& frame) {
   return true;
 }
 
+// A strand root: a point of a rest triangle, its frame (T, B, N) and its number among its part's.
+struct Root {
+  std::array<Index, 3> v;
+  Eigen::Vector3f bary;
+  Vec3 p;
+  Eigen::Matrix3d frame;
+  std::uint64_t id = 0;
+};
+
+// Roots on the fan triangles of the faces `on` (empty = all) whose mean vertex weight is above
+// `min_weight`: per triangle, area (mm^2) x density x min(1, weight / full_weight) on average (the
+// fraction by a draw), uniform over it; fn(root) for each root that has a frame.
+template <class Fn>
+void for_each_root(const Mesh& rest, const MatrixX3fR& normals, const std::vector<std::uint8_t>& on,
+                   const std::vector<float>& weight, double min_weight, double full_weight, double density_per_mm2,
+                   double mm, std::uint64_t seed, std::uint64_t stream, Fn&& fn) {
+  const auto P = [&](Index v) -> Vec3 { return rest.positions.row(v).cast<double>().transpose(); };
+  const auto N = [&](Index v) -> Vec3 { return normals.row(v).cast<double>().transpose(); };
+  std::uint64_t id = 0;
+  for (Index f = 0; f < rest.face_count(); ++f) {
+    if (!on.empty() && !on[static_cast<std::size_t>(f)]) continue;
+    for_each_fan_triangle(rest, f, [&](const std::array<Index, 3>& c) {
+      const std::array<Index, 3> v = corner_vertices(rest, c);
+      const double w = (weight[v[0]] + weight[v[1]] + weight[v[2]]) / 3.0;
+      if (w <= min_weight) return;
+      const Vec3 p0 = P(v[0]), p1 = P(v[1]), p2 = P(v[2]);
+      const double area_mm2 = 0.5 * (p1 - p0).cross(p2 - p0).norm() / (mm * mm);
+      const double expected = area_mm2 * density_per_mm2 * std::min(1.0, w / full_weight);
+      const std::uint64_t tri = static_cast<std::uint64_t>(f) * 4 + static_cast<std::uint64_t>(c[1] - c[0]);
+      const int count = static_cast<int>(std::floor(expected + groom_uniform(seed, stream, 16 * tri)));
+      for (int h = 0; h < count; ++h, ++id) {
+        double r1 = groom_uniform(seed, stream + 1, 4 * id), r2 = groom_uniform(seed, stream + 1, 4 * id + 1);
+        if (r1 + r2 > 1) {
+          r1 = 1 - r1;
+          r2 = 1 - r2;
+        }
+        Root r;
+        r.v = v;
+        r.bary = Eigen::Vector3f(static_cast<float>(1 - r1 - r2), static_cast<float>(r1), static_cast<float>(r2));
+        r.p = r.bary[0] * p0 + r.bary[1] * p1 + r.bary[2] * p2;
+        r.id = id;
+        r.frame = Eigen::Matrix3d::Identity();
+        if (!root_frame(r.bary[0] * N(v[0]) + r.bary[1] * N(v[1]) + r.bary[2] * N(v[2]), p1 - p0, r.frame)) continue;
+        fn(r);
+      }
+    });
+  }
+}
+
 void check_lash_row(const LashRowOptions& r, const std::string& w) {
   require(r.count >= 0 && r.count <= 1000, w + ": count must be 0 to 1000; found " + std::to_string(r.count));
   require(std::isfinite(r.length_mm) && r.length_mm > 0 && r.length_mm <= 50,
@@ -82,6 +131,22 @@ void add_strand(Strands& out, const Eigen::Matrix3d& frame, const Vec3& start, d
   }
   out.offsets.push_back(out.point_count());
 }
+
+// A strand that leaves the skin at root `r` along the tangent direction `dir` (unit), rising
+// `elevation` (radians) off it and lying down along its length (elevation x (1 - fall x s)), added to
+// `part` with its root's attachment and melanin scale.
+void add_lying_strand(Groom::Part& part, const Root& r, const Vec3& dir, double elevation, double fall, double length,
+                      int segments, double sink, double root_radius, double tip_radius, float melanin_scale) {
+  const Vec3 n = r.frame.col(2);
+  add_strand(part.local, r.frame, -n * sink, length, segments, root_radius, tip_radius, [&](double s) {
+    const double e = elevation * (1 - fall * s);
+    return Vec3(std::cos(e) * dir + std::sin(e) * n);
+  });
+  part.root_vertices.push_back(r.v);
+  part.root_weights.push_back(r.bary);
+  part.reference.push_back({r.v[0], r.v[1]});
+  part.local.melanin_scale.push_back(melanin_scale);
+}
 }  // namespace
 
 void validate(const GroomOptions& o) {
@@ -113,6 +178,14 @@ void validate(const GroomOptions& o) {
   check_radii(h.root_radius_mm, h.tip_radius_mm, "groom: scalp hair");
   require(std::isfinite(h.segment_mm) && h.segment_mm > 0 && h.segment_mm <= 50,
           "groom: scalp hair segment length must be in (0, 50] mm");
+  const BeardOptions& bd = o.beard;
+  require(std::isfinite(bd.density_per_mm2) && bd.density_per_mm2 > 0 && bd.density_per_mm2 <= 20,
+          "groom: beard density must be in (0, 20] hairs per mm^2; found " + std::to_string(bd.density_per_mm2));
+  require(std::isfinite(bd.length_mm) && bd.length_mm > 0 && bd.length_mm <= 60,
+          "groom: beard length must be in (0, 60] mm; found " + std::to_string(bd.length_mm));
+  require(std::isfinite(bd.elevation_deg) && bd.elevation_deg >= 0 && bd.elevation_deg <= 80,
+          "groom: beard elevation must be 0 to 80 degrees");
+  check_radii(bd.root_radius_mm, bd.tip_radius_mm, "groom: beard");
   require(std::isfinite(o.units_per_mm) && o.units_per_mm > 0,
           "groom: units per millimetre must be > 0 (0.1 for centimetre meshes)");
   require(std::isfinite(o.length_jitter) && o.length_jitter >= 0 && o.length_jitter <= 0.9,
@@ -144,6 +217,9 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
   if (!o.skin_materials.empty())
     for (Index v : material_vertices(rest, o.skin_materials)) skin[static_cast<std::size_t>(v)] = 1;
   const Vec3 up(0, 1, 0), forward(0, 0, 1);
+  FacePartOptions head_parts;  // the beard's and the scalp's skin: the face's and the other skin
+  head_parts.face_materials = o.skin_materials;
+  head_parts.other_skin_materials = o.other_skin_materials;
   const auto jitter = [&](std::uint64_t stream, std::uint64_t i, double amount) {
     return 1 + amount * (2 * groom_uniform(o.seed, stream, i) - 1);
   };
@@ -220,7 +296,7 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
     const Brow brows[2] = {{"brow_right", 17, 21}, {"brow_left", 26, 22}};
     std::uint64_t stream = 10;
     for (const Brow& brow : brows) {
-      ++stream;
+      stream += 10;  // each brow its own streams (for_each_root takes stream and stream + 1)
       const FaceRegion* region = parts.find(brow.part);
       require(region != nullptr, std::string("groom: the face has no ") + brow.part + " part");
       // the brow line B(x) from the five landmarks, head to tail
@@ -240,55 +316,48 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
         }
         return std::abs(x - x_head) < std::abs(x - x_tail) ? line.front().y() : line.back().y();
       };
-      std::uint64_t index = 0;
-      for (Index f = 0; f < rest.face_count(); ++f) {
-        if (!on_skin.empty() && !on_skin[static_cast<std::size_t>(f)]) continue;
-        for_each_fan_triangle(rest, f, [&](const std::array<Index, 3>& c) {
-          const std::array<Index, 3> v = corner_vertices(rest, c);
-          const double w = (region->weight[v[0]] + region->weight[v[1]] + region->weight[v[2]]) / 3.0;
-          if (w <= 0.05) return;
-          const Vec3 p0 = P(v[0]), p1 = P(v[1]), p2 = P(v[2]);
-          const double area_mm2 = 0.5 * (p1 - p0).cross(p2 - p0).norm() / (mm * mm);
-          const double expected = area_mm2 * b.density_per_mm2 * std::min(1.0, w / 0.5);
-          const std::uint64_t tri = static_cast<std::uint64_t>(f) * 4 + static_cast<std::uint64_t>(c[1] - c[0]);
-          const int count = static_cast<int>(std::floor(expected + groom_uniform(o.seed, stream, 16 * tri)));
-          for (int h = 0; h < count; ++h) {
-            const std::uint64_t id = index++;
-            double r1 = groom_uniform(o.seed, stream, 16 * tri + 1 + 3 * h), r2 = groom_uniform(o.seed, stream, 16 * tri + 2 + 3 * h);
-            if (r1 + r2 > 1) {
-              r1 = 1 - r1;
-              r2 = 1 - r2;
-            }
-            const Eigen::Vector3f bary(static_cast<float>(1 - r1 - r2), static_cast<float>(r1), static_cast<float>(r2));
-            const Vec3 root = bary[0] * p0 + bary[1] * p1 + bary[2] * p2;
-            Eigen::Matrix3d frame = Eigen::Matrix3d::Identity();
-            if (!root_frame(bary[0] * N(v[0]) + bary[1] * N(v[1]) + bary[2] * N(v[2]), p1 - p0, frame)) continue;
-            const Vec3 n = frame.col(2);
-            const double along = std::clamp((root.x() - x_head) / (x_tail - x_head), 0.0, 1.0);
-            double angle = b.head_angle_deg + (b.tail_angle_deg - b.head_angle_deg) * std::sqrt(along);
-            const double offset = (root.y() - brow_y(root.x())) / (0.05 * D);  // + above the line
-            angle -= b.herringbone_deg * std::clamp(offset, -1.0, 1.0);
-            Vec3 dir = std::cos(radians(angle)) * lateral + std::sin(radians(angle)) * up;
-            dir -= n * n.dot(dir);
-            if (!(dir.norm() > 1e-9)) continue;
-            dir.normalize();
-            const double e0 = radians(b.elevation_deg);
-            const double length = b.length_mm * mm * jitter(stream + 100, id, o.length_jitter);
-            const Vec3 start = -n * (o.sink_mm * mm);
-            add_strand(part.local, frame, start, length, o.segments, b.root_radius_mm * mm, b.tip_radius_mm * mm,
-                       [&](double s) {
-                         const double e = e0 * (1 - 1.4 * s);  // rises off the skin, then lies back onto it
-                         return Vec3(std::cos(e) * dir + std::sin(e) * n);
-                       });
-            part.root_vertices.push_back(v);
-            part.root_weights.push_back(bary);
-            part.reference.push_back({v[0], v[1]});
-            part.local.melanin_scale.push_back(static_cast<float>(jitter(stream + 200, id, o.melanin_variation)));
-          }
-        });
-      }
+      for_each_root(rest, normals, on_skin, region->weight, 0.05, 0.5, b.density_per_mm2, mm, o.seed, stream, [&](const Root& r) {
+        const Vec3 n = r.frame.col(2);
+        const double along = std::clamp((r.p.x() - x_head) / (x_tail - x_head), 0.0, 1.0);
+        double angle = b.head_angle_deg + (b.tail_angle_deg - b.head_angle_deg) * std::sqrt(along);
+        const double offset = (r.p.y() - brow_y(r.p.x())) / (0.05 * D);  // + above the line
+        angle -= b.herringbone_deg * std::clamp(offset, -1.0, 1.0);
+        Vec3 dir = std::cos(radians(angle)) * lateral + std::sin(radians(angle)) * up;
+        dir -= n * n.dot(dir);
+        if (!(dir.norm() > 1e-9)) return;
+        dir.normalize();
+        // rises off the skin, then lies back onto it
+        add_lying_strand(part, r, dir, radians(b.elevation_deg), 1.4, b.length_mm * mm * jitter(stream + 100, r.id, o.length_jitter),
+                         o.segments, o.sink_mm * mm, b.root_radius_mm * mm, b.tip_radius_mm * mm,
+                         static_cast<float>(jitter(stream + 200, r.id, o.melanin_variation)));
+      });
     }
     brow_count_ = part.local.strand_count();
+    if (part.local.strand_count() > 0) parts_.push_back(std::move(part));
+  }
+
+  if (o.beard.enabled) {
+    const BeardOptions& b = o.beard;
+    Part part;
+    part.material = b.material;
+    const std::vector<float> beard = beard_area(rest, ibug68, head_parts);
+    const std::vector<std::uint8_t> on_skin = material_faces(rest, o.skin_materials);
+    const double x_mid = 0.5 * (P(L(21)).x() + P(L(22)).x());
+    const std::uint64_t stream = 50;
+    for_each_root(rest, normals, on_skin, beard, 0.02, 1.0, b.density_per_mm2, mm, o.seed, stream, [&](const Root& r) {
+      const Vec3 n = r.frame.col(2);
+      // down the face, towards the outline on the sides, jittered
+      const double side = std::clamp((r.p.x() - x_mid) / (0.5 * D), -1.0, 1.0);
+      Vec3 dir = rotate_about(Vec3(0.35 * side, -1, 0), n, radians(20) * (2 * groom_uniform(o.seed, stream + 2, r.id) - 1));
+      dir -= n * n.dot(dir);
+      if (!(dir.norm() > 1e-9)) return;
+      dir.normalize();
+      const int segments = std::max(2, std::min(o.segments, 1 + static_cast<int>(b.length_mm / 2)));
+      add_lying_strand(part, r, dir, radians(b.elevation_deg), 1.3, b.length_mm * mm * jitter(stream + 3, r.id, o.length_jitter),
+                       segments, o.sink_mm * mm, b.root_radius_mm * mm, b.tip_radius_mm * mm,
+                       static_cast<float>(jitter(stream + 4, r.id, o.melanin_variation)));
+    });
+    beard_count_ = part.local.strand_count();
     if (part.local.strand_count() > 0) parts_.push_back(std::move(part));
   }
 
@@ -296,10 +365,7 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
     const ScalpHairOptions& h = o.scalp;
     Part part;
     part.material = h.material;
-    FacePartOptions po;
-    po.face_materials = o.skin_materials;
-    po.other_skin_materials = o.other_skin_materials;
-    const std::vector<float> scalp = scalp_area(rest, ibug68, po);
+    const std::vector<float> scalp = scalp_area(rest, ibug68, head_parts);
     std::vector<std::string> head = o.skin_materials;
     head.insert(head.end(), o.other_skin_materials.begin(), o.other_skin_materials.end());
     const std::vector<std::uint8_t> on_head = material_faces(rest, o.skin_materials.empty() ? std::vector<std::string>{} : head);

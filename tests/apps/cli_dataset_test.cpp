@@ -521,7 +521,7 @@ TEST_F(CliDataset, HairDrawnPerIdentityIsLabelledAndRecorded) {
   c["count"] = 4;
   c["samples_per_identity"] = 2;
   c["identities"] = {"id5"};
-  c["hair"] = {{"length_mm", {15, 40}}, {"strands", 6000}};
+  c["hair"] = {{"length_mm", {15, 40}}, {"strands", 6000}, {"beard_share", 1.0}, {"beard_length_mm", {2, 8}}};
   c["image"] = {{"size", 64}, {"spp", 4}, {"min_spp", 2}, {"bounces", 1}};
   c["pose"] = {{"yaw", {{"sigma_deg", 0.001}}}, {"pitch", {{"sigma_deg", 0.001}}}, {"roll", {{"sigma_deg", 0.001}}}};
   test::write_text(*tmp_ / "haired.json", c.dump());
@@ -537,6 +537,9 @@ TEST_F(CliDataset, HairDrawnPerIdentityIsLabelledAndRecorded) {
     EXPECT_GT(h["brows"].get<int>(), 100);
     EXPECT_NE(h["origin"].get<std::string>().find("generated"), std::string::npos);
     EXPECT_EQ(meta.back()["segmentation_classes"]["13"], "hair");
+    EXPECT_GT(h["beard_strands"].get<int>(), 1000) << "every identity has a beard (beard_share 1)";
+    EXPECT_GE(h["beard_length_mm"].get<double>(), 2.0);
+    EXPECT_EQ(meta.back()["segmentation_classes"]["14"], "beard");
     const Image8 seg = read_image8(*tmp_ / "haired" / ("00000" + std::to_string(i) + "_seg.png"));
     const auto hair = std::count(seg.pixels.begin(), seg.pixels.end(), std::uint8_t{13});
     EXPECT_GT(hair, 50) << "sample " << i;

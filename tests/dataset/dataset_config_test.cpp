@@ -100,6 +100,7 @@ TEST(DatasetConfig, HairIsOffUntilItsSectionTurnsItOn) {
   EXPECT_EQ(h.hair.strands, 80000);
   EXPECT_FALSE(h.hair.lashes);
   EXPECT_TRUE(h.hair.brows);
+  EXPECT_DOUBLE_EQ(h.hair.beard_share, 0.0) << "no beards unless asked for";
   EXPECT_EQ(canonical_json(parse_dataset_config(canonical_json(h), "canonical")), canonical_json(h));
   j["hair"] = {{"enabled", false}};
   EXPECT_FALSE(parse(j).hair.enabled);
@@ -215,6 +216,8 @@ TEST(DatasetConfig, RejectsImpossibleValuesNamingTheKey) {
       {"hair.eumelanin[1]", {{"hair", {{"eumelanin", {0, 30}}}}}},
       {"hair.strands", {{"hair", {{"strands", 1.5}}}}},
       {"hair.colour", {{"hair", {{"colour", "red"}}}}},
+      {"hair.beard_share", {{"hair", {{"beard_share", 1.5}}}}},
+      {"hair.beard_length_mm", {{"hair", {{"beard_length_mm", 0}}}}},
       {"pose.roll.limit_deg", {{"pose", {{"roll", {{"limit_deg", 0}}}}}}},
       {"pose.yaw.sigma_deg", {{"pose", {{"yaw", {{"sigma_deg", -1}}}}}}},
       {"camera.fov_deg", {{"camera", {{"fov_deg", 120}}}}},

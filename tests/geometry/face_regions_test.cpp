@@ -363,6 +363,32 @@ TEST(FaceParts, ScalpIsAboveTheHairlineAndOffTheFaceAndEars) {
   test::expect_invalid([&] { scalp_area(m, {1, 2, 3}); }, "face parts: 3 landmark vertices given");
 }
 
+// Where a beard grows (beard_area): the chin (landmark 8), the jaw's middle points and the skin between
+// the nose and the upper lip are in; the eyes' and brows' landmarks, the nose, the lips, the ears and
+// the forehead are out.
+TEST(FaceParts, BeardIsBelowTheCheekLineAndOffTheLipsAndNose) {
+  const IctParts& p = ict_parts();
+  const Mesh& m = p.f.neutral;
+  const std::vector<float> beard = beard_area(m, p.f.landmarks, {{"M_Face"}, {"M_BackHead"}});
+  ASSERT_EQ(beard.size(), static_cast<std::size_t>(m.vertex_count()));
+  const auto at = [&](int k) { return beard[static_cast<std::size_t>(p.f.landmarks[static_cast<std::size_t>(k)])]; };
+  for (int k : {6, 7, 8, 9, 10}) EXPECT_GE(at(k), 0.99f) << "jaw landmark " << k;
+  const double D = p.parts.unit;
+  const Eigen::Vector3d moustache = 0.5 * (p.f.landmark(33) + p.f.landmark(51));
+  EXPECT_GE(beard[static_cast<std::size_t>(p.nearest(moustache + Eigen::Vector3d(0.05 * D, 0, 0)))], 0.5f) << "the moustache";
+  for (int k = 17; k < 48; ++k) EXPECT_EQ(at(k), 0.0f) << "landmark " << k;
+  std::map<std::string, double> in, all;
+  for (Index v = 0; v < m.vertex_count(); ++v) {
+    const std::string n = p.of(v);
+    all[n] += 1;
+    in[n] += beard[static_cast<std::size_t>(v)] >= 0.5f ? 1 : 0;
+  }
+  for (const char* n : {"nose", "top_lip", "bottom_lip", "ear_right", "ear_left", "mouth_interior", "brow_right", "brow_left"})
+    EXPECT_LT(in[n], 0.02 * all[n]) << n;
+  EXPECT_GT(in["neck"], 0.05 * all["neck"]) << "the upper neck";
+  EXPECT_LT(in["neck"], 0.6 * all["neck"]) << "not the whole neck";
+}
+
 TEST(FaceParts, ScaleAndBadInput) {
   const IctParts& p = ict_parts();
   Mesh scaled = p.f.neutral;

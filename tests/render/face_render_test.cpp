@@ -255,6 +255,19 @@ TEST(FaceRenderer, EyesShowTheirIrisColourAndACatchlight) {
 }
 
 
+// A frontal view of `size` pixels and render options of exactly `spp` samples per pixel.
+FaceView view_of(Index size) {
+  FaceView view;
+  view.width = view.height = size;
+  return view;
+}
+RenderOptions fixed_samples(int spp) {
+  RenderOptions ro;
+  ro.min_samples = ro.max_samples = spp;
+  ro.noise_target = 0;
+  return ro;
+}
+
 // Distance from p to the triangle abc (Ericson, "Real-Time Collision Detection", 5.1.5).
 double point_triangle_distance(const Eigen::Vector3d& p, const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                                const Eigen::Vector3d& c) {
@@ -384,11 +397,8 @@ TEST(FaceRenderer, ScalpHairCoversTheHeadAndIsLabelledHair) {
   std::printf("[face render] scalp: %lld strands\n", static_cast<long long>(haired.groom().scalp_count()));
   EXPECT_GT(haired.groom().scalp_count(), 19000);
   EXPECT_LT(haired.groom().scalp_count(), 21000);
-  FaceView view;
-  view.width = view.height = 128;
-  RenderOptions ro;
-  ro.min_samples = ro.max_samples = 8;
-  ro.noise_target = 0;
+  const FaceView view = view_of(128);
+  const RenderOptions ro = fixed_samples(8);
   const Environment env = Environment::constant({1, 1, 1});
   const PreparedFace face = haired.prepare(neutral.positions, view);
   const RenderedFace with = haired.render(face, env, ro);
@@ -419,6 +429,50 @@ TEST(FaceRenderer, ScalpHairCoversTheHeadAndIsLabelledHair) {
       nearer += with.image.depth.pixels[static_cast<std::size_t>(i)] < without.image.depth.pixels[static_cast<std::size_t>(i)];
     }
   EXPECT_GT(nearer, labelled / 2) << "most hair pixels' centre rays meet a strand in front of the scalp";
+}
+
+
+// A beard (render/groom.h BeardOptions, beard_area()): a 12 mm beard labels its pixels beard (14),
+// below the nose and none above the eyes; stubble (2 mm) covers too little of a pixel to be labelled.
+TEST(FaceRenderer, ABeardIsLabelledBeardAndStubbleIsNot) {
+  const IctWithModes& m = ict_with_modes();
+  const Mesh neutral = m.model.evaluate_mesh(VectorXf::Zero(m.model.identity_count()), VectorXf::Zero(m.model.expression_count()));
+  const FaceView view = view_of(128);
+  const RenderOptions ro = fixed_samples(8);
+  const Environment env = Environment::constant({1, 1, 1});
+  auto beard_pixels = [&](double length_mm, double& lowest_eye_v, int& above_eyes) {
+    FaceRendererOptions o;
+    o.landmark_vertices = m.ibug;
+    o.uv_materials = {"M_Face"};
+    o.hair = true;
+    o.groom.scalp.enabled = false;
+    o.groom.beard.enabled = true;
+    o.groom.beard.length_mm = length_mm;
+    const FaceRenderer r(neutral, flat_maps(), o);
+    EXPECT_GT(r.groom().beard_count(), 2000);
+    const RenderedFace out = r.render(r.prepare(neutral.positions, view), env, ro);
+    EXPECT_EQ(out.image.nonfinite_samples, 0);
+    lowest_eye_v = 0;
+    for (int k = 36; k < 48; ++k) lowest_eye_v = std::max(lowest_eye_v, out.landmarks.pixels(k, 1));
+    int n = 0;
+    above_eyes = 0;
+    for (Index y = 0; y < 128; ++y)
+      for (Index x = 0; x < 128; ++x)
+        if (out.image.segmentation.at(y, x, 0) == static_cast<int>(SegmentClass::beard)) {
+          ++n;
+          above_eyes += y < lowest_eye_v;
+        }
+    return n;
+  };
+  double eye_v = 0;
+  int above = 0;
+  const int full = beard_pixels(12, eye_v, above);
+  std::printf("[face render] a 12 mm beard: %d beard pixels (%d above the eyes' lowest landmark)\n", full, above);
+  EXPECT_GT(full, 300);
+  EXPECT_EQ(above, 0);
+  const int stubble = beard_pixels(2, eye_v, above);
+  std::printf("[face render] 2 mm stubble: %d beard pixels\n", stubble);
+  EXPECT_LT(stubble, full / 10);
 }
 
 }  // namespace

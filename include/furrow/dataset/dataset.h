@@ -50,6 +50,7 @@ struct SampleSpec {
   /// dataset identity; unset without the key.
   struct Hair {
     double length_mm = 0, eumelanin = 0, pheomelanin = 0;
+    double beard_length_mm = 0;  ///< 0 = no beard
     std::uint64_t seed = 0;
   };
   std::optional<Hair> hair;

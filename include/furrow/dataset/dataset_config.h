@@ -18,7 +18,8 @@
 ///       "meso": {"depth_mm": 0.2, "sigma_mm": 0.5},      (optional; default off)
 ///       "eyes": {"iris_melanin": [0, 1], "pupil": [0.2, 0.45]},  (optional; these defaults)
 ///       "hair": {"length_mm": [10, 50], "eumelanin": [0.3, 8], "pheomelanin": [0, 0.6],
-///                "strands": 80000, "lashes": true, "brows": true},  (optional; default off)
+///                "strands": 80000, "lashes": true, "brows": true,
+///                "beard_share": 0, "beard_length_mm": [1, 10]},  (optional; default off)
 ///       "landmarks": "vertex_indices.json",                (optional; default MODEL/vertex_indices.json)
 ///       "expression": {"source": "prior", "shapes": [...], "neutral_share": 0.1}
 ///                  or {"source": "capture", "captures": ["capture.json", ...]},
@@ -153,7 +154,8 @@ struct DatasetConfig {
   UniformRange pupil{0.2, 0.45};
   /// "hair": each dataset identity's scalp hair, lashes and brows (render/groom.h, generated), drawn
   /// per identity: the scalp hair's length (mm along the head; 0 = none) and melanin (the brows take
-  /// 0.9 of its eumelanin, the lashes max(its eumelanin, 4)), and the strands' seed. Absent: none (no
+  /// 0.9 of its eumelanin, the lashes max(its eumelanin, 4)), whether it has a beard (with probability
+  /// beard_share; its length drawn, its melanin the hair's), and the strands' seed. Absent: none (no
   /// strands); a "hair" section turns it on unless its "enabled" is false.
   struct Hair {
     bool enabled = false;
@@ -163,6 +165,8 @@ struct DatasetConfig {
     int strands = 80000;
     bool lashes = true;
     bool brows = true;
+    double beard_share = 0;                  ///< share of identities with a beard, [0, 1]
+    UniformRange beard_length_mm{1.0, 10.0};  ///< drawn for those, (0, 60]
   } hair;
 
   enum class ExpressionSource { prior, capture };

@@ -142,6 +142,15 @@ std::vector<float> expression_area(const Mesh& neutral, const std::vector<Index>
 /// per vertex in [0, 1]. \throws InvalidInput as face_parts().
 std::vector<float> scalp_area(const Mesh& neutral, const std::vector<Index>& ibug68, const FacePartOptions& options = {});
 
+/// Where a beard grows (docs/regions.md#beard), furrow's own definition for the grooms: the face's
+/// skin below the cheek line, a polyline in the frontal plane from the sideburns' foot in front of each
+/// ear (the jaw's top landmarks 0 and 16, 0.05 D below the outer eye corners) down to 0.12 D outside
+/// the mouth's corners (48, 54) at the nose's base (33), level between them (the moustache's top);
+/// above 0.3 D below the jaw line J(x) (4-12; the upper neck) and in front of 0.35 D behind it in
+/// depth; within the jaw's top landmarks across; soft over 0.02 D, times one minus the nose's, lips',
+/// mouth socket's and ears' weights (face_parts()). \throws InvalidInput as face_parts().
+std::vector<float> beard_area(const Mesh& neutral, const std::vector<Index>& ibug68, const FacePartOptions& options = {});
+
 /// Per vertex, the index into `parts.regions` of the part with the largest weight when that weight
 /// is at least 0.5 (the earlier part on a tie), else -1.
 std::vector<int> face_part_labels(const FaceRegions& parts);

@@ -33,6 +33,10 @@
 ///   a random share of it, so the hair has layers). A step with no head skin under it, or whose
 ///   projection jumps farther than the step, ends the strand; a strand's length is scaled by
 ///   0.4 + 0.6 x its root's scalp weight (shorter at the hairline).
+/// - **Beard** (off by default) roots in the beard area (geometry/face_regions.h beard_area()) with
+///   `density_per_mm2` times its weight; each grows down the face (the skin's tangent plane's "down",
+///   towards the jaw's outline on the sides), rising `elevation_deg` off the skin and lying down
+///   along its length. In the ground truth as beard (14) where it covers a pixel.
 /// - Lengths, counts, radii and melanin (Chiang et al. 2016's parametrisation, render/hair_bsdf.h):
 ///   the defaults are docs/hair.md's, with their sources and which are estimates. Each strand's length
 ///   is scaled by a uniform draw in [1 - length_jitter, 1 + length_jitter] and its melanin by one in
@@ -96,10 +100,22 @@ struct ScalpHairOptions {
   StrandMaterial material{"scalp_hair", 2.5, 0.2, 0.3, 0.3, 2.0, 1.55, SegmentClass::hair, true};
 };
 
+/// A beard or stubble: short strands on the beard area, growing down the face.
+struct BeardOptions {
+  bool enabled = false;
+  double density_per_mm2 = 0.4;  ///< at full weight of the beard area, (0, 20]
+  double length_mm = 3;          ///< (0, 60]: 1 to 4 stubble, above 10 a beard
+  double elevation_deg = 35;     ///< off the skin at the root, lying down along the strand, [0, 80]
+  double root_radius_mm = 0.05;  ///< beard hairs are about 0.1 mm across
+  double tip_radius_mm = 0.02;
+  StrandMaterial material{"beard", 3.0, 0.2, 0.35, 0.3, 2.0, 1.55, SegmentClass::beard, true};
+};
+
 struct GroomOptions {
   EyelashOptions lashes;
   EyebrowOptions brows;
   ScalpHairOptions scalp;
+  BeardOptions beard;
   double units_per_mm = 0.1;     ///< mesh units per millimetre (0.1: centimetres, ICT-FaceKit)
   /// The skin the margins run over and the brows lie on (ICT-FaceKit: M_Face); empty = all faces.
   std::vector<std::string> skin_materials;
@@ -138,6 +154,7 @@ public:
   Index lash_count() const { return lash_count_; }  ///< both eyes, both lids
   Index brow_count() const { return brow_count_; }  ///< both brows
   Index scalp_count() const { return scalp_count_; }  ///< scalp hairs
+  Index beard_count() const { return beard_count_; }  ///< beard hairs
   bool empty() const { return strand_count() == 0; }
 
   struct Part {
@@ -150,7 +167,7 @@ public:
 
 private:
   Index vertex_count_ = 0;
-  Index lash_count_ = 0, brow_count_ = 0, scalp_count_ = 0;
+  Index lash_count_ = 0, brow_count_ = 0, scalp_count_ = 0, beard_count_ = 0;
   std::vector<Part> parts_;
 };
 
