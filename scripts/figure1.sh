@@ -4,7 +4,9 @@
 # given procedural creases for seven expressions (make-expression-maps, GENERATED) and wrinkle maps
 # (build-maps, calibrated strength), and rendered under a brow raise, a frown and a smile, without and
 # with wrinkles: 512 x 512 (figure1.png) and 256 x 256, the dataset's size, cropped to where each
-# expression wrinkles and shown pixel-doubled (figure1_crops_256.png).
+# expression wrinkles and shown pixel-doubled (figure1_crops_256.png). Both wear generated hair, brows
+# and lashes (furrow render --hair, docs/hair.md; the same in both halves of each pair): James a 12 mm
+# crop in light brown, Lee Perry-Smith a 10 mm crop in dark brown; --bald renders them without.
 #
 # OUT keeps the two sheets, every render (render/ID-CASE-SIZE-{full,none}/: image, ground truth and
 # metadata with the tension settings used), the fitted identities (james/, lps/) and each identity's
@@ -12,20 +14,22 @@
 # build-maps records its inputs by absolute path, so they would not survive the final rename
 # (bench/wrinkle_visibility.sh keeps them in place).
 #
-# Usage: scripts/figure1.sh [--data DIR] [--severity S] [--force] OUT
+# Usage: scripts/figure1.sh [--data DIR] [--severity S] [--bald] [--force] OUT
 set -euo pipefail
 cd "$(dirname "$0")/.."
 F=${FURROW:-${FURROW_BUILD_DIR:-build}/apps/furrow/furrow}
 D=${FURROW_DATA:-../shared/data}
 SEVERITY=0.5
 FORCE=0
+BALD=0
 OUT=""
 while [[ $# -gt 0 ]]; do
   case $1 in
     --data) D=$2; shift 2 ;;
     --severity) SEVERITY=$2; shift 2 ;;
     --force) FORCE=1; shift ;;
-    -*) echo "error: unknown option $1 (scripts/figure1.sh [--data DIR] [--severity S] [--force] OUT)" >&2; exit 1 ;;
+    --bald) BALD=1; shift ;;
+    -*) echo "error: unknown option $1 (scripts/figure1.sh [--data DIR] [--severity S] [--bald] [--force] OUT)" >&2; exit 1 ;;
     *) OUT=$1; shift ;;
   esac
 done
@@ -80,14 +84,18 @@ both prepare
 # The 512 px pictures at up to 32 samples per pixel, the 256 px ones at the benchmark's 64 (both with
 # the render's default noise target).
 mkdir -p "$TMP/render"
+declare -A HAIR=([james]="--hair --hair-length 12 --hair-melanin 2 --brow-melanin 2"
+                 [lps]="--hair --hair-length 10 --hair-melanin 6 --brow-melanin 4")
 render_all() {  # id
   local id=$1 c size ab spp
+  local -a hair=()
+  [[ $BALD == 1 ]] || read -r -a hair <<< "${HAIR[$id]}"
   for c in "${CASES[@]}"; do
     for size in 512 256; do
       spp=$([[ $size == 512 ]] && echo 32 || echo 64)
       for ab in full none; do
         "$F" render --identity "$TMP/$id-maps" --model "$ICT" --shapes "${SHAPES[$c]}" --size "$size" --spp "$spp" \
-          --ablation "$ab" --quiet -o "$TMP/render/$id-$c-$size-$ab"
+          --ablation "$ab" "${hair[@]}" --quiet -o "$TMP/render/$id-$c-$size-$ab"
       done
     done
   done
