@@ -246,6 +246,8 @@ void run_render(const RenderCommand& cmd) {
   cmd.surface.validate();
   require(!(cmd.export_blender && cmd.surface.hair),
           "export-blender does not write strands yet: --hair renders with furrow only (docs/hair.md)");
+  require(!(cmd.surface.hair && cmd.model.empty() && cmd.landmarks.empty()),
+          "--hair grows the hair from the face's 68 landmarks: give --model (its vertex_indices.json) or --landmarks");
   const TensionOverrides overrides = cmd.tension.overrides();
   prepare_output_dir(cmd.output, cmd.force);
 

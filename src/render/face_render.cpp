@@ -133,7 +133,8 @@ FaceRenderer::FaceRenderer(const Mesh& neutral, WrinkleMaps maps, const FaceRend
   }
 
   if (options.hair) {
-    require(!options.landmark_vertices.empty(), "face renderer: hair (lashes and brows) needs the 68 landmark vertices");
+    require(!options.landmark_vertices.empty(),
+            "face renderer: hair (scalp hair, beards, lashes, brows) grows from the face's 68 iBUG landmark vertices; none given");
     GroomOptions go = options.groom;
     if (go.skin_materials.empty()) go.skin_materials = options.uv_materials;
     if (go.other_skin_materials.empty() && !go.skin_materials.empty()) {
