@@ -45,22 +45,4 @@ void validate(const Strands& s, const std::string& what) {
   }
 }
 
-void append(Strands& a, const Strands& b) {
-  if (b.strand_count() == 0) return;
-  const Index p0 = a.point_count();
-  const bool scales = !a.melanin_scale.empty() || !b.melanin_scale.empty();
-  if (scales && a.melanin_scale.empty()) a.melanin_scale.assign(a.strand_count(), 1.0f);
-  a.points.conservativeResize(p0 + b.point_count(), 3);
-  a.points.bottomRows(b.point_count()) = b.points;
-  a.radii.conservativeResize(p0 + b.point_count());
-  a.radii.tail(b.point_count()) = b.radii;
-  for (Index k = 1; k < static_cast<Index>(b.offsets.size()); ++k) a.offsets.push_back(p0 + b.offsets[k]);
-  if (scales) {
-    if (b.melanin_scale.empty())
-      a.melanin_scale.insert(a.melanin_scale.end(), b.strand_count(), 1.0f);
-    else
-      a.melanin_scale.insert(a.melanin_scale.end(), b.melanin_scale.begin(), b.melanin_scale.end());
-  }
-}
-
 }  // namespace furrow

@@ -159,6 +159,7 @@ struct FaceLandmarks {
   double D = 0;
   double x_mid = 0;
   Polyline brow;
+  Polyline jaw, jaw_depth;  ///< the jaw line J(x) from one jaw angle to the other (4-12), in the frontal plane and in depth
 
   FaceLandmarks(const Mesh& m, const std::vector<Index>& l, const std::string& what) : mesh(m), ibug68(l) {
     validate(mesh, "face mesh");
@@ -175,6 +176,13 @@ struct FaceLandmarks {
     std::vector<Vec2> points;
     for (int k = 17; k <= 26; ++k) points.push_back(xy(k));
     brow = polyline(points);
+    std::vector<Vec2> jaw_y, jaw_z;
+    for (int k = 4; k <= 12; ++k) {
+      jaw_y.push_back(xy(k));
+      jaw_z.push_back({at(k).x(), at(k).z()});
+    }
+    jaw = polyline(jaw_y);
+    jaw_depth = polyline(jaw_z);
   }
   Eigen::Vector3d at(int k) const { return mesh.positions.row(ibug68[static_cast<std::size_t>(k)]).cast<double>().transpose(); }
   Vec2 xy(int k) const { return at(k).head<2>(); }
@@ -425,12 +433,8 @@ FaceRegions face_parts(const Mesh& mesh, const std::vector<Index>& ibug68, const
   const Polyline mouth = polyline({L2(48), L2(60), 0.5 * (L2(61) + L2(67)), 0.5 * (L2(62) + L2(66)),
                                    0.5 * (L2(63) + L2(65)), L2(64), L2(54)});
   // The jaw line from one jaw angle to the other (4-12), in the frontal plane and in depth.
-  std::vector<Vec2> jaw_y, jaw_z;
-  for (int k = 4; k <= 12; ++k) {
-    jaw_y.push_back(L2(k));
-    jaw_z.push_back({L(k).x(), L(k).z()});
-  }
-  const Polyline jaw = polyline(jaw_y), jaw_depth = polyline(jaw_z);
+  const Polyline& jaw = lm.jaw;
+  const Polyline& jaw_depth = lm.jaw_depth;
   const double jaw_angle_y = 0.5 * (L(4).y() + L(12).y());
   struct Side {
     const char* side;
@@ -484,15 +488,24 @@ FaceRegions face_parts(const Mesh& mesh, const std::vector<Index>& ibug68, const
   return out;
 }
 
+// Per vertex, the largest weight of the parts `names` of `parts`.
+std::vector<float> largest_part_weight(const FaceRegions& parts, std::initializer_list<const char*> names) {
+  std::vector<float> w;
+  for (const char* name : names) {
+    const std::vector<float>& e = named_part(parts, name).weight;
+    if (w.empty()) w.assign(e.size(), 0.0f);
+    for (std::size_t i = 0; i < w.size(); ++i) w[i] = std::max(w[i], e[i]);
+  }
+  return w;
+}
+
 std::vector<float> expression_area(const Mesh& mesh, const std::vector<Index>& ibug68, const FacePartOptions& options) {
   const FaceRegions parts = face_parts(mesh, ibug68, options);
   const FaceLandmarks lm(mesh, ibug68, "expression area");
   const double D = lm.D, x_mid = lm.x_mid, m = kPartMargin * D;
   const double half_width = std::max(std::abs(lm.at(0).x() - x_mid), std::abs(lm.at(16).x() - x_mid)) + 0.02 * D;
   const double back = 0.5 * (lm.at(0).z() + lm.at(16).z()) - 0.15 * D;
-  const std::vector<float>& ear_r = named_part(parts, "ear_right").weight;
-  const std::vector<float>& ear_l = named_part(parts, "ear_left").weight;
-  const std::vector<float>& socket = named_part(parts, "mouth_interior").weight;
+  const std::vector<float> out = largest_part_weight(parts, {"ear_right", "ear_left", "mouth_interior"});
   std::vector<float> w = named_part(parts, "neck").weight;
   for (Index v : material_vertices(mesh, options.face_materials)) {
     const Eigen::Vector3d p = mesh.positions.row(v).cast<double>().transpose();
@@ -501,7 +514,7 @@ std::vector<float> expression_area(const Mesh& mesh, const std::vector<Index>& i
                         above(p.z(), back, m);
     w[i] = std::max(w[i], static_cast<float>(face));
   }
-  for (std::size_t i = 0; i < w.size(); ++i) w[i] *= 1.0f - std::max({ear_r[i], ear_l[i], socket[i]});
+  for (std::size_t i = 0; i < w.size(); ++i) w[i] *= 1.0f - out[i];
   return w;
 }
 
@@ -523,9 +536,7 @@ std::vector<float> scalp_area(const Mesh& mesh, const std::vector<Index>& ibug68
         return heights[k - 1] + (heights[k] - heights[k - 1]) * (deg - knots_deg[k - 1]) / (knots_deg[k] - knots_deg[k - 1]);
     return heights[6];
   };
-  const std::vector<float>& ear_r = named_part(parts, "ear_right").weight;
-  const std::vector<float>& ear_l = named_part(parts, "ear_left").weight;
-  const std::vector<float>& socket = named_part(parts, "mouth_interior").weight;
+  const std::vector<float> out = largest_part_weight(parts, {"ear_right", "ear_left", "mouth_interior"});
   std::vector<float> w(static_cast<std::size_t>(mesh.vertex_count()), 0.0f);
   std::vector<std::string> skin = options.face_materials;
   skin.insert(skin.end(), options.other_skin_materials.begin(), options.other_skin_materials.end());
@@ -534,7 +545,7 @@ std::vector<float> scalp_area(const Mesh& mesh, const std::vector<Index>& ibug68
     const Eigen::Vector3d p = mesh.positions.row(v).cast<double>().transpose();
     const double deg = std::atan2(std::abs(p.x() - x_mid), p.z() - z_centre) * 180.0 / std::numbers::pi;
     const std::size_t i = static_cast<std::size_t>(v);
-    w[i] = static_cast<float>(above(p.y(), hairline(deg), m) * (1.0 - std::max({ear_r[i], ear_l[i], socket[i]})));
+    w[i] = static_cast<float>(above(p.y(), hairline(deg), m) * (1.0 - out[i]));
   }
   return w;
 }
@@ -551,19 +562,12 @@ std::vector<float> beard_area(const Mesh& mesh, const std::vector<Index>& ibug68
                                    {lm.at(48).x() - 0.12 * D, y_nose_base - 0.02 * D},
                                    {lm.at(54).x() + 0.12 * D, y_nose_base - 0.02 * D},
                                    {lm.at(16).x(), y_eye - 0.05 * D}});
-  std::vector<Vec2> jaw_y, jaw_z;
-  for (int k = 4; k <= 12; ++k) {
-    jaw_y.push_back(lm.at(k).head<2>());
-    jaw_z.push_back({lm.at(k).x(), lm.at(k).z()});
-  }
-  const Polyline jaw = polyline(jaw_y), jaw_depth = polyline(jaw_z);
+  const Polyline& jaw = lm.jaw;
+  const Polyline& jaw_depth = lm.jaw_depth;
   const double half_width = std::max(std::abs(lm.at(0).x() - x_mid), std::abs(lm.at(16).x() - x_mid));
   std::vector<float> w(static_cast<std::size_t>(mesh.vertex_count()), 0.0f);
-  std::vector<float> excluded(w.size(), 0.0f);
-  for (const char* name : {"nose", "top_lip", "bottom_lip", "mouth_interior", "ear_right", "ear_left"}) {
-    const std::vector<float>& e = named_part(parts, name).weight;
-    for (std::size_t i = 0; i < w.size(); ++i) excluded[i] = std::max(excluded[i], e[i]);
-  }
+  const std::vector<float> excluded =
+      largest_part_weight(parts, {"nose", "top_lip", "bottom_lip", "mouth_interior", "ear_right", "ear_left"});
   for (Index v : material_vertices(mesh, options.face_materials)) {
     const Eigen::Vector3d p = mesh.positions.row(v).cast<double>().transpose();
     const std::size_t i = static_cast<std::size_t>(v);

@@ -217,7 +217,7 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
   if (!o.skin_materials.empty())
     for (Index v : material_vertices(rest, o.skin_materials)) skin[static_cast<std::size_t>(v)] = 1;
   const Vec3 up(0, 1, 0), forward(0, 0, 1);
-  FacePartOptions head_parts;  // the beard's and the scalp's skin: the face's and the other skin
+  FacePartOptions head_parts;  // the face's skin and the other skin (the brows lie on the first alone)
   head_parts.face_materials = o.skin_materials;
   head_parts.other_skin_materials = o.other_skin_materials;
   const auto jitter = [&](std::uint64_t stream, std::uint64_t i, double amount) {
@@ -285,9 +285,7 @@ Groom::Groom(const Mesh& rest, const std::vector<Index>& ibug68, const GroomOpti
     const EyebrowOptions& b = o.brows;
     Part part;
     part.material = b.material;
-    FacePartOptions po;
-    po.face_materials = o.skin_materials;
-    const FaceRegions parts = face_parts(rest, ibug68, po);
+    const FaceRegions parts = face_parts(rest, ibug68, head_parts);  // brows lie on the face's skin alone
     const std::vector<std::uint8_t> on_skin = material_faces(rest, o.skin_materials);
     struct Brow {
       const char* part;

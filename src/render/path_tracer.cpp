@@ -378,6 +378,7 @@ struct RenderScene::Impl {
   std::vector<Index> strand_group;
   std::vector<Eigen::Vector3d> strand_sigma_a;
   std::vector<StrandMaterial> strand_materials;
+  std::vector<HairBsdfParameters> strand_params;  // per group: its BSDF with the group's sigma_a
   std::vector<std::uint8_t> strand_ground_truth;
   std::size_t truth_segments_begin = 0;  // segments [0, begin) are geometry 2, [begin, size) geometry 3
   StrandFilterData filter_data[2];
@@ -482,6 +483,7 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
     } catch (const InvalidInput& e) {
       throw InvalidInput(what + ": " + e.what());
     }
+    s.strand_params.push_back(hp);
     point_total += group.strands.point_count();
   }
   s.strand_points.resize(point_total, 4);
@@ -495,7 +497,7 @@ RenderScene::RenderScene(const Mesh& mesh, std::vector<SurfaceMaterial> material
       const StrandGroup& group = strands[g];
       if (group.material.ground_truth != truth) continue;
       const Strands& st = group.strands;
-      const Eigen::Vector3d sigma = hair_absorption_from_melanin(group.material.eumelanin, group.material.pheomelanin);
+      const Eigen::Vector3d& sigma = s.strand_params[g].sigma_a;
       for (Index i = 0; i < st.point_count(); ++i)
         s.strand_points.row(p0 + i) << st.points(i, 0), st.points(i, 1), st.points(i, 2), st.radii[i];
       for (Index k = 0; k < st.strand_count(); ++k) {
@@ -576,57 +578,21 @@ RenderScene::RenderScene(RenderScene&&) noexcept = default;
 RenderScene& RenderScene::operator=(RenderScene&&) noexcept = default;
 
 namespace {
-// A hit of a path's ray: on a surface (hit.triangle) or on strand segment `segment` at curve
-// parameter u.
+// A hit of a path's ray: on a surface (hit.triangle) or on strand segment `segment`.
 struct TraceHit {
   RenderScene::Hit hit;
   Index segment = -1;
-  double u = 0;
 };
 
-TraceHit intersect_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
-                        double t_max, StrandMode strands, Index skip_strand) {
+// The query's context (which strands it meets, the strand it leaves) and its ray.
+StrandContext strand_context(StrandMode strands, Index skip_strand) {
   StrandContext ctx;
   rtcInitIntersectContext(&ctx.base);
   ctx.mode = strands;
   ctx.skip_strand = skip_strand;
-  RTCRayHit rh;
-  rh.ray.org_x = static_cast<float>(o.x());
-  rh.ray.org_y = static_cast<float>(o.y());
-  rh.ray.org_z = static_cast<float>(o.z());
-  rh.ray.dir_x = static_cast<float>(d.x());
-  rh.ray.dir_y = static_cast<float>(d.y());
-  rh.ray.dir_z = static_cast<float>(d.z());
-  rh.ray.tnear = static_cast<float>(t_min);
-  rh.ray.tfar = static_cast<float>(std::min(t_max, 1e30));
-  rh.ray.mask = ray_mask(strands);
-  rh.ray.flags = 0;
-  rh.ray.time = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
-  rtcIntersect1(s.scene, &ctx.base, &rh);
-  TraceHit th;
-  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return th;
-  th.hit.hit = true;
-  th.hit.t = rh.ray.tfar;
-  if (rh.hit.geomID >= 2) {
-    th.segment = static_cast<Index>(rh.hit.primID) + (rh.hit.geomID == 3 ? static_cast<Index>(s.truth_segments_begin) : 0);
-    th.u = std::clamp(static_cast<double>(rh.hit.u), 0.0, 1.0);
-    return th;
-  }
-  th.hit.triangle = static_cast<Index>(rh.hit.primID) + (rh.hit.geomID == 1 ? static_cast<Index>(s.opaque) : 0);
-  th.hit.b1 = rh.hit.u;
-  th.hit.b2 = rh.hit.v;
-  return th;
+  return ctx;
 }
-
-bool occluded_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
-                   double t_max, StrandMode strands, Index skip_strand) {
-  StrandContext ctx;
-  rtcInitIntersectContext(&ctx.base);
-  ctx.mode = strands;
-  ctx.skip_strand = skip_strand;
-  RTCRay r;
+void set_ray(RTCRay& r, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max, StrandMode strands) {
   r.org_x = static_cast<float>(o.x());
   r.org_y = static_cast<float>(o.y());
   r.org_z = static_cast<float>(o.z());
@@ -638,8 +604,53 @@ bool occluded_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, const E
   r.mask = ray_mask(strands);
   r.flags = 0;
   r.time = 0;
+}
+
+TraceHit intersect_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
+                        double t_max, StrandMode strands, Index skip_strand) {
+  StrandContext ctx = strand_context(strands, skip_strand);
+  RTCRayHit rh;
+  set_ray(rh.ray, o, d, t_min, t_max, strands);
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(s.scene, &ctx.base, &rh);
+  TraceHit th;
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return th;
+  th.hit.hit = true;
+  th.hit.t = rh.ray.tfar;
+  if (rh.hit.geomID >= 2) {
+    th.segment = static_cast<Index>(rh.hit.primID) + (rh.hit.geomID == 3 ? static_cast<Index>(s.truth_segments_begin) : 0);
+    return th;
+  }
+  th.hit.triangle = static_cast<Index>(rh.hit.primID) + (rh.hit.geomID == 1 ? static_cast<Index>(s.opaque) : 0);
+  th.hit.b1 = rh.hit.u;
+  th.hit.b2 = rh.hit.v;
+  return th;
+}
+
+bool occluded_with(const RenderScene::Impl& s, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
+                   double t_max, StrandMode strands, Index skip_strand) {
+  StrandContext ctx = strand_context(strands, skip_strand);
+  RTCRay r;
+  set_ray(r, o, d, t_min, t_max, strands);
   rtcOccluded1(s.scene, &ctx.base, &r);
   return r.tfar < 0;
+}
+// Where point p (on or near strand segment `segment`) lies along the fibre: the nearest point of
+// the segment's axis, the segment's unit direction (root to tip) and length.
+struct FibrePoint {
+  Eigen::Vector3d axis_point, tangent;
+  double length = 0;
+};
+FibrePoint fibre_point(const RenderScene::Impl& s, Index segment, const Eigen::Vector3d& p) {
+  const Index first = s.segment_point[segment];
+  const Eigen::Vector3d a = s.strand_points.row(first).head<3>().cast<double>();
+  const Eigen::Vector3d b = s.strand_points.row(first + 1).head<3>().cast<double>();
+  FibrePoint f;
+  f.length = (b - a).norm();
+  f.tangent = f.length > 0 ? Eigen::Vector3d((b - a) / f.length) : Eigen::Vector3d::Zero();
+  f.axis_point = a + (f.length > 0 ? std::clamp((p - a).dot(f.tangent) / f.length, 0.0, 1.0) : 0.0) * (b - a);
+  return f;
 }
 }  // namespace
 
@@ -800,28 +811,19 @@ PathSample trace_path(const RenderScene& scene, const Environment& env, const Re
     if (th.segment >= 0) {
       // A strand: Chiang et al.'s BSDF in the fibre's frame at the hit (x along the fibre, z towards
       // wo across it, y = z x x; h the hit's offset along y over the radius).
-      const Index first = s.segment_point[th.segment], strand = s.segment_strand[th.segment];
-      const Vec3 a = s.strand_points.row(first).head<3>().cast<double>();
-      const Vec3 b = s.strand_points.row(first + 1).head<3>().cast<double>();
+      const Index strand = s.segment_strand[th.segment];
       const Vec3 p = o + h.t * d;
-      Vec3 x = b - a;
-      const double len = x.norm();
-      Vec3 z = len > 0 ? Vec3(wo - (x / len) * wo.dot(x / len)) : Vec3::Zero();
-      if (!(len > 0) || !(z.norm() > 1e-9)) break;  // a degenerate segment or a view along the fibre
-      x /= len;
+      const FibrePoint fp = fibre_point(s, th.segment, p);
+      const Vec3& x = fp.tangent;
+      Vec3 z = wo - x * wo.dot(x);
+      if (!(fp.length > 0) || !(z.norm() > 1e-9)) break;  // a degenerate segment or a view along the fibre
       z.normalize();
       const Vec3 y = z.cross(x);
-      const Vec3 axis = a + std::clamp((p - a).dot(x) / len, 0.0, 1.0) * (b - a);
-      const Vec3 radial = p - axis;
+      const Vec3 radial = p - fp.axis_point;
       const double rn = radial.norm();
       const double hh = rn > 0 ? std::clamp(radial.dot(y) / rn, -1.0, 1.0) : 0.0;
-      const StrandMaterial& m = s.strand_materials[s.strand_group[strand]];
-      HairBsdfParameters hp;
+      HairBsdfParameters hp = s.strand_params[static_cast<std::size_t>(s.strand_group[strand])];
       hp.sigma_a = s.strand_sigma_a[strand];
-      hp.beta_m = m.roughness;
-      hp.beta_n = m.radial_roughness;
-      hp.alpha_deg = m.offset_deg;
-      hp.eta = m.ior;
       const HairBsdf bsdf(hp, hh);
       const auto local = [&](const Vec3& v) { return Vec3(v.dot(x), v.dot(y), v.dot(z)); };
       const Vec3 wo_l = local(wo);
@@ -992,12 +994,8 @@ RenderResult render(const RenderScene& scene, const Camera& camera, const Enviro
             const TraceHit th = intersect_with(s, eye, d, 0.0, std::numeric_limits<double>::infinity(),
                                                StrandMode::ground_truth, -1);
             if (th.segment >= 0) {  // the fibre's normal at the hit, facing the viewer, and its depth
-              const Index first = s.segment_point[th.segment];
-              const Vec3 a = s.strand_points.row(first).head<3>().cast<double>();
-              const Vec3 b = s.strand_points.row(first + 1).head<3>().cast<double>();
               const Vec3 p = eye + th.hit.t * d;
-              const Vec3 axis = a + std::clamp((p - a).dot(b - a) / std::max((b - a).squaredNorm(), 1e-300), 0.0, 1.0) * (b - a);
-              Vec3 n = p - axis;
+              Vec3 n = p - fibre_point(s, th.segment, p).axis_point;
               if (!(n.norm() > 0)) n = -d;
               n.normalize();
               if (n.dot(d) > 0) n = -n;

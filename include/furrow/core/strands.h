@@ -32,8 +32,4 @@ struct Strands {
 /// \throws InvalidInput naming `what` and the first offending strand or point.
 void validate(const Strands& strands, const std::string& what = "strands");
 
-/// Appends `b` to `a` (points, radii, offsets, melanin scales; a scale of 1 is filled in where only
-/// one of them has scales).
-void append(Strands& a, const Strands& b);
-
 }  // namespace furrow
